@@ -1,0 +1,67 @@
+"""Typed exceptions shared by every stage, and source locations.
+
+Library code raises these; only :mod:`playcall.cli` prints them. Every user-facing error
+carries where it happened (file, line, column, field) and how to fix it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class SourceLocation:
+    """A place in a user's file. ``line`` and ``column`` are 1-based; 0 means unknown."""
+
+    file: str
+    line: int = 0
+    column: int = 0
+    field: str = ""
+
+    def __str__(self) -> str:
+        where = self.file
+        if self.line:
+            where += f":{self.line}"
+            if self.column:
+                where += f":{self.column}"
+        return where
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostic:
+    """One problem in an input file: where, what, and how to fix it."""
+
+    location: SourceLocation
+    message: str
+    fix: str = ""
+    code: str = ""  # a stable identifier of the error class, e.g. "unknown-region"
+
+    def render(self) -> str:
+        field = f" [{self.location.field}]" if self.location.field else ""
+        text = f"{self.location}: error{field}: {self.message}"
+        if self.fix:
+            text += f"\n    fix: {self.fix}"
+        return text
+
+
+class PlaycallError(Exception):
+    """Base class of every error playcall raises on purpose."""
+
+
+class InputError(PlaycallError):
+    """An input file (playbook, scenario, fleet, spec) is invalid. Exit code 2."""
+
+    def __init__(self, diagnostics: list[Diagnostic] | tuple[Diagnostic, ...]) -> None:
+        self.diagnostics = tuple(diagnostics)
+        super().__init__(self.render())
+
+    def render(self) -> str:
+        return "\n".join(d.render() for d in self.diagnostics)
+
+
+class BackendError(PlaycallError):
+    """A required backend (for example dd.cudd) is missing or misbehaves."""
+
+
+class UnrealizableError(PlaycallError):
+    """Raised where a realizable specification was required but it is not."""
