@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, TypeAlias
 
-from playcall.errors import SourceLocation
+from playcall.errors import Diagnostic, SourceLocation
 from playcall.ltl.ast import Formula
 
 SensorKind: TypeAlias = Literal["mission", "health"]
@@ -151,12 +151,17 @@ class Options:
     * ``merge_behaviors``: if true (default), all uses of one behavior are merged into
       one biconditional (NOTES.md item 2); false reproduces the paper's literal,
       unrealizable encoding.
+    * ``adjacency_tolerance``: only for ``adjacency: geometry``; regions are adjacent when
+      their boundaries share more than this length, and overlap when their intersection
+      is larger than this length times the map's size. ``None`` means the default, 1e-6
+      of the map's size (see docs/playbook.md).
     """
 
     contingency: ContingencySemantics = "triggered"
     exclusive_behaviors: bool = False
     idle_behavior: str = "Idle"
     merge_behaviors: bool = True
+    adjacency_tolerance: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -177,6 +182,10 @@ class Playbook(_Located):
     options: Options = Options()
     source: str = "<playbook>"
     locations: Locations = ()
+    description: str = ""
+    # Problems that do not stop compilation (unreachable regions, unused declarations,
+    # unknown CMASI task types, ...). Each Diagnostic has a stable ``code``.
+    warnings: tuple[Diagnostic, ...] = ()
 
     # --- lookups ------------------------------------------------------------------
 
@@ -201,6 +210,18 @@ class Playbook(_Located):
     @property
     def region_names(self) -> tuple[str, ...]:
         return tuple(r.name for r in self.regions)
+
+    @property
+    def behavior_names(self) -> tuple[str, ...]:
+        return tuple(b.name for b in self.behaviors)
+
+    @property
+    def sensor_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.sensors)
+
+    @property
+    def commands(self) -> tuple[str, ...]:
+        return tuple(p.command for p in self.plays)
 
     @property
     def mission_sensors(self) -> tuple[Sensor, ...]:

@@ -1,0 +1,1 @@
+"""playcall's benchmark generators, the omega bridge and the runner (``./run bench``)."""

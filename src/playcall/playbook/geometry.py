@@ -1,0 +1,140 @@
+"""Region polygons: validity, and adjacency derived from shared boundaries (shapely).
+
+``adjacency: geometry`` makes two regions adjacent when their boundaries share a piece
+longer than the tolerance; touching only at a corner (or at a few points) does not
+count. Two polygons overlap when their intersection has an area larger than
+``tolerance × map size``. The map size is the larger side of the bounding box of all
+polygons, and the default tolerance is 1e-6 of it.
+
+The hub may have no polygon: it is then "everything else", the complement of the other
+regions inside a frame slightly larger than the map, and it is adjacent to exactly the
+regions whose boundary it shares (so a region enclosed by other regions is not adjacent
+to the hub).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import shapely
+from shapely.geometry import Polygon, box
+from shapely.ops import unary_union
+from shapely.validation import explain_validity
+
+from playcall.playbook.model import Point
+
+DEFAULT_RELATIVE_TOLERANCE = 1e-6
+
+
+def polygon_problem(points: Sequence[Point]) -> str | None:
+    """Why ``points`` is not a valid simple polygon, or None if it is."""
+    distinct = list(dict.fromkeys(points))
+    if len(distinct) < 3:
+        return f"a polygon needs at least 3 distinct points, this one has {len(distinct)}"
+    if not all(math.isfinite(c) for p in points for c in p):
+        return "polygon coordinates must be finite numbers"
+    try:
+        poly = Polygon(points)
+        valid = bool(poly.is_valid)
+        area = float(poly.area)
+    except (ValueError, shapely.errors.GEOSException) as exc:  # pragma: no cover
+        return f"not a polygon: {exc}"
+    if not valid:
+        reason = explain_validity(poly)
+        return f"not a simple polygon ({reason}): its edges must not cross or touch"
+    if area <= 0.0:
+        return "the polygon has zero area (its points are collinear)"
+    return None
+
+
+@dataclass(frozen=True, slots=True)
+class Overlap:
+    first: str
+    second: str
+    area: float
+
+
+@dataclass(frozen=True, slots=True)
+class DerivedMap:
+    neighbours: dict[str, set[str]]
+    overlaps: tuple[Overlap, ...]
+    tolerance: float  # the length tolerance actually used
+
+
+def map_size(polygons: Mapping[str, Sequence[Point]]) -> float:
+    xs = [x for pts in polygons.values() for x, _ in pts]
+    ys = [y for pts in polygons.values() for _, y in pts]
+    if not xs:
+        return 0.0
+    return max(max(xs) - min(xs), max(ys) - min(ys))
+
+
+def _shared_length(a: shapely.Geometry, b: shapely.Geometry, tol: float) -> float:
+    try:
+        snapped = shapely.snap(a, b, tol)
+        return float(snapped.boundary.intersection(b.boundary).length)
+    except shapely.errors.GEOSException:  # pragma: no cover - snapping broke validity
+        return float(a.boundary.intersection(b.boundary).length)
+
+
+def _overlap_area(a: shapely.Geometry, b: shapely.Geometry, tol: float) -> float:
+    try:
+        snapped = shapely.snap(a, b, tol)
+        return float(snapped.intersection(b).area)
+    except shapely.errors.GEOSException:  # pragma: no cover
+        return float(a.intersection(b).area)
+
+
+def derive_adjacency(
+    polygons: Mapping[str, Sequence[Point]],
+    regions: Sequence[str],
+    hub: str,
+    tolerance: float | None,
+) -> DerivedMap:
+    """Neighbours of every region in ``regions`` from the (valid) ``polygons``.
+
+    Every region but possibly the hub must have a polygon in ``polygons``.
+    """
+    size = map_size(polygons)
+    tol = tolerance if tolerance is not None else DEFAULT_RELATIVE_TOLERANCE * size
+    area_tol = tol * size
+    shapes: dict[str, shapely.Geometry] = {n: Polygon(p) for n, p in polygons.items()}
+    if hub not in shapes and shapes:
+        union = unary_union(list(shapes.values()))
+        minx, miny, maxx, maxy = union.bounds
+        margin = max(size, 1.0) * 0.1
+        frame = box(minx - margin, miny - margin, maxx + margin, maxy + margin)
+        shapes[hub] = frame.difference(union)
+    neighbours: dict[str, set[str]] = {r: set() for r in regions}
+    overlaps: list[Overlap] = []
+    names = [r for r in regions if r in shapes]
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            ga, gb = shapes[a], shapes[b]
+            if not ga.envelope.buffer(tol).intersects(gb.envelope):
+                continue
+            area = _overlap_area(ga, gb, tol)
+            if area > area_tol:
+                overlaps.append(Overlap(a, b, area))
+                continue
+            if _shared_length(ga, gb, tol) > tol:
+                neighbours[a].add(b)
+                neighbours[b].add(a)
+    return DerivedMap(neighbours, tuple(overlaps), tol)
+
+
+def overlapping_pairs(polygons: Mapping[str, Sequence[Point]]) -> list[Overlap]:
+    """Pairs of polygons that overlap (for the drawing-only warning of star/explicit)."""
+    size = map_size(polygons)
+    tol = DEFAULT_RELATIVE_TOLERANCE * size
+    shapes = {n: Polygon(p) for n, p in polygons.items()}
+    names = list(shapes)
+    out: list[Overlap] = []
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            area = _overlap_area(shapes[a], shapes[b], tol)
+            if area > tol * size:
+                out.append(Overlap(a, b, area))
+    return out

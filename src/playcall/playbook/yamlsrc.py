@@ -1,0 +1,278 @@
+"""YAML text → PyYAML nodes with positions, and positions inside scalars.
+
+PyYAML's ``compose`` (with the safe resolver) gives a node tree whose every node has a
+start mark (0-based line and column, character index). We keep the nodes instead of
+constructing Python objects so that every value keeps its place in the file, and so that
+duplicate mapping keys (which the constructor silently overwrites) can be reported.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import yaml
+from yaml.constructor import ConstructorError, SafeConstructor
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from playcall.errors import Diagnostic, SourceLocation
+
+STANDARD_TAG_PREFIX = "tag:yaml.org,2002:"
+STR_TAG = STANDARD_TAG_PREFIX + "str"
+INT_TAG = STANDARD_TAG_PREFIX + "int"
+FLOAT_TAG = STANDARD_TAG_PREFIX + "float"
+BOOL_TAG = STANDARD_TAG_PREFIX + "bool"
+NULL_TAG = STANDARD_TAG_PREFIX + "null"
+MERGE_TAG = STANDARD_TAG_PREFIX + "merge"
+
+Scalar = str | int | float | bool | None
+
+_LINE_BREAKS = "\n\r\x85\u2028\u2029"
+
+
+@dataclass(frozen=True, slots=True)
+class Composed:
+    """The result of composing a YAML text: a root node or one syntax diagnostic."""
+
+    root: Node | None
+    error: Diagnostic | None = None
+
+
+def _syntax_fix(problem: str) -> str:
+    p = problem.lower()
+    if "\\t" in p or "tab" in p:
+        return "YAML does not allow tabs for indentation: indent with spaces"
+    if "mapping values are not allowed" in p:
+        return (
+            "a plain value may not contain ': '; quote it (\"...\") or check the "
+            "indentation of this line"
+        )
+    if "could not find expected ':'" in p or "expected <block end>" in p:
+        return "check the indentation: keys of one mapping must start in the same column"
+    if "single document" in p:
+        return "a playbook is one YAML document: remove the second '---' and what follows"
+    if "undefined alias" in p:
+        return "define the anchor (&name) before using the alias (*name)"
+    if "found unexpected end of stream" in p or "while scanning a quoted scalar" in p:
+        return "close the quote or bracket that starts here"
+    if "expected ',' or ']'" in p or "expected ',' or '}'" in p:
+        return "separate flow items with ', ' and close the bracket"
+    return "check the YAML syntax here (indentation, quotes, brackets, ': ' after keys)"
+
+
+def compose(text: str, source: str) -> Composed:
+    """Compose ``text`` with PyYAML's safe loader; YAML errors become a Diagnostic."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark is not None else 0
+        column = mark.column + 1 if mark is not None else 0
+        problem = exc.problem or "invalid YAML"
+        message = f"YAML syntax error: {problem}"
+        if exc.context:
+            where = ""
+            if exc.context_mark is not None and exc.context_mark is not mark:
+                where = f" (line {exc.context_mark.line + 1})"
+            message += f", {exc.context}{where}"
+        return Composed(
+            None, Diagnostic(SourceLocation(source, line, column), message, _syntax_fix(problem),
+                             "yaml-syntax")
+        )
+    except yaml.reader.ReaderError as exc:
+        line, column = position_of_index(text, exc.position)
+        return Composed(
+            None,
+            Diagnostic(
+                SourceLocation(source, line, column),
+                f"YAML syntax error: {exc.reason} (character {exc.character!r})",
+                "remove the control character or save the file as UTF-8 text",
+                "yaml-syntax",
+            ),
+        )
+    except yaml.YAMLError as exc:  # pragma: no cover - every PyYAML error is one of above
+        return Composed(
+            None,
+            Diagnostic(SourceLocation(source, 1, 1), f"YAML error: {exc}", "", "yaml-syntax"),
+        )
+    except RecursionError:
+        return Composed(
+            None,
+            Diagnostic(
+                SourceLocation(source, 1, 1),
+                "YAML nesting is too deep to read",
+                "a playbook needs at most a few levels of nesting; flatten the structure",
+                "yaml-syntax",
+            ),
+        )
+    return Composed(root)
+
+
+def position_of_index(text: str, index: int) -> tuple[int, int]:
+    """1-based (line, column) of character ``index`` in ``text``, counting line breaks
+    as PyYAML's reader does."""
+    line, column = 1, 1
+    i = 0
+    end = min(index, len(text))
+    while i < end:
+        ch = text[i]
+        if ch in _LINE_BREAKS and not (ch == "\r" and i + 1 < len(text) and text[i + 1] == "\n"):
+            line += 1
+            column = 1
+        elif ch != "\ufeff":
+            column += 1
+        i += 1
+    return line, column
+
+
+def node_location(node: Node, source: str, field: str = "") -> SourceLocation:
+    mark = node.start_mark
+    return SourceLocation(source, mark.line + 1, mark.column + 1, field)
+
+
+def is_custom_tag(node: Node) -> bool:
+    tag = node.tag or ""
+    return not tag.startswith(STANDARD_TAG_PREFIX)
+
+
+def scalar_text(node: ScalarNode) -> str:
+    """The text of a scalar as written. ``!Target`` (a YAML tag with an empty value,
+    which is what an unquoted negation becomes) gives back ``!Target``."""
+    if is_custom_tag(node) and node.value == "" and node.tag:
+        return node.tag
+    return str(node.value)
+
+
+_CONSTRUCTOR = SafeConstructor()
+
+
+def scalar_value(node: ScalarNode) -> Scalar:
+    """The Python value of a scalar under YAML 1.1's safe schema; strings for anything
+    else (timestamps, custom tags)."""
+    tag = node.tag
+    if tag in (INT_TAG, FLOAT_TAG, BOOL_TAG, NULL_TAG):
+        try:
+            value = _CONSTRUCTOR.construct_object(node, deep=True)
+        except (ConstructorError, ValueError, OverflowError):
+            return scalar_text(node)
+        if isinstance(value, bool | int | float) or value is None:
+            return value
+    return scalar_text(node)
+
+
+def is_null(node: Node) -> bool:
+    return isinstance(node, ScalarNode) and node.tag == NULL_TAG
+
+
+def describe(node: Node) -> str:
+    """What a node is, for 'expected X, got Y' messages."""
+    if isinstance(node, MappingNode):
+        return "a mapping"
+    if isinstance(node, SequenceNode):
+        return "a list"
+    assert isinstance(node, ScalarNode)
+    value = scalar_value(node)
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
+    if isinstance(value, int | float):
+        if isinstance(value, float) and not math.isfinite(value):
+            return f"the number {node.value}"
+        return f"the number {node.value}"
+    text = value if len(value) <= 40 else value[:37] + "..."
+    return f"the string {text!r}"
+
+
+# --- positions inside a scalar -------------------------------------------------------
+
+
+def _raw_offsets(value: str, raw: str, style: str | None) -> list[int]:
+    """For each character of a scalar's value, its index in the raw source text of the
+    scalar (``raw`` spans start mark to end mark). Greedy alignment that understands
+    quotes, '' in single quotes, backslash escapes in double quotes, and folded line
+    breaks; it never fails (characters it cannot place get the last known position)."""
+    offsets: list[int] = []
+    ri = 0
+    if style in ('"', "'"):
+        ri = 1
+    elif style in ("|", ">"):
+        while ri < len(raw) and raw[ri] not in "\n\r":
+            ri += 1
+        ri += 1
+    last = max(0, ri - 1)
+    for ch in value:
+        placed = -1
+        while ri < len(raw):
+            r = raw[ri]
+            if style == '"' and r == "\\":
+                esc = raw[ri + 1] if ri + 1 < len(raw) else ""
+                if esc in ("\n", "\r"):  # an escaped line break produces nothing
+                    ri += 2
+                    continue
+                # every other escape produces exactly one character: this one
+                placed = ri
+                ri += {"x": 4, "u": 6, "U": 10}.get(esc, 2)
+                break
+            if r == ch or (ch in " \n" and r in "\n\r"):
+                placed = ri
+                ri += 1
+                break
+            ri += 1
+        if placed < 0:
+            placed = last
+        offsets.append(placed)
+        last = placed
+    return offsets
+
+
+@dataclass(frozen=True, slots=True)
+class ScalarPositions:
+    """Maps character positions in a scalar's value back to (line, column) in the file."""
+
+    node: ScalarNode
+    text: str  # the whole YAML text the node came from
+
+    def _offsets(self) -> list[int]:
+        start, end = self.node.start_mark.index, self.node.end_mark.index
+        return _raw_offsets(str(self.node.value), self.text[start:end], self.node.style)
+
+    def at_index(self, index: int) -> tuple[int, int]:
+        """1-based (line, column) in the file of value character ``index`` (an index at
+        or past the end gives the position just after the last character)."""
+        value = str(self.node.value)
+        offsets = self._offsets()
+        start = self.node.start_mark.index
+        if not offsets:
+            raw_index = start + (1 if self.node.style in ('"', "'") else 0)
+        elif index < len(offsets):
+            raw_index = start + offsets[max(0, index)]
+        else:
+            raw_index = start + offsets[-1] + 1 + max(0, index - len(value))
+        return self._line_column(raw_index)
+
+    def at_line_column(self, line: int, column: int) -> tuple[int, int]:
+        """(line, column) in the file of a 1-based (line, column) inside the value."""
+        value = str(self.node.value)
+        index = 0
+        for _ in range(max(0, line - 1)):
+            nl = value.find("\n", index)
+            if nl < 0:
+                break
+            index = nl + 1
+        return self.at_index(index + max(0, column - 1))
+
+    def _line_column(self, raw_index: int) -> tuple[int, int]:
+        mark = self.node.start_mark
+        line, column = mark.line + 1, mark.column + 1
+        text = self.text
+        i = mark.index
+        while i < raw_index and i < len(text):
+            ch = text[i]
+            if ch in _LINE_BREAKS and not (ch == "\r" and i + 1 < len(text) and text[i + 1] == "\n"):
+                line += 1
+                column = 1
+            else:
+                column += 1
+            i += 1
+        return line, column

@@ -1,0 +1,67 @@
+"""Discrete simulation: run a controller through a scenario and record the trace.
+
+The discrete abstraction of the paper: one step is one move of the controller (the
+vehicle changes region at most to a neighbour and switches behaviors). See
+:mod:`playcall.sim.scenario` for the step semantics.
+"""
+
+from __future__ import annotations
+
+from playcall.controller.model import Controller, view_valuation
+from playcall.runtime.executor import Executor, StepResult
+from playcall.sim.scenario import Scenario
+from playcall.sim.trace import Lanes, Trace, TraceStep
+
+
+def lanes_of(controller: Controller) -> Lanes:
+    spec = controller.spec
+    plays = tuple(v.name for v in spec.variables if v.role == "command")
+    missions = tuple(v.name for v in spec.variables if v.role == "mission")
+    healths = tuple(v.name for v in spec.variables if v.role == "health")
+    behaviors: list[str] = []
+    regions: tuple[str, ...] = ()
+    for var in spec.variables:
+        if var.role == "behavior":
+            behaviors.extend(var.values[1:] if var.kind == "enum" else (var.name,))
+        elif var.role == "region" and var.kind == "enum":
+            regions = var.values
+    return Lanes(plays, missions, healths, tuple(behaviors), regions)
+
+
+def trace_step(controller: Controller, result: StepResult, step: int) -> TraceStep:
+    view = view_valuation(controller.spec, dict(result.values))
+    return TraceStep(
+        step=step,
+        play=view.play,
+        sensors=view.sensors,
+        region=view.region or "",
+        behaviors=view.behaviors,
+        state=result.state,
+        goal=result.goal,
+        events=tuple(e.kind for e in result.events),
+    )
+
+
+def simulate(controller: Controller, scenario: Scenario) -> tuple[Trace, TraceStep]:
+    """Run ``scenario``; return the trace (one step per reaction) and the initial state."""
+    executor = Executor(controller)
+    start = executor.reset()
+    initial = trace_step(controller, start, -1)
+    world = executor.default_initial_inputs()
+    commands = [v.name for v in controller.spec.variables if v.role == "command"]
+    pending = list(scenario.events)
+    steps: list[TraceStep] = []
+    for t in range(scenario.steps):
+        while pending and pending[0].at <= t:
+            event = pending.pop(0)
+            if event.has_call:
+                for command in commands:
+                    world[command] = 0
+                if event.call is not None:
+                    world[event.call] = 1
+            for name, value in event.set:
+                world[name] = int(value)
+        result = executor.step(dict(world))
+        steps.append(trace_step(controller, result, t))
+    title = scenario.title or controller.name
+    return Trace(title, lanes_of(controller), tuple(steps)), initial
