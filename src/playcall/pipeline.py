@@ -32,7 +32,8 @@ def load_spec(path: str | Path, *, paper_literal: bool = False) -> LoadedSpec:
 
         return LoadedSpec(load_slugs(file), None, file)
     from playcall.playbook import load_playbook
-    from playcall.spec.compiler import compile_playbook, paper_literal as literal
+    from playcall.spec.compiler import compile_playbook
+    from playcall.spec.compiler import paper_literal as literal
 
     playbook = load_playbook(file)
     spec = literal(playbook) if paper_literal else compile_playbook(playbook)

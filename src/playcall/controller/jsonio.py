@@ -146,8 +146,9 @@ def load_controller(path: str | Path) -> Controller:
     try:
         text = file.read_text(encoding="utf-8")
     except OSError as error:
-        raise _bad(str(file), f"cannot read the controller: {error.strerror}",
-                   "check the path") from None
+        raise _bad(
+            str(file), f"cannot read the controller: {error.strerror}", "check the path"
+        ) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:

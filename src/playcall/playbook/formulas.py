@@ -253,8 +253,7 @@ def check_formula(
         error(
             _find(text, first) if first else 0,
             "formula-comparison",
-            f"{label} uses a comparison ('{_show(cmp)}'), but a playbook has no integer "
-            "variables",
+            f"{label} uses a comparison ('{_show(cmp)}'), but a playbook has no integer variables",
             "write propositions: a region's name (R_BC) holds when the vehicle is in it, a "
             "behavior's name while it is performed",
         )

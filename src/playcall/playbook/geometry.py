@@ -6,10 +6,11 @@ count. Two polygons overlap when their intersection has an area larger than
 ``tolerance × map size``. The map size is the larger side of the bounding box of all
 polygons, and the default tolerance is 1e-6 of it.
 
-The hub may have no polygon: it is then "everything else", the complement of the other
-regions inside a frame slightly larger than the map, and it is adjacent to exactly the
-regions whose boundary it shares (so a region enclosed by other regions is not adjacent
-to the hub).
+The hub is "everything else": its area is its polygon minus the other regions, so the
+other regions may be drawn inside it. If the hub has no polygon, its area is the
+complement of the other regions inside a frame slightly larger than the map. Either way
+the hub is adjacent to exactly the regions whose boundary it shares (so a region
+enclosed by other regions is not adjacent to the hub), and it never overlaps anything.
 """
 
 from __future__ import annotations
@@ -101,12 +102,16 @@ def derive_adjacency(
     tol = tolerance if tolerance is not None else DEFAULT_RELATIVE_TOLERANCE * size
     area_tol = tol * size
     shapes: dict[str, shapely.Geometry] = {n: Polygon(p) for n, p in polygons.items()}
-    if hub not in shapes and shapes:
-        union = unary_union(list(shapes.values()))
-        minx, miny, maxx, maxy = union.bounds
-        margin = max(size, 1.0) * 0.1
-        frame = box(minx - margin, miny - margin, maxx + margin, maxy + margin)
-        shapes[hub] = frame.difference(union)
+    others = [g for n, g in shapes.items() if n != hub]
+    if others:
+        union = unary_union(others)
+        if hub in shapes:
+            shapes[hub] = shapes[hub].difference(union)
+        else:
+            minx, miny, maxx, maxy = union.bounds
+            margin = max(size, 1.0) * 0.1
+            frame = box(minx - margin, miny - margin, maxx + margin, maxy + margin)
+            shapes[hub] = frame.difference(union)
     neighbours: dict[str, set[str]] = {r: set() for r in regions}
     overlaps: list[Overlap] = []
     names = [r for r in regions if r in shapes]
@@ -125,11 +130,13 @@ def derive_adjacency(
     return DerivedMap(neighbours, tuple(overlaps), tol)
 
 
-def overlapping_pairs(polygons: Mapping[str, Sequence[Point]]) -> list[Overlap]:
-    """Pairs of polygons that overlap (for the drawing-only warning of star/explicit)."""
+def overlapping_pairs(
+    polygons: Mapping[str, Sequence[Point]], hub: str | None
+) -> list[Overlap]:
+    """Pairs of non-hub polygons that overlap (for the warning of star/explicit maps)."""
     size = map_size(polygons)
     tol = DEFAULT_RELATIVE_TOLERANCE * size
-    shapes = {n: Polygon(p) for n, p in polygons.items()}
+    shapes = {n: Polygon(p) for n, p in polygons.items() if n != hub}
     names = list(shapes)
     out: list[Overlap] = []
     for i, a in enumerate(names):

@@ -76,8 +76,10 @@ def compose(text: str, source: str) -> Composed:
                 where = f" (line {exc.context_mark.line + 1})"
             message += f", {exc.context}{where}"
         return Composed(
-            None, Diagnostic(SourceLocation(source, line, column), message, _syntax_fix(problem),
-                             "yaml-syntax")
+            None,
+            Diagnostic(
+                SourceLocation(source, line, column), message, _syntax_fix(problem), "yaml-syntax"
+            ),
         )
     except yaml.reader.ReaderError as exc:
         line, column = position_of_index(text, exc.position)
@@ -108,6 +110,14 @@ def compose(text: str, source: str) -> Composed:
     return Composed(root)
 
 
+def _is_break(text: str, i: int) -> bool:
+    """Whether text[i] ends a line (a CR directly before an LF does not)."""
+    ch = text[i]
+    if ch not in _LINE_BREAKS:
+        return False
+    return not (ch == "\r" and i + 1 < len(text) and text[i + 1] == "\n")
+
+
 def position_of_index(text: str, index: int) -> tuple[int, int]:
     """1-based (line, column) of character ``index`` in ``text``, counting line breaks
     as PyYAML's reader does."""
@@ -116,7 +126,7 @@ def position_of_index(text: str, index: int) -> tuple[int, int]:
     end = min(index, len(text))
     while i < end:
         ch = text[i]
-        if ch in _LINE_BREAKS and not (ch == "\r" and i + 1 < len(text) and text[i + 1] == "\n"):
+        if _is_break(text, i):
             line += 1
             column = 1
         elif ch != "\ufeff":
@@ -268,8 +278,7 @@ class ScalarPositions:
         text = self.text
         i = mark.index
         while i < raw_index and i < len(text):
-            ch = text[i]
-            if ch in _LINE_BREAKS and not (ch == "\r" and i + 1 < len(text) and text[i + 1] == "\n"):
+            if _is_break(text, i):
                 line += 1
                 column = 1
             else:

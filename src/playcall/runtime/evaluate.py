@@ -9,7 +9,8 @@ holds that value.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import operator
+from collections.abc import Callable, Mapping
 
 from playcall.ltl.ast import (
     And,
@@ -134,3 +135,94 @@ def holds_safety(
 
 def in_domain(spec: GR1Spec, valuation: Valuation) -> bool:
     return all(v.low <= valuation[v.name] <= v.high for v in spec.variables)
+
+
+# --- compiled evaluation -------------------------------------------------------------
+
+Check = Callable[[Valuation, Valuation], bool]
+TermFn = Callable[[Valuation, Valuation], int]
+_NO_NEXT: dict[str, int] = {}
+_COMPARE: dict[str, Callable[[int, int], bool]] = {
+    "=": operator.eq,
+    "!=": operator.ne,
+    "<": operator.lt,
+    "<=": operator.le,
+    ">": operator.gt,
+    ">=": operator.ge,
+}
+
+
+def compile_formula(formula: Formula, enums: EnumTable | None = None) -> Check:
+    """Compile a state/transition formula into a fast closure ``f(current, next) -> bool``.
+
+    Same semantics as :func:`evaluate`; used on hot paths (verification, fallback search).
+    """
+    table = enums.values if enums is not None else {}
+
+    def term(node: Term, under_next: bool) -> TermFn:
+        if isinstance(node, IntConst):
+            value = node.value
+            return lambda c, n: value
+        if isinstance(node, IntVar):
+            name = node.name
+            if node.primed or under_next:
+                return lambda c, n: n[name]
+            return lambda c, n: c[name]
+        assert isinstance(node, Arith)
+        left, right = term(node.left, under_next), term(node.right, under_next)
+        if node.op == "+":
+            return lambda c, n: left(c, n) + right(c, n)
+        return lambda c, n: left(c, n) - right(c, n)
+
+    def build(node: Formula, under_next: bool) -> Check:
+        if isinstance(node, Const):
+            value = node.value
+            return lambda c, n: value
+        if isinstance(node, Var):
+            name = node.name
+            if name in table:
+                var, index = table[name]
+                if under_next:
+                    return lambda c, n: n[var] == index
+                return lambda c, n: c[var] == index
+            if under_next:
+                return lambda c, n: bool(n[name])
+            return lambda c, n: bool(c[name])
+        if isinstance(node, Not):
+            arg = build(node.arg, under_next)
+            return lambda c, n: not arg(c, n)
+        if isinstance(node, And):
+            args = tuple(build(a, under_next) for a in node.args)
+            return lambda c, n: all(a(c, n) for a in args)
+        if isinstance(node, Or):
+            args = tuple(build(a, under_next) for a in node.args)
+            return lambda c, n: any(a(c, n) for a in args)
+        if isinstance(node, Implies):
+            left, right = build(node.left, under_next), build(node.right, under_next)
+            return lambda c, n: (not left(c, n)) or right(c, n)
+        if isinstance(node, Iff):
+            left, right = build(node.left, under_next), build(node.right, under_next)
+            return lambda c, n: left(c, n) == right(c, n)
+        if isinstance(node, ExactlyOne):
+            args = tuple(build(a, under_next) for a in node.args)
+            return lambda c, n: sum(1 for a in args if a(c, n)) == 1
+        if isinstance(node, Next):
+            if under_next:
+                raise ValueError("nested next operators are not a GR(1) formula")
+            return build(node.arg, True)
+        if isinstance(node, Compare):
+            lhs, rhs = term(node.left, under_next), term(node.right, under_next)
+            compare = _COMPARE[node.op]
+            return lambda c, n: compare(lhs(c, n), rhs(c, n))
+        raise ValueError(f"cannot evaluate {type(node).__name__} on one step")
+
+    return build(formula, False)
+
+
+def compile_safety(body: Formula, enums: EnumTable | None = None) -> Check:
+    """A stored safety body as a closure over a transition ``(current, next)``; a body
+    without next operators is an invariant, checked on the next state."""
+    if has_next(body):
+        return compile_formula(body, enums)
+    inner = compile_formula(body, enums)
+    return lambda c, n: inner(n, _NO_NEXT)

@@ -286,7 +286,9 @@ class Executor:
                 values[var.name] = current[var.name]
         return values
 
-    def _candidates(self, current: dict[str, int], given: dict[str, int]) -> Iterator[dict[str, int]]:
+    def _candidates(
+        self, current: dict[str, int], given: dict[str, int]
+    ) -> Iterator[dict[str, int]]:
         """Output valuations in order of preference: hold the region, fewest behaviors."""
         held = self._hold(current, given)
         regions = [v for v in self._outputs if v.role == "region"]
@@ -324,12 +326,13 @@ class Executor:
             self._by_input = index
         candidates = self._by_input.get(self.controller.input_key(given), [])
         best: tuple[int, int] | None = None
-        for state in candidates:
-            nxt = self.controller.valuation(state)
-            if self._violations(current, given) or not self._safe(current, nxt):
+        if self._violations(current, given):
+            return None
+        for candidate in candidates:
+            nxt = self.controller.valuation(candidate)
+            if not self._safe(current, nxt):
                 continue
             changes = sum(1 for var in self._outputs if nxt[var.name] != current[var.name])
-            key = (changes, state)
-            if best is None or key < best:
-                best = key
+            if best is None or (changes, candidate) < best:
+                best = (changes, candidate)
         return best[1] if best is not None else None

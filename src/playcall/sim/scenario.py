@@ -76,15 +76,26 @@ def parse_scenario(
     if not isinstance(root, MappingNode):
         where = SourceLocation(source, 1, 1, "")
         raise InputError(
-            [Diagnostic(where, "a scenario must be a mapping with steps and events",
-                        "start with `steps: N` and `events: [...]`", "scenario-shape")]
+            [
+                Diagnostic(
+                    where,
+                    "a scenario must be a mapping with steps and events",
+                    "start with `steps: N` and `events: [...]`",
+                    "scenario-shape",
+                )
+            ]
         )
     fields: dict[str, Node] = {}
     for key_node, value in root.value:
         key = str(key_node.value)
         if key not in _KEYS:
-            reader.error(key_node, key, f"unknown key {key!r}",
-                         f"use one of {', '.join(sorted(_KEYS))}", "scenario-unknown-key")
+            reader.error(
+                key_node,
+                key,
+                f"unknown key {key!r}",
+                f"use one of {', '.join(sorted(_KEYS))}",
+                "scenario-unknown-key",
+            )
         fields[key] = value
     title = ""
     if "title" in fields and isinstance(fields["title"], ScalarNode):
@@ -92,15 +103,24 @@ def parse_scenario(
     steps = 0
     if "steps" not in fields:
         reader.errors.append(
-            Diagnostic(SourceLocation(source, 1, 1, "steps"), "missing `steps`",
-                       "add `steps: N`, the number of steps to simulate", "scenario-missing")
+            Diagnostic(
+                SourceLocation(source, 1, 1, "steps"),
+                "missing `steps`",
+                "add `steps: N`, the number of steps to simulate",
+                "scenario-missing",
+            )
         )
     else:
         node = fields["steps"]
         value = scalar_value(node) if isinstance(node, ScalarNode) else None
         if not isinstance(value, int) or isinstance(value, bool) or value < 1 or value > 100000:
-            reader.error(node, "steps", f"steps must be a positive integer, not {describe(node)}",
-                         "write for example `steps: 24`", "scenario-type")
+            reader.error(
+                node,
+                "steps",
+                f"steps must be a positive integer, not {describe(node)}",
+                "write for example `steps: 24`",
+                "scenario-type",
+            )
         else:
             steps = value
     playbook = None
@@ -108,12 +128,17 @@ def parse_scenario(
         base = Path(source).parent if source != "<scenario>" else Path(".")
         playbook = base / str(fields["playbook"].value)
     events: list[ScenarioEvent] = []
-    node = fields.get("events")
-    if node is not None and not isinstance(node, SequenceNode):
-        reader.error(node, "events", f"events must be a list, not {describe(node)}",
-                     "write `events: [{at: 0, call: PLAY}, ...]`", "scenario-type")
-    elif node is not None:
-        for index, item in enumerate(node.value):
+    events_node = fields.get("events")
+    if events_node is not None and not isinstance(events_node, SequenceNode):
+        reader.error(
+            events_node,
+            "events",
+            f"events must be a list, not {describe(events_node)}",
+            "write `events: [{at: 0, call: PLAY}, ...]`",
+            "scenario-type",
+        )
+    elif events_node is not None:
+        for index, item in enumerate(events_node.value):
             event = _event(reader, item, index, steps, commands, sensors)
             if event is not None:
                 events.append(event)
@@ -133,26 +158,45 @@ def _event(
 ) -> ScenarioEvent | None:
     field = f"events[{index}]"
     if not isinstance(item, MappingNode):
-        reader.error(item, field, f"an event must be a mapping, not {describe(item)}",
-                     "write `{at: 5, set: {Target: true}}` or `{at: 0, call: PLAY}`",
-                     "scenario-type")
+        reader.error(
+            item,
+            field,
+            f"an event must be a mapping, not {describe(item)}",
+            "write `{at: 5, set: {Target: true}}` or `{at: 0, call: PLAY}`",
+            "scenario-type",
+        )
         return None
     parts: dict[str, Node] = {}
     for key_node, value in item.value:
         key = str(key_node.value)
         if key not in _EVENT_KEYS:
-            reader.error(key_node, f"{field}.{key}", f"unknown event key {key!r}",
-                         "an event has `at` and `call` and/or `set`", "scenario-unknown-key")
+            reader.error(
+                key_node,
+                f"{field}.{key}",
+                f"unknown event key {key!r}",
+                "an event has `at` and `call` and/or `set`",
+                "scenario-unknown-key",
+            )
         parts[key] = value
     at_node = parts.get("at")
     at = scalar_value(at_node) if isinstance(at_node, ScalarNode) else None
     if at_node is None or not isinstance(at, int) or isinstance(at, bool) or at < 0:
-        reader.error(at_node or item, f"{field}.at", "an event needs `at`, a step number >= 0",
-                     "write `at: 5`", "scenario-type")
+        reader.error(
+            at_node or item,
+            f"{field}.at",
+            "an event needs `at`, a step number >= 0",
+            "write `at: 5`",
+            "scenario-type",
+        )
         return None
     if steps and at >= steps:
-        reader.error(at_node, f"{field}.at", f"step {at} is past the end (steps: {steps})",
-                     f"use a step below {steps} or raise `steps`", "scenario-range")
+        reader.error(
+            at_node,
+            f"{field}.at",
+            f"step {at} is past the end (steps: {steps})",
+            f"use a step below {steps} or raise `steps`",
+            "scenario-range",
+        )
     call: str | None = None
     has_call = "call" in parts
     if has_call:
@@ -161,35 +205,64 @@ def _event(
         if value is None:
             call = None
         elif not isinstance(value, str):
-            reader.error(call_node, f"{field}.call", f"call must be a play name, not {describe(call_node)}",
-                         "write `call: PLAY` or `call: null` to cancel", "scenario-type")
+            reader.error(
+                call_node,
+                f"{field}.call",
+                f"call must be a play name, not {describe(call_node)}",
+                "write `call: PLAY` or `call: null` to cancel",
+                "scenario-type",
+            )
         else:
             call = value
             if commands is not None and value not in commands:
-                reader.error(call_node, f"{field}.call", f"unknown play {value!r}",
-                             f"plays are: {', '.join(commands)}", "scenario-unknown-play")
+                reader.error(
+                    call_node,
+                    f"{field}.call",
+                    f"unknown play {value!r}",
+                    f"plays are: {', '.join(commands)}",
+                    "scenario-unknown-play",
+                )
     settings: list[tuple[str, bool]] = []
     if "set" in parts:
         set_node = parts["set"]
         if not isinstance(set_node, MappingNode):
-            reader.error(set_node, f"{field}.set", f"set must be a mapping, not {describe(set_node)}",
-                         "write `set: {Target: true}`", "scenario-type")
+            reader.error(
+                set_node,
+                f"{field}.set",
+                f"set must be a mapping, not {describe(set_node)}",
+                "write `set: {Target: true}`",
+                "scenario-type",
+            )
         else:
             for key_node, value_node in set_node.value:
                 name = str(key_node.value)
                 value = scalar_value(value_node) if isinstance(value_node, ScalarNode) else None
                 if sensors is not None and name not in sensors:
-                    reader.error(key_node, f"{field}.set.{name}", f"unknown sensor {name!r}",
-                                 f"sensors are: {', '.join(sensors)}", "scenario-unknown-sensor")
+                    reader.error(
+                        key_node,
+                        f"{field}.set.{name}",
+                        f"unknown sensor {name!r}",
+                        f"sensors are: {', '.join(sensors)}",
+                        "scenario-unknown-sensor",
+                    )
                 if not isinstance(value, bool):
-                    reader.error(value_node, f"{field}.set.{name}",
-                                 f"a sensor value must be true or false, not {describe(value_node)}",
-                                 "write true or false", "scenario-type")
+                    reader.error(
+                        value_node,
+                        f"{field}.set.{name}",
+                        f"a sensor value must be true or false, not {describe(value_node)}",
+                        "write true or false",
+                        "scenario-type",
+                    )
                     continue
                 settings.append((name, value))
     if not has_call and "set" not in parts:
-        reader.error(item, field, "an event must `call` a play or `set` sensors",
-                     "add `call: PLAY` or `set: {SENSOR: true}`", "scenario-empty-event")
+        reader.error(
+            item,
+            field,
+            "an event must `call` a play or `set` sensors",
+            "add `call: PLAY` or `set: {SENSOR: true}`",
+            "scenario-empty-event",
+        )
     return ScenarioEvent(at, call, has_call, tuple(settings), node_location(item, reader.source))
 
 
@@ -204,7 +277,13 @@ def load_scenario(
         text = file.read_text(encoding="utf-8")
     except OSError as error:
         raise InputError(
-            [Diagnostic(SourceLocation(str(file)), f"cannot read the scenario: {error.strerror}",
-                        "check the path", "file-unreadable")]
+            [
+                Diagnostic(
+                    SourceLocation(str(file)),
+                    f"cannot read the scenario: {error.strerror}",
+                    "check the path",
+                    "file-unreadable",
+                )
+            ]
         ) from None
     return parse_scenario(text, str(file), commands=commands, sensors=sensors)

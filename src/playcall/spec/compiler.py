@@ -235,9 +235,7 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
                 f"performing {sensor.restored_by} eventually restores {sensor.name}",
             )
             body = Implies(Var(sensor.restored_by), Var(sensor.name))
-            env_liveness.append(
-                SpecFormula(body, (prov,), f"sensor:{sensor.name}:restored_by")
-            )
+            env_liveness.append(SpecFormula(body, (prov,), f"sensor:{sensor.name}:restored_by"))
 
     # user formulas
     for index, user in enumerate(playbook.assumptions, start=1):
@@ -268,9 +266,7 @@ def _with_template(prov: Provenance, template: str) -> Provenance:
     return Provenance(prov.kind, prov.name, template, prov.location, prov.detail)
 
 
-def _merge_behavior_rules(
-    rules: Iterable[SpecFormula], behaviors: list[str]
-) -> list[SpecFormula]:
+def _merge_behavior_rules(rules: Iterable[SpecFormula], behaviors: list[str]) -> list[SpecFormula]:
     """Merge every □(B ↔ Xk) over one behavior B into □(B ↔ (X1 ∨ X2 ∨ …)).
 
     NOTES.md item 2: □(B ↔ X) ∧ □(B ↔ Y) forces X ≡ Y, which makes the paper's own demo
@@ -327,7 +323,7 @@ def _add_user_formula(
     safety: list[SpecFormula],
     liveness: list[SpecFormula],
 ) -> None:
-    prov = Provenance(kind, f"{kind} {index}", "", user.where(""), user.text)
+    prov = Provenance(kind, str(index), "", user.where(""), user.text)
     for part, body in split_user_formula(user.formula):
         if temporal_depth(body) > 0:
             loc = user.where("") or SourceLocation("<playbook>")

@@ -14,10 +14,16 @@ def _provenance(data: dict[str, Any]) -> Provenance:
     loc = None
     if data.get("file"):
         loc = SourceLocation(
-            data["file"], int(data.get("line", 0)), int(data.get("column", 0)), data.get("field", "")
+            data["file"],
+            int(data.get("line", 0)),
+            int(data.get("column", 0)),
+            data.get("field", ""),
         )
     return Provenance(
-        data.get("kind", ""), data.get("name", ""), data.get("template", ""), loc,
+        data.get("kind", ""),
+        data.get("name", ""),
+        data.get("template", ""),
+        loc,
         data.get("detail", ""),
     )
 
@@ -39,8 +45,14 @@ def spec_from_json(data: dict[str, Any], source: str = "<json>") -> GR1Spec:
     try:
         variables = tuple(
             Variable(
-                v["name"], v["owner"], v["kind"], int(v["low"]), int(v["high"]),
-                tuple(v.get("values", ())), v.get("role", "other"), v.get("description", ""),
+                v["name"],
+                v["owner"],
+                v["kind"],
+                int(v["low"]),
+                int(v["high"]),
+                tuple(v.get("values", ())),
+                v.get("role", "other"),
+                v.get("description", ""),
             )
             for v in data["variables"]
         )
@@ -56,13 +68,16 @@ def spec_from_json(data: dict[str, Any], source: str = "<json>") -> GR1Spec:
         raise InputError([error.diagnostic]) from None
     except (KeyError, TypeError, ValueError, AssertionError) as error:
         raise InputError(
-            [Diagnostic(where, f"malformed specification: {error}", "regenerate the file",
-                        "bad-format")]
+            [
+                Diagnostic(
+                    where, f"malformed specification: {error}", "regenerate the file", "bad-format"
+                )
+            ]
         ) from None
     return GR1Spec(
         name=str(data.get("name", "")),
         variables=variables,
         options=tuple((str(k), str(v)) for k, v in dict(data.get("options", {})).items()),
         source=str(data.get("source", "")),
-        **parts,  # type: ignore[arg-type]
+        **parts,  # type: ignore[arg-type,unused-ignore]
     )

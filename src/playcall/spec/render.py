@@ -156,7 +156,9 @@ def spec_to_json(spec: GR1Spec) -> dict[str, Any]:
             }
             for v in spec.variables
         ],
-        "parts": {part: [_formula_json(part, f) for f in formulas] for part, formulas in spec.parts()},
+        "parts": {
+            part: [_formula_json(part, f) for f in formulas] for part, formulas in spec.parts()
+        },
     }
 
 

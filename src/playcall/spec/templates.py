@@ -147,9 +147,7 @@ def one_play_at_a_time(
         return ()
     for ci in commands:
         others = conj(neg(Next(Var(cj))) for cj in commands if cj != ci)
-        out.append(
-            SpecFormula(Implies(Next(Var(ci)), others), (provenance[ci],), f"mutex:{ci}")
-        )
+        out.append(SpecFormula(Implies(Next(Var(ci)), others), (provenance[ci],), f"mutex:{ci}"))
     return tuple(out)
 
 
@@ -168,8 +166,11 @@ def initial_conditions(
     Returns (environment initial condition, system initial condition).
     """
     env = conj(
-        [*(neg(Var(c)) for c in commands), *(neg(Var(m)) for m in mission_sensors)]
-        + _all(health_sensors)
+        [
+            *(neg(Var(c)) for c in commands),
+            *(neg(Var(m)) for m in mission_sensors),
+            *_all(health_sensors),
+        ]
     )
     sys = conj(
         [

@@ -1,0 +1,193 @@
+"""Solve a GR1Spec with omega (``omega.games.gr1``), the reference GR(1) solver.
+
+The translation keeps playcall's (and slugs') game exactly:
+
+* Mealy steps, environment first: ``aut.moore = False``, ``aut.plus_one = False``, so the
+  controllable predecessor is ∀x'. ρe → ∃y'. ρs ∧ Z' (omega's ``fixpoint.step``);
+* initial states as slugs: ``aut.qinit = "\\A \\E"``: ∀x. θe → ∃y. θs ∧ Z;
+* a safety body with a next value is a transition constraint; a body without one is a
+  GR1Spec *invariant*: its primed copy joins the owner's action and the body joins the
+  owner's initial condition (``spec/model.py`` conventions);
+* integer and enumeration variables get their range in the owner's initial condition and,
+  primed, in its action (what slugs' "variable limits" do);
+* GR(1) as a Streett(1) game: ``win['[]<>']`` are the system goals (``TRUE`` if none) and
+  ``win['<>[]']`` the complements of the environment goals (``FALSE`` if none).
+
+Variables are renamed ``v0, v1, ...`` in omega (imported names such as ``x@0.0.7`` or
+``start`` are not all valid or free identifiers there).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from playcall.ltl.ast import (
+    Always,
+    And,
+    Arith,
+    Compare,
+    Const,
+    Eventually,
+    ExactlyOne,
+    Formula,
+    Iff,
+    Implies,
+    IntConst,
+    IntVar,
+    Next,
+    Not,
+    Or,
+    Term,
+    Var,
+    has_next,
+)
+from playcall.spec.model import GR1Spec
+
+__all__ = ["OmegaResult", "build_automaton", "solve_with_omega", "to_omega_expr"]
+
+
+class _Renderer:
+    def __init__(self, spec: GR1Spec) -> None:
+        self.spec = spec
+        self.ids = {v.name: f"v{i}" for i, v in enumerate(spec.variables)}
+        self.kinds = {v.name: v.kind for v in spec.variables}
+
+    def formula(self, f: Formula, primed: bool = False) -> str:
+        p = "'" if primed else ""
+        if isinstance(f, Const):
+            return "TRUE" if f.value else "FALSE"
+        if isinstance(f, Var):
+            if f.name in self.ids:
+                if self.kinds[f.name] != "bool":
+                    raise ValueError(f"integer variable {f.name!r} used as a proposition")
+                return self.ids[f.name] + p
+            found = self.spec.enum_value(f.name)
+            if found is None:
+                raise ValueError(f"unknown proposition {f.name!r}")
+            var, index = found
+            return f"({self.ids[var.name]}{p} = {index})"
+        if isinstance(f, Not):
+            return f"(~ {self.formula(f.arg, primed)})"
+        if isinstance(f, And | Or):
+            op = r" /\ " if isinstance(f, And) else r" \/ "
+            return "(" + op.join(self.formula(a, primed) for a in f.args) + ")"
+        if isinstance(f, Implies):
+            return f"({self.formula(f.left, primed)} => {self.formula(f.right, primed)})"
+        if isinstance(f, Iff):
+            return f"({self.formula(f.left, primed)} <=> {self.formula(f.right, primed)})"
+        if isinstance(f, ExactlyOne):
+            args = [self.formula(a, primed) for a in f.args]
+            options = []
+            for i, arg in enumerate(args):
+                others = [f"(~ {o})" for j, o in enumerate(args) if j != i]
+                options.append("(" + r" /\ ".join([arg, *others]) + ")")
+            return "(" + r" \/ ".join(options) + ")"
+        if isinstance(f, Next):
+            if primed:
+                raise ValueError("nested next operators are not supported")
+            return self.formula(f.arg, True)
+        if isinstance(f, Compare):
+            op = "!=" if f.op == "!=" else f.op
+            return f"({self.term(f.left, primed)} {op} {self.term(f.right, primed)})"
+        if isinstance(f, Always | Eventually):
+            raise ValueError("temporal operators do not belong in GR1Spec bodies")
+        raise ValueError(f"unsupported formula node {type(f).__name__}")
+
+    def term(self, t: Term, primed: bool) -> str:
+        if isinstance(t, IntConst):
+            return str(t.value) if t.value >= 0 else f"(0 - {-t.value})"
+        if isinstance(t, IntVar):
+            return self.ids[t.name] + ("'" if (t.primed or primed) else "")
+        if isinstance(t, Arith):
+            return f"({self.term(t.left, primed)} {t.op} {self.term(t.right, primed)})"
+        raise ValueError(f"unsupported term {t!r}")
+
+
+def to_omega_expr(spec: GR1Spec, formula: Formula) -> str:
+    """The formula in omega's syntax (variables renamed as in :func:`build_automaton`)."""
+    return _Renderer(spec).formula(formula)
+
+
+def build_automaton(spec: GR1Spec) -> Any:
+    """An ``omega.symbolic.temporal.Automaton`` for the spec, ready for
+    ``omega.games.gr1.solve_streett_game``."""
+    from omega.symbolic import temporal as trl
+
+    r = _Renderer(spec)
+    aut = trl.Automaton()
+    decls: dict[str, Any] = {}
+    for var in spec.variables:
+        decls[r.ids[var.name]] = "bool" if var.kind == "bool" else (var.low, var.high)
+    if decls:
+        aut.declare_variables(**decls)
+    aut.varlist = {
+        "env": [r.ids[v.name] for v in spec.inputs],
+        "sys": [r.ids[v.name] for v in spec.outputs],
+    }
+    aut.prime_varlists()
+    init = {"env": aut.true, "sys": aut.true}
+    action = {"env": aut.true, "sys": aut.true}
+    for var in spec.variables:
+        if var.kind == "bool":
+            continue
+        owner, name = var.owner, r.ids[var.name]
+        init[owner] &= aut.add_expr(rf"({var.low} <= {name}) /\ ({name} <= {var.high})")
+        action[owner] &= aut.add_expr(rf"({var.low} <= {name}') /\ ({name}' <= {var.high})")
+    for item in spec.env_init:
+        init["env"] &= aut.add_expr(r.formula(item.formula))
+    for item in spec.sys_init:
+        init["sys"] &= aut.add_expr(r.formula(item.formula))
+    for owner, items in (("env", spec.env_safety), ("sys", spec.sys_safety)):
+        for item in items:
+            if has_next(item.formula):
+                action[owner] &= aut.add_expr(r.formula(item.formula))
+            else:  # an invariant: ◯body in the action, body initially
+                action[owner] &= aut.add_expr(r.formula(item.formula, primed=True))
+                init[owner] &= aut.add_expr(r.formula(item.formula))
+    aut.init["env"] = init["env"]
+    aut.init["sys"] = init["sys"]
+    aut.action["env"] = action["env"]
+    aut.action["sys"] = action["sys"]
+    for items in (spec.env_liveness, spec.sys_liveness):
+        for item in items:
+            if has_next(item.formula):
+                raise ValueError("omega's GR(1) solver needs liveness goals over current values")
+    holds = [~aut.add_expr(r.formula(item.formula)) for item in spec.env_liveness]
+    goals = [aut.add_expr(r.formula(item.formula)) for item in spec.sys_liveness]
+    aut.win["<>[]"] = holds or [aut.false]
+    aut.win["[]<>"] = goals or [aut.true]
+    aut.qinit = r"\A \E"
+    aut.moore = False
+    aut.plus_one = False
+    return aut
+
+
+@dataclass(frozen=True, slots=True)
+class OmegaResult:
+    realizable: bool
+    build_s: float  # GR1Spec → BDDs
+    solve_s: float  # the Streett(1) fixpoint and the initial-condition check
+    transducer_s: float | None  # strategy construction (None when unrealizable or skipped)
+    bdd_nodes: int  # live nodes of the manager at the end
+
+
+def solve_with_omega(spec: GR1Spec, *, transducer: bool = True) -> OmegaResult:
+    """Decide realizability with omega and, if realizable, build its transducer."""
+    from omega.games import gr1
+
+    t0 = time.perf_counter()
+    aut = build_automaton(spec)
+    t1 = time.perf_counter()
+    z, yij, xijk = gr1.solve_streett_game(aut)
+    with contextlib.redirect_stdout(io.StringIO()):  # omega prints why when unrealizable
+        realizable = bool(gr1.is_realizable(z, aut))
+    t2 = time.perf_counter()
+    strategy_s: float | None = None
+    if realizable and transducer:
+        gr1.make_streett_transducer(z, yij, xijk, aut)
+        strategy_s = time.perf_counter() - t2
+    return OmegaResult(realizable, t1 - t0, t2 - t1, strategy_s, len(aut.bdd))

@@ -1,0 +1,1783 @@
+"""Read a Playbook YAML file and validate it like a compiler.
+
+``parse_playbook`` composes the YAML into PyYAML nodes (so every value keeps its line and
+column), converts them itself (reporting duplicate keys, which PyYAML's constructor
+silently overwrites), and checks the whole file: shape and types, names, every
+reference, the regions map, the user formulas and the options. It reports *all*
+problems of the file at once in one :class:`~playcall.errors.InputError`; each
+:class:`~playcall.errors.Diagnostic` has a stable ``code`` (see
+:mod:`playcall.playbook.codes`), the position of the offending value, its field path
+(``plays.TrackTargetBC.region_1``) and a concrete fix.
+
+The language reference is docs/playbook.md.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from collections import deque
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Literal
+
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from playcall.errors import Diagnostic, InputError, SourceLocation
+from playcall.ltl.ast import names
+from playcall.playbook import geometry
+from playcall.playbook.formulas import Vocabulary, check_formula
+from playcall.playbook.model import (
+    AdjacencyMode,
+    Behavior,
+    Contingency,
+    ContingencySemantics,
+    Options,
+    Play,
+    Playbook,
+    Point,
+    Region,
+    Sensor,
+    SensorKind,
+    SensorLiteral,
+    UserFormula,
+)
+from playcall.playbook.yamlsrc import (
+    BOOL_TAG,
+    FLOAT_TAG,
+    INT_TAG,
+    MERGE_TAG,
+    NULL_TAG,
+    STANDARD_TAG_PREFIX,
+    STR_TAG,
+    compose,
+    describe,
+    is_custom_tag,
+    is_null,
+    node_location,
+    scalar_text,
+    scalar_value,
+)
+
+IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+RESERVED: tuple[str, ...] = (
+    "region",
+    "behavior",
+    "true",
+    "false",
+    "TRUE",
+    "FALSE",
+    "G",
+    "F",
+    "X",
+    "GF",
+    "one",
+)
+"""Words that cannot name a region, behavior, sensor or command: the keywords of the
+formula language and the names of the specification's enumeration variables."""
+
+TOP_KEYS: tuple[str, ...] = (
+    "playbook",
+    "description",
+    "vehicles",
+    "hub",
+    "regions",
+    "adjacency",
+    "start",
+    "behaviors",
+    "sensors",
+    "plays",
+    "contingencies",
+    "assumptions",
+    "guarantees",
+    "options",
+)
+REQUIRED_TOP_KEYS: tuple[str, ...] = ("playbook", "vehicles", "regions", "behaviors", "plays")
+REGION_KEYS: tuple[str, ...] = ("polygon", "description")
+BEHAVIOR_KEYS: tuple[str, ...] = ("task", "parameters", "description")
+SENSOR_KEYS: tuple[str, ...] = ("kind", "description", "holds_until", "restored_by")
+PLAY_KEYS: tuple[str, ...] = (
+    "behavior_1",
+    "region_1",
+    "mission_sensor",
+    "behavior_2",
+    "region_2",
+    "health",
+    "description",
+)
+CONTINGENCY_KEYS: tuple[str, ...] = ("health_false", "health_true", "behavior", "region", "name")
+OPTION_KEYS: tuple[str, ...] = (
+    "contingency",
+    "exclusive_behaviors",
+    "idle_behavior",
+    "merge_behaviors",
+    "adjacency_tolerance",
+)
+ADJACENCY_MODES: tuple[str, ...] = ("star", "geometry")
+CONTINGENCY_SEMANTICS: tuple[str, ...] = ("triggered", "paper")
+SENSOR_KINDS: tuple[str, ...] = ("mission", "health")
+
+KNOWN_TASK_TYPES: tuple[str, ...] = (
+    # CMASI (afrl.cmasi)
+    "AreaSearchTask",
+    "LineSearchTask",
+    "PointSearchTask",
+    "LoiterTask",
+    "MustFlyTask",
+    # IMPACT (afrl.impact)
+    "AngledAreaSearchTask",
+    "ImpactLineSearchTask",
+    "ImpactPointSearchTask",
+    "PatternSearchTask",
+    "WatchTask",
+    "MultiVehicleWatchTask",
+    "EscortTask",
+    "CordonTask",
+    "BlockadeTask",
+)
+"""Task types for which no ``unknown-task-type`` warning is given."""
+
+_ALLOWED_STANDARD_TAGS = frozenset(
+    STANDARD_TAG_PREFIX + t
+    for t in ("str", "int", "float", "bool", "null", "seq", "map", "merge", "timestamp")
+)
+_TIMESTAMP_TAG = STANDARD_TAG_PREFIX + "timestamp"
+_NEGATIONS = ("!", "¬", "~")
+_PARAMETER_BUDGET = 10_000
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _plural(kind: str) -> str:
+    return {"play command": "play commands"}.get(kind, kind + "s")
+
+
+def _suggest(word: str, candidates: Iterable[str]) -> str | None:
+    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
+def _identifier_like(name: str) -> str:
+    fixed = re.sub(r"[^A-Za-z0-9_]", "_", name)
+    if not fixed or not re.match(r"[A-Za-z_]", fixed):
+        fixed = "_" + fixed
+    return fixed
+
+
+@dataclass(frozen=True, slots=True)
+class _Entry:
+    key: str
+    key_node: ScalarNode
+    value: Node
+
+
+@dataclass(slots=True)
+class _SensorDraft:
+    name: str
+    kind: SensorKind | None
+    description: str
+    holds_until: Node | None
+    restored_by: Node | None
+    locations: list[tuple[str, SourceLocation]] = field(default_factory=list)
+
+
+@dataclass(frozen=True, slots=True)
+class _Declaration:
+    name: str
+    kind: str  # "region", "behavior", "mission sensor", "health sensor", "play command", ...
+    location: SourceLocation
+
+
+Expected = Literal["mapping", "list", "string", "boolean", "number", "name"]
+
+
+class _Loader:
+    def __init__(self, text: str, source: str) -> None:
+        self.text = text
+        self.source = source
+        self.errors: list[Diagnostic] = []
+        self.warnings: list[Diagnostic] = []
+        self.declarations: list[_Declaration] = []
+        self.regions: dict[str, Region] = {}
+        self.region_polygon_nodes: dict[str, Node] = {}
+        self.bad_polygons: set[str] = set()
+        self.behaviors: dict[str, Behavior] = {}
+        self.sensors: dict[str, _SensorDraft] = {}
+        self.play_entries: dict[str, _Entry] = {}
+        self.used_behaviors: set[str] = set()
+        self.used_sensors: set[str] = set()
+        self.options = Options()
+        self.option_locations: dict[str, SourceLocation] = {}
+
+    # --- reporting ---------------------------------------------------------------------
+
+    def loc(self, node: Node, path: str) -> SourceLocation:
+        return node_location(node, self.source, path)
+
+    def _at(self, where: Node | SourceLocation, path: str) -> SourceLocation:
+        if isinstance(where, SourceLocation):
+            return replace(where, field=path)
+        return self.loc(where, path)
+
+    def error(
+        self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str = ""
+    ) -> None:
+        self.errors.append(Diagnostic(self._at(where, path), message, fix, code))
+
+    def warn(
+        self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str = ""
+    ) -> None:
+        self.warnings.append(Diagnostic(self._at(where, path), message, fix, code))
+
+    def wrong_type(
+        self, node: Node, path: str, what: str, expected: Expected, example: str
+    ) -> None:
+        article = {
+            "mapping": "a mapping",
+            "list": "a list",
+            "string": "a string",
+            "boolean": "true or false",
+            "number": "a number",
+            "name": "a name",
+        }[expected]
+        message = f"{what} must be {article}, not {describe(node)}"
+        leaf = path.rsplit(".", 1)[-1]
+        if expected in ("string", "name") and isinstance(node, ScalarNode):
+            if is_null(node):
+                fix = f"write a value: {leaf}: {example}"
+            else:
+                message += " (YAML reads yes/no/on/off/true/false as booleans and 1.5 as a number)"
+                fix = f'quote it: {leaf}: "{node.value}"'
+        elif expected == "list" and isinstance(node, ScalarNode) and not is_null(node):
+            fix = f"write it as a list: {leaf}: [{node.value}]"
+        elif expected == "boolean" and isinstance(node, ScalarNode) and node.tag == STR_TAG:
+            fix = f"write true or false without quotes: {leaf}: {example}"
+        else:
+            fix = f"for example {leaf}: {example}"
+        self.error(node, path, "wrong-type", message, fix)
+
+    # --- YAML nodes --------------------------------------------------------------------
+
+    def scan(self, root: Node) -> bool:
+        """Report unsupported tags; return False if the node graph has a cycle."""
+        stack: list[tuple[Node, str, bool]] = [(root, "", False)]
+        on_path: set[int] = set()
+        done: set[int] = set()
+        while stack:
+            node, path, leaving = stack.pop()
+            if leaving:
+                on_path.discard(id(node))
+                done.add(id(node))
+                continue
+            if id(node) in done:
+                continue
+            on_path.add(id(node))
+            stack.append((node, path, True))
+            tag = node.tag or ""
+            if is_custom_tag(node):
+                if isinstance(node, ScalarNode) and node.value == "":
+                    self.error(
+                        node,
+                        path,
+                        "yaml-tag",
+                        f"YAML reads the unquoted '{tag}' as a tag, not as text (a leading '!' "
+                        "starts a YAML tag)",
+                        f'quote it: "{tag}"',
+                    )
+                else:
+                    self.error(
+                        node,
+                        path,
+                        "yaml-tag",
+                        f"YAML tag '{tag}' is not supported in a playbook",
+                        "remove the tag; if the value starts with '!', quote it",
+                    )
+            elif tag not in _ALLOWED_STANDARD_TAGS:
+                self.error(
+                    node,
+                    path,
+                    "yaml-tag",
+                    f"YAML tag '!!{tag.removeprefix(STANDARD_TAG_PREFIX)}' is not supported "
+                    "in a playbook",
+                    "remove the tag: a playbook uses only strings, numbers, booleans, lists and "
+                    "mappings",
+                )
+            children: list[tuple[Node, str]] = []
+            if isinstance(node, SequenceNode):
+                children = [(c, f"{path}[{i}]") for i, c in enumerate(node.value)]
+            elif isinstance(node, MappingNode):
+                for k, v in node.value:
+                    key = scalar_text(k) if isinstance(k, ScalarNode) else "?"
+                    children.append((k, path))
+                    children.append((v, _join(path, key)))
+            for child, child_path in reversed(children):
+                if id(child) in on_path:
+                    self.error(
+                        child,
+                        child_path,
+                        "yaml-recursive-alias",
+                        "this alias refers to a node that contains it (a recursive structure)",
+                        "replace the alias (*name) by a copy of the value it should stand for",
+                    )
+                    return False
+                if id(child) not in done:
+                    stack.append((child, child_path, False))
+        return True
+
+    def mapping(
+        self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
+    ) -> dict[str, _Entry] | None:
+        if null_ok and is_null(node):
+            return {}
+        if not isinstance(node, MappingNode):
+            self.wrong_type(node, path, what, "mapping", example)
+            return None
+        out: dict[str, _Entry] = {}
+        for key_node, value in node.value:
+            if not isinstance(key_node, ScalarNode):
+                self.error(
+                    key_node,
+                    path,
+                    "wrong-type",
+                    f"a key of {what} is {describe(key_node)}; keys must be names",
+                    "write the key as a plain name",
+                )
+                continue
+            if key_node.tag == MERGE_TAG:
+                self.error(
+                    key_node,
+                    path,
+                    "yaml-merge-key",
+                    "YAML merge keys (<<) are not supported in a playbook",
+                    "write the keys out (an alias *name can still stand for a whole value)",
+                )
+                continue
+            key = scalar_text(key_node)
+            if key in out:
+                first = out[key].key_node.start_mark.line + 1
+                self.error(
+                    key_node,
+                    _join(path, key),
+                    "duplicate-key",
+                    f"'{key}' appears twice in {what} (first at line {first}); YAML would "
+                    "silently keep only the last one",
+                    f"remove one of the two '{key}' entries or rename one",
+                )
+                continue
+            out[key] = _Entry(key, key_node, value)
+        return out
+
+    def check_keys(
+        self, entries: dict[str, _Entry], allowed: Sequence[str], path: str, what: str
+    ) -> None:
+        for key, entry in entries.items():
+            if key in allowed:
+                continue
+            close = _suggest(key, allowed)
+            message = f"unknown key '{key}' in {what}"
+            if close:
+                message += f"; did you mean '{close}'?"
+            fix = f"rename it to '{close}'" if close else "remove it"
+            fix += f" (the keys of {what} are: {', '.join(allowed)})"
+            self.error(entry.key_node, _join(path, key), "unknown-key", message, fix)
+
+    def missing(self, owner: SourceLocation, path: str, what: str, key: str, example: str) -> None:
+        self.error(
+            owner,
+            _join(path, key),
+            "missing-key",
+            f"{what} has no '{key}'",
+            f"add '{key}: {example}'",
+        )
+
+    def seq(
+        self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
+    ) -> list[Node] | None:
+        if null_ok and is_null(node):
+            return []
+        if not isinstance(node, SequenceNode):
+            self.wrong_type(node, path, what, "list", example)
+            return None
+        return list(node.value)
+
+    def string(
+        self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
+    ) -> str | None:
+        if isinstance(node, ScalarNode):
+            if node.tag in (STR_TAG, _TIMESTAMP_TAG) or is_custom_tag(node):
+                return scalar_text(node)
+            if null_ok and node.tag == NULL_TAG:
+                return ""
+        self.wrong_type(node, path, what, "string", example)
+        return None
+
+    def boolean(self, node: Node, path: str, what: str, example: str) -> bool | None:
+        if isinstance(node, ScalarNode) and node.tag == BOOL_TAG:
+            value = scalar_value(node)
+            if isinstance(value, bool):
+                return value
+        self.wrong_type(node, path, what, "boolean", example)
+        return None
+
+    def number(self, node: Node, path: str, what: str, example: str) -> float | None:
+        if isinstance(node, ScalarNode) and node.tag in (INT_TAG, FLOAT_TAG):
+            value = scalar_value(node)
+            if isinstance(value, int | float) and not isinstance(value, bool):
+                return float(value)
+        self.wrong_type(node, path, what, "number", example)
+        return None
+
+    def choice(self, node: Node, path: str, what: str, choices: Sequence[str]) -> str | None:
+        value = self.string(node, path, what, choices[0])
+        if value is None:
+            return None
+        if value in choices:
+            return value
+        close = _suggest(value, choices)
+        message = f"{what} must be one of {', '.join(choices)}, not '{value}'"
+        if close:
+            message += f"; did you mean '{close}'?"
+        leaf = path.rsplit(".", 1)[-1]
+        self.error(node, path, "invalid-value", message, f"write {leaf}: {close or choices[0]}")
+        return None
+
+    # --- names -------------------------------------------------------------------------
+
+    def declare(self, entry: _Entry, path: str, kind: str) -> None:
+        node, name = entry.key_node, entry.key
+        self.check_name(node, path, name, kind)
+        self.declarations.append(_Declaration(name, kind, self.loc(node, path)))
+
+    def check_name(self, node: Node, path: str, name: str, kind: str) -> bool:
+        if (
+            isinstance(node, ScalarNode)
+            and node.tag not in (STR_TAG, _TIMESTAMP_TAG)
+            and not is_custom_tag(node)
+        ):
+            self.error(
+                node,
+                path,
+                "invalid-name",
+                f"the {kind} name '{name}' is read by YAML as {describe(node)}, not a name",
+                f"quote it ('{name}') or choose another name",
+            )
+            return False
+        if not IDENTIFIER.match(name):
+            self.error(
+                node,
+                path,
+                "invalid-name",
+                f"'{name}' is not a valid {kind} name: names become propositions and must "
+                "match [A-Za-z_][A-Za-z0-9_]*",
+                f"rename it, e.g. '{_identifier_like(name)}'",
+            )
+            return False
+        if name in RESERVED:
+            self.error(
+                node,
+                path,
+                "reserved-name",
+                f"'{name}' is a reserved word and cannot name a {kind} (reserved: "
+                f"{', '.join(RESERVED)})",
+                f"rename it, e.g. '{name}_{kind.split()[-1]}'"
+                if name[0].islower()
+                else f"rename it, e.g. '{name}_'",
+            )
+            return False
+        return True
+
+    def kind_of(self, name: str) -> str | None:
+        for decl in self.declarations:
+            if decl.name == name:
+                return decl.kind
+        return None
+
+    def check_namespace(self) -> None:
+        by_name: dict[str, list[_Declaration]] = {}
+        for decl in self.declarations:
+            by_name.setdefault(decl.name, []).append(decl)
+        for name, decls in by_name.items():
+            if len(decls) < 2:
+                continue
+            ordered = sorted(decls, key=lambda d: (d.location.line, d.location.column))
+            first = ordered[0]
+            for later in ordered[1:]:
+                if "idle behavior" in (first.kind, later.kind):
+                    other = later if first.kind == "idle behavior" else first
+                    idle = first if other is later else later
+                    self.error(
+                        idle.location,
+                        idle.location.field,
+                        "duplicate-name",
+                        f"the idle behavior '{name}' (options.idle_behavior) is implicit with "
+                        f"exclusive_behaviors, but '{name}' is also declared as a {other.kind} "
+                        f"(line {other.location.line})",
+                        "set options.idle_behavior to a fresh name"
+                        if other.kind != "behavior"
+                        else f"remove behaviors.{name} (the idle behavior needs no declaration), "
+                        "or set options.idle_behavior to another name",
+                    )
+                    continue
+                self.error(
+                    later.location,
+                    later.location.field,
+                    "duplicate-name",
+                    f"'{name}' is declared as a {later.kind} here and as a {first.kind} at line "
+                    f"{first.location.line}; regions, behaviors, sensors and play commands "
+                    "share one namespace because each becomes a proposition",
+                    f"rename one of them, e.g. '{name}_{later.kind.split()[-1]}'",
+                )
+
+    # --- references --------------------------------------------------------------------
+
+    def ref(
+        self, node: Node, path: str, kind: Literal["region", "behavior"], what: str
+    ) -> str | None:
+        name = self.string(node, path, what, "R_o" if kind == "region" else "SearchArea")
+        if name is None:
+            return None
+        table: dict[str, object] = dict(self.regions) if kind == "region" else dict(self.behaviors)
+        if name in table:
+            if kind == "behavior":
+                self.used_behaviors.add(name)
+            return name
+        self.unknown(node, path, kind, name, list(table), f"{kind}s")
+        return None
+
+    def unknown(
+        self, node: Node, path: str, kind: str, name: str, candidates: list[str], section: str
+    ) -> None:
+        close = _suggest(name, candidates)
+        message = f"unknown {kind} '{name}'"
+        if close:
+            message += f"; did you mean '{close}'?"
+        other = self.kind_of(name)
+        if other is not None and other != kind:
+            message += f" ('{name}' is a {other}, not a {kind})"
+        listed = ", ".join(candidates) if candidates else "(none declared)"
+        message += f". {_plural(kind).capitalize()} are: {listed}"
+        fix = f"write '{close}'" if close else f"use one of the declared {_plural(kind)}"
+        fix += f", or declare '{name}' under {section}:"
+        self.error(node, path, f"unknown-{kind.split()[-1]}", message, fix)
+
+    def sensor_ref(self, node: Node, path: str, want: SensorKind, what: str) -> str | None:
+        name = self.string(node, path, what, "Fuel" if want == "health" else "Target")
+        if name is None:
+            return None
+        return self.sensor_name(node, path, name, want, what)
+
+    def sensor_name(
+        self, node: Node, path: str, name: str, want: SensorKind, what: str
+    ) -> str | None:
+        wanted = [s for s, d in self.sensors.items() if d.kind == want]
+        draft = self.sensors.get(name)
+        if draft is None:
+            close = _suggest(name, wanted) or _suggest(name, self.sensors)
+            message = f"unknown sensor '{name}'"
+            if close:
+                message += f"; did you mean '{close}'?"
+            other = self.kind_of(name)
+            if other is not None:
+                message += f" ('{name}' is a {other}, not a sensor)"
+            message += f". {want.capitalize()} sensors are: {', '.join(wanted) or '(none)'}"
+            fix = f"write '{close}'" if close else f"use a declared {want} sensor"
+            fix += f", or declare it: sensors: {{{name}: {{kind: {want}}}}}"
+            self.error(node, path, "unknown-sensor", message, fix)
+            return None
+        self.used_sensors.add(name)
+        if draft.kind is not None and draft.kind != want:
+            self.error(
+                node,
+                path,
+                "wrong-sensor-kind",
+                f"{what} '{name}' is a {draft.kind} sensor, but {what} must be a {want} sensor. "
+                f"{want.capitalize()} sensors are: {', '.join(wanted) or '(none)'}",
+                f"name a {want} sensor here, or declare {name} with kind: {want} "
+                f"(sensors.{name}.kind)",
+            )
+            return None
+        return name
+
+    def health_list(
+        self, node: Node, path: str, what: str, *, null_ok: bool
+    ) -> tuple[str, ...] | None:
+        if not null_ok and is_null(node):
+            self.error(
+                node,
+                path,
+                "wrong-type",
+                f"{what} is empty (null); a play must list its health sensors",
+                f"list them, e.g. {path.rsplit('.', 1)[-1]}: [Fuel, Sensor], or write "
+                f"{path.rsplit('.', 1)[-1]}: [] if the play needs none",
+            )
+            return None
+        items = self.seq(node, path, what, "[Fuel, Sensor]", null_ok=null_ok)
+        if items is None:
+            return None
+        out: list[str] = []
+        for i, item in enumerate(items):
+            item_path = f"{path}[{i}]"
+            name = self.sensor_ref(item, item_path, "health", f"{what} entry")
+            if name is None:
+                continue
+            if name in out:
+                self.warn(
+                    item,
+                    item_path,
+                    "duplicate-entry",
+                    f"'{name}' is listed twice in {what}",
+                    "remove the second one",
+                )
+                continue
+            out.append(name)
+        return tuple(out)
+
+    # --- sections ----------------------------------------------------------------------
+
+    def read_vehicles(self, node: Node) -> tuple[str, ...] | None:
+        items = self.seq(node, "vehicles", "vehicles", "[uav-1, uav-2]")
+        if items is None:
+            return None
+        if not items:
+            self.error(
+                node,
+                "vehicles",
+                "no-vehicles",
+                "the vehicles list is empty: no vehicle would load this playbook's controller",
+                "list the vehicle IDs, e.g. vehicles: [uav-1, uav-2]",
+            )
+            return None
+        out: list[str] = []
+        seen: dict[str, Node] = {}
+        for i, item in enumerate(items):
+            path = f"vehicles[{i}]"
+            vid: str | None
+            if isinstance(item, ScalarNode) and item.tag == INT_TAG:
+                value = scalar_value(item)
+                vid = str(value) if isinstance(value, int) else None
+            else:
+                vid = self.string(item, path, "a vehicle ID", "uav-1")
+                if vid is None:
+                    continue
+            if vid is None or not vid.strip():
+                self.error(
+                    item,
+                    path,
+                    "invalid-value",
+                    "a vehicle ID must not be empty",
+                    "write the vehicle's ID, e.g. uav-1",
+                )
+                continue
+            if vid in seen:
+                self.error(
+                    item,
+                    path,
+                    "duplicate-vehicle",
+                    f"vehicle '{vid}' is listed twice (first at line "
+                    f"{seen[vid].start_mark.line + 1})",
+                    "remove the second entry",
+                )
+                continue
+            seen[vid] = item
+            out.append(vid)
+        return tuple(out)
+
+    def read_polygon(self, node: Node, path: str) -> tuple[Point, ...] | None:
+        if is_null(node):
+            return None
+        items = self.seq(node, path, "a polygon", "[[0, 0], [4, 0], [4, 3], [0, 3]]")
+        if items is None:
+            return None
+        points: list[Point] = []
+        ok = True
+        for i, item in enumerate(items):
+            point = self._point(item)
+            if point is None:
+                self.error(
+                    item,
+                    f"{path}[{i}]",
+                    "invalid-polygon",
+                    f"point {i + 1} of the polygon must be [x, y] with two numbers, not "
+                    f"{describe(item)}",
+                    "write each point as [x, y], e.g. [4, 0]",
+                )
+                ok = False
+                continue
+            points.append(point)
+        if not ok:
+            return None
+        problem = geometry.polygon_problem(points)
+        if problem is not None:
+            self.error(
+                node,
+                path,
+                "invalid-polygon",
+                problem,
+                "list the corners in order around the region, at least 3, without crossing "
+                "edges, e.g. [[0, 0], [4, 0], [4, 3], [0, 3]]",
+            )
+            return None
+        return tuple(points)
+
+    @staticmethod
+    def _point(node: Node) -> Point | None:
+        if not isinstance(node, SequenceNode) or len(node.value) != 2:
+            return None
+        coords: list[float] = []
+        for c in node.value:
+            if not isinstance(c, ScalarNode) or c.tag not in (INT_TAG, FLOAT_TAG):
+                return None
+            value = scalar_value(c)
+            if not isinstance(value, int | float) or isinstance(value, bool):
+                return None
+            coords.append(float(value))
+        return coords[0], coords[1]
+
+    def read_regions(self, node: Node) -> None:
+        entries = self.mapping(node, "regions", "regions", "{R_o: {}, R_CS: {}}")
+        if entries is None:
+            return
+        if not entries:
+            self.error(
+                node,
+                "regions",
+                "no-regions",
+                "the playbook declares no regions; the vehicle must be somewhere",
+                "declare at least the hub, e.g. regions: {R_o: {}}",
+            )
+        for key, entry in entries.items():
+            path = f"regions.{key}"
+            self.declare(entry, path, "region")
+            locations: list[tuple[str, SourceLocation]] = [("", self.loc(entry.key_node, path))]
+            polygon: tuple[Point, ...] | None = None
+            description = ""
+            body = self.mapping(
+                entry.value,
+                path,
+                f"region {key}",
+                "{polygon: [[0, 0], [4, 0], [4, 3]]}",
+                null_ok=True,
+            )
+            if body is not None:
+                self.check_keys(body, REGION_KEYS, path, f"region {key}")
+                if "polygon" in body:
+                    pnode = body["polygon"].value
+                    polygon = self.read_polygon(pnode, f"{path}.polygon")
+                    if not is_null(pnode):
+                        self.region_polygon_nodes[key] = pnode
+                        if polygon is None:
+                            self.bad_polygons.add(key)
+                        else:
+                            locations.append(("polygon", self.loc(pnode, f"{path}.polygon")))
+                if "description" in body:
+                    d = self.string(
+                        body["description"].value,
+                        f"{path}.description",
+                        "a description",
+                        "control station",
+                        null_ok=True,
+                    )
+                    description = d or ""
+                    locations.append(
+                        ("description", self.loc(body["description"].value, f"{path}.description"))
+                    )
+            self.regions[key] = Region(key, polygon, description, tuple(locations))
+
+    def read_behaviors(self, node: Node) -> None:
+        entries = self.mapping(
+            node, "behaviors", "behaviors", "{SearchArea: {task: AreaSearchTask}}"
+        )
+        if entries is None:
+            return
+        for key, entry in entries.items():
+            path = f"behaviors.{key}"
+            self.declare(entry, path, "behavior")
+            locations: list[tuple[str, SourceLocation]] = [("", self.loc(entry.key_node, path))]
+            task: str | None = None
+            task_node: Node | None = None
+            description = ""
+            parameters: list[tuple[str, object]] = []
+            value = entry.value
+            if isinstance(value, ScalarNode) and not is_null(value):
+                task = self.string(value, path, f"behavior {key}", "{task: AreaSearchTask}")
+                task_node = value
+            else:
+                body = self.mapping(
+                    value,
+                    path,
+                    f"behavior {key}",
+                    "{task: AreaSearchTask, description: ...}",
+                    null_ok=True,
+                )
+                if body is None:
+                    continue
+                self.check_keys(body, BEHAVIOR_KEYS, path, f"behavior {key}")
+                if "task" in body:
+                    task_node = body["task"].value
+                    task = self.string(task_node, f"{path}.task", "a task type", "AreaSearchTask")
+                else:
+                    self.missing(
+                        self.loc(entry.key_node, path),
+                        path,
+                        f"behavior {key}",
+                        "task",
+                        "AreaSearchTask  (the CMASI task type)",
+                    )
+                if "parameters" in body:
+                    pnode = body["parameters"].value
+                    pentries = self.mapping(
+                        pnode,
+                        f"{path}.parameters",
+                        "parameters",
+                        "{LoiterType: Circular}",
+                        null_ok=True,
+                    )
+                    if pentries is not None:
+                        budget = [_PARAMETER_BUDGET]
+                        for pkey, pentry in pentries.items():
+                            parameters.append((pkey, self._plain(pentry.value, budget)))
+                        if budget[0] < 0:
+                            self.error(
+                                pnode,
+                                f"{path}.parameters",
+                                "invalid-value",
+                                "the parameters are too large",
+                                "keep behavior parameters small",
+                            )
+                    locations.append(("parameters", self.loc(pnode, f"{path}.parameters")))
+                if "description" in body:
+                    dnode = body["description"].value
+                    description = (
+                        self.string(
+                            dnode,
+                            f"{path}.description",
+                            "a description",
+                            "Fly a trajectory",
+                            null_ok=True,
+                        )
+                        or ""
+                    )
+                    locations.append(("description", self.loc(dnode, f"{path}.description")))
+            if task is not None and task_node is not None:
+                tpath = f"{path}.task"
+                locations.append(("task", self.loc(task_node, tpath)))
+                if not IDENTIFIER.match(task):
+                    self.error(
+                        task_node,
+                        tpath,
+                        "invalid-value",
+                        f"'{task}' is not a task type name",
+                        "write a CMASI task type such as AreaSearchTask or LoiterTask",
+                    )
+                elif task not in KNOWN_TASK_TYPES:
+                    close = _suggest(task, KNOWN_TASK_TYPES)
+                    message = f"'{task}' is not a known CMASI or IMPACT task type"
+                    if close:
+                        message += f"; did you mean '{close}'?"
+                    self.warn(
+                        task_node,
+                        tpath,
+                        "unknown-task-type",
+                        message,
+                        f"write '{close}'"
+                        if close
+                        else "ignore this warning if the runtime knows the task type",
+                    )
+            self.behaviors[key] = Behavior(
+                key, task or "", tuple(parameters), description, tuple(locations)
+            )
+
+    def _plain(self, node: Node, budget: list[int]) -> object:
+        budget[0] -= 1
+        if budget[0] < 0:
+            return None
+        if isinstance(node, ScalarNode):
+            return scalar_value(node)
+        if isinstance(node, SequenceNode):
+            return tuple(self._plain(c, budget) for c in node.value)
+        assert isinstance(node, MappingNode)
+        return tuple(
+            (scalar_text(k) if isinstance(k, ScalarNode) else "?", self._plain(v, budget))
+            for k, v in node.value
+        )
+
+    def read_sensors(self, node: Node) -> None:
+        entries = self.mapping(node, "sensors", "sensors", "{Fuel: {kind: health}}", null_ok=True)
+        if entries is None:
+            return
+        for key, entry in entries.items():
+            path = f"sensors.{key}"
+            draft = _SensorDraft(key, None, "", None, None)
+            draft.locations.append(("", self.loc(entry.key_node, path)))
+            value = entry.value
+            kind_node: Node | None = None
+            if isinstance(value, ScalarNode) and not is_null(value):
+                kind_node = value
+                kind_path = path
+            else:
+                kind_path = f"{path}.kind"
+                body = self.mapping(value, path, f"sensor {key}", "{kind: mission}")
+                if body is not None:
+                    self.check_keys(body, SENSOR_KEYS, path, f"sensor {key}")
+                    if "kind" in body:
+                        kind_node = body["kind"].value
+                    else:
+                        self.missing(
+                            draft.locations[0][1],
+                            path,
+                            f"sensor {key}",
+                            "kind",
+                            "mission  (or health)",
+                        )
+                    if "description" in body:
+                        dnode = body["description"].value
+                        draft.description = (
+                            self.string(
+                                dnode,
+                                f"{path}.description",
+                                "a description",
+                                "The UAV has detected a ground target",
+                                null_ok=True,
+                            )
+                            or ""
+                        )
+                        draft.locations.append(
+                            ("description", self.loc(dnode, f"{path}.description"))
+                        )
+                    for shorthand in ("holds_until", "restored_by"):
+                        if shorthand in body and not is_null(body[shorthand].value):
+                            snode = body[shorthand].value
+                            setattr(draft, shorthand, snode)
+                            draft.locations.append(
+                                (shorthand, self.loc(snode, f"{path}.{shorthand}"))
+                            )
+            if kind_node is not None:
+                kind = self.choice(kind_node, kind_path, f"the kind of sensor {key}", SENSOR_KINDS)
+                if kind == "mission":
+                    draft.kind = "mission"
+                elif kind == "health":
+                    draft.kind = "health"
+                draft.locations.append(("kind", self.loc(kind_node, kind_path)))
+            label = f"{draft.kind} sensor" if draft.kind else "sensor"
+            self.declare(entry, path, label)
+            self.sensors[key] = draft
+
+    def read_options(self, node: Node) -> None:
+        entries = self.mapping(node, "options", "options", "{contingency: triggered}", null_ok=True)
+        if entries is None:
+            return
+        self.check_keys(entries, OPTION_KEYS, "options", "options")
+        opts = self.options
+        for key, entry in entries.items():
+            path = f"options.{key}"
+            value = entry.value
+            self.option_locations[key] = self.loc(value, path)
+            if key == "contingency":
+                choice = self.choice(value, path, "options.contingency", CONTINGENCY_SEMANTICS)
+                if choice is not None:
+                    semantics: ContingencySemantics = "paper" if choice == "paper" else "triggered"
+                    opts = replace(opts, contingency=semantics)
+            elif key in ("exclusive_behaviors", "merge_behaviors"):
+                flag = self.boolean(value, path, f"options.{key}", "true")
+                if flag is not None and key == "exclusive_behaviors":
+                    opts = replace(opts, exclusive_behaviors=flag)
+                elif flag is not None:
+                    opts = replace(opts, merge_behaviors=flag)
+            elif key == "idle_behavior":
+                name = self.string(value, path, "options.idle_behavior", "Idle")
+                if name is not None and self.check_name(value, path, name, "idle behavior"):
+                    opts = replace(opts, idle_behavior=name)
+            elif key == "adjacency_tolerance":
+                number = self.number(value, path, "options.adjacency_tolerance", "0.001")
+                if number is not None:
+                    if not math.isfinite(number) or number <= 0:
+                        self.error(
+                            value,
+                            path,
+                            "invalid-value",
+                            f"options.adjacency_tolerance must be a positive length, not "
+                            f"{value.value if isinstance(value, ScalarNode) else number}",
+                            "write a small positive number, e.g. adjacency_tolerance: 0.001, "
+                            "or remove it for the default (1e-6 of the map's size)",
+                        )
+                    else:
+                        opts = replace(opts, adjacency_tolerance=number)
+        self.options = opts
+
+    # --- plays and contingencies -------------------------------------------------------
+
+    def read_play(self, command: str, entry: _Entry) -> Play | None:
+        path = f"plays.{command}"
+        owner = self.loc(entry.key_node, path)
+        body = self.mapping(
+            entry.value,
+            path,
+            f"play {command}",
+            "{behavior_1: SearchArea, health: [Fuel]}",
+        )
+        if body is None:
+            return None
+        self.check_keys(body, PLAY_KEYS, path, f"play {command}")
+        locations: list[tuple[str, SourceLocation]] = [("", owner)]
+        for key, e in body.items():
+            if key in PLAY_KEYS:
+                locations.append((key, self.loc(e.value, _join(path, key))))
+
+        def present(key: str) -> Node | None:
+            e = body.get(key)
+            return None if e is None or is_null(e.value) else e.value
+
+        behavior_1: str | None = None
+        if (node := present("behavior_1")) is not None:
+            behavior_1 = self.ref(node, f"{path}.behavior_1", "behavior", "behavior_1")
+        elif "behavior_1" in body:
+            self.wrong_type(
+                body["behavior_1"].value, f"{path}.behavior_1", "behavior_1", "name", "SearchArea"
+            )
+        else:
+            self.missing(owner, path, f"play {command}", "behavior_1", "SearchArea")
+
+        health: tuple[str, ...] | None = None
+        if "health" in body:
+            hnode = body["health"].value
+            health = self.health_list(hnode, f"{path}.health", "health", null_ok=False)
+            if isinstance(hnode, SequenceNode):
+                for i, item in enumerate(hnode.value):
+                    locations.append((f"health[{i}]", self.loc(item, f"{path}.health[{i}]")))
+        else:
+            self.missing(
+                owner,
+                path,
+                f"play {command}",
+                "health",
+                "[Fuel, Sensor]  (or [] if the play needs no health sensor)",
+            )
+
+        region_1 = region_2 = behavior_2 = None
+        if (node := present("region_1")) is not None:
+            region_1 = self.ref(node, f"{path}.region_1", "region", "region_1")
+        if (node := present("region_2")) is not None:
+            region_2 = self.ref(node, f"{path}.region_2", "region", "region_2")
+        b2_node = present("behavior_2")
+        if b2_node is not None:
+            behavior_2 = self.ref(b2_node, f"{path}.behavior_2", "behavior", "behavior_2")
+
+        mission: SensorLiteral | None = None
+        ms_node = present("mission_sensor")
+        if ms_node is not None:
+            mission = self.mission_literal(ms_node, f"{path}.mission_sensor")
+        if ms_node is not None and b2_node is None:
+            self.error(
+                ms_node,
+                f"{path}.mission_sensor",
+                "missing-behavior-2",
+                f"play {command} has a mission_sensor but no behavior_2: the mission sensor "
+                "switches the play from behavior_1 to behavior_2",
+                "add 'behavior_2: <behavior>' to the play, or remove mission_sensor",
+            )
+        if b2_node is not None and ms_node is None:
+            self.error(
+                b2_node,
+                f"{path}.behavior_2",
+                "missing-mission-sensor",
+                f"play {command} has a behavior_2 but no mission_sensor: behavior_2 runs when "
+                "the mission sensor holds",
+                "add 'mission_sensor: <mission sensor>' (or \"!<sensor>\") to the play, or "
+                "remove behavior_2",
+            )
+        r2_node = present("region_2")
+        if r2_node is not None and b2_node is None:
+            self.error(
+                r2_node,
+                f"{path}.region_2",
+                "region-2-without-behavior-2",
+                f"play {command} has a region_2 but no behavior_2: region_2 is where "
+                "behavior_2 is performed",
+                "add behavior_2 and mission_sensor, or remove region_2",
+            )
+
+        description = ""
+        if "description" in body:
+            description = (
+                self.string(
+                    body["description"].value,
+                    f"{path}.description",
+                    "a description",
+                    "...",
+                    null_ok=True,
+                )
+                or ""
+            )
+        if behavior_1 is None or health is None:
+            return None
+        return Play(
+            command,
+            behavior_1,
+            health,
+            region_1,
+            mission,
+            behavior_2,
+            region_2,
+            description,
+            tuple(locations),
+        )
+
+    def mission_literal(self, node: Node, path: str) -> SensorLiteral | None:
+        text = self.string(node, path, "mission_sensor", "Target")
+        if text is None:
+            return None
+        raw = text.strip()
+        positive = True
+        while raw[:1] in _NEGATIONS and raw:
+            positive = not positive
+            raw = raw[1:].strip()
+        if not raw:
+            self.error(
+                node,
+                path,
+                "invalid-value",
+                f"mission_sensor '{text}' names no sensor",
+                'write a mission sensor, e.g. Target or "!Target"',
+            )
+            return None
+        name = self.sensor_name(node, path, raw, "mission", "mission_sensor")
+        if name is None:
+            return None
+        return SensorLiteral(name, positive)
+
+    def read_contingencies(self, node: Node) -> list[Contingency]:
+        items = self.seq(
+            node,
+            "contingencies",
+            "contingencies",
+            "[{health_false: [Fuel], behavior: Refuel, region: R_CS}]",
+            null_ok=True,
+        )
+        if items is None:
+            return []
+        out: list[Contingency] = []
+        labels: dict[str, Node] = {}
+        for index, item in enumerate(items):
+            path = f"contingencies[{index}]"
+            body = self.mapping(
+                item,
+                path,
+                f"contingency {index + 1}",
+                "{health_false: [Fuel], behavior: Refuel, region: R_CS}",
+            )
+            if body is None:
+                continue
+            self.check_keys(body, CONTINGENCY_KEYS, path, f"contingency {index + 1}")
+            owner = self.loc(item, path)
+            locations: list[tuple[str, SourceLocation]] = [("", owner)]
+            for key, e in body.items():
+                if key in CONTINGENCY_KEYS:
+                    locations.append((key, self.loc(e.value, f"{path}.{key}")))
+            label = f"contingency {index + 1}"
+            name = ""
+            if "name" in body:
+                name = (
+                    self.string(
+                        body["name"].value,
+                        f"{path}.name",
+                        "a contingency name",
+                        "refuel",
+                        null_ok=True,
+                    )
+                    or ""
+                )
+                if name:
+                    label = f"contingency '{name}'"
+                    if name in labels:
+                        self.warn(
+                            body["name"].value,
+                            f"{path}.name",
+                            "duplicate-label",
+                            f"two contingencies are named '{name}' (first at line "
+                            f"{labels[name].start_mark.line + 1})",
+                            "give each contingency its own name",
+                        )
+                    else:
+                        labels[name] = body["name"].value
+            behavior: str | None = None
+            if "behavior" in body and not is_null(body["behavior"].value):
+                behavior = self.ref(
+                    body["behavior"].value,
+                    f"{path}.behavior",
+                    "behavior",
+                    "the contingency behavior",
+                )
+            else:
+                self.missing(owner, path, label, "behavior", "Refuel")
+            lists: dict[str, tuple[str, ...] | None] = {}
+            for key in ("health_false", "health_true"):
+                lists[key] = ()
+                if key in body:
+                    lists[key] = self.health_list(
+                        body[key].value, f"{path}.{key}", key, null_ok=True
+                    )
+            hf, ht = lists["health_false"], lists["health_true"]
+            if hf is not None and ht is not None:
+                if not hf and not ht:
+                    self.error(
+                        owner,
+                        path,
+                        "empty-contingency",
+                        f"{label} lists no health sensor: it would say nothing about when "
+                        "to perform its behavior",
+                        "list the sensors whose failure triggers it, e.g. health_false: [Fuel]",
+                    )
+                ht_node = body["health_true"].value if "health_true" in body else None
+                for sensor in hf:
+                    if sensor in ht and isinstance(ht_node, SequenceNode):
+                        i = next(
+                            i
+                            for i, n in enumerate(ht_node.value)
+                            if isinstance(n, ScalarNode) and n.value == sensor
+                        )
+                        self.error(
+                            ht_node.value[i],
+                            f"{path}.health_true[{i}]",
+                            "health-conflict",
+                            f"'{sensor}' is in both health_false and health_true of {label}: "
+                            "the contingency could never apply",
+                            f"remove '{sensor}' from one of the two lists",
+                        )
+            region: str | None = None
+            if "region" in body and not is_null(body["region"].value):
+                region = self.ref(
+                    body["region"].value, f"{path}.region", "region", "the contingency region"
+                )
+            if behavior is not None and hf is not None and ht is not None:
+                out.append(Contingency(index, behavior, hf, ht, region, name, tuple(locations)))
+        return out
+
+    # --- the map -----------------------------------------------------------------------
+
+    def read_adjacency(
+        self, node: Node | None, hub: str | None
+    ) -> tuple[AdjacencyMode, dict[str, list[str]] | None]:
+        regions = list(self.regions)
+        if node is None or is_null(node):
+            mode: AdjacencyMode = "star"
+        elif isinstance(node, MappingNode):
+            mode = "explicit"
+        elif isinstance(node, ScalarNode):
+            choice = self.choice(node, "adjacency", "adjacency", ADJACENCY_MODES)
+            if choice is None:
+                return "star", None
+            mode = "geometry" if choice == "geometry" else "star"
+        else:
+            self.wrong_type(
+                node,
+                "adjacency",
+                "adjacency",
+                "mapping",
+                "star  (or geometry, or {R_o: [R_CS], R_CS: [R_o]})",
+            )
+            return "star", None
+
+        if mode == "star":
+            if hub is None:
+                return mode, None
+            return mode, {
+                r: [x for x in regions if x != hub] if r == hub else [hub] for r in regions
+            }
+        if mode == "explicit":
+            assert node is not None
+            return mode, self.explicit_adjacency(node)
+        return mode, self.geometric_adjacency(node, hub)
+
+    def explicit_adjacency(self, node: Node) -> dict[str, list[str]] | None:
+        entries = self.mapping(node, "adjacency", "adjacency", "{R_o: [R_CS], R_CS: [R_o]}")
+        if entries is None:
+            return None
+        neighbours: dict[str, list[str]] = {r: [] for r in self.regions}
+        listed: dict[tuple[str, str], tuple[Node, str]] = {}
+        ok = True
+        for key, entry in entries.items():
+            path = f"adjacency.{key}"
+            if key not in self.regions:
+                self.unknown(entry.key_node, path, "region", key, list(self.regions), "regions")
+                ok = False
+                continue
+            items = self.seq(entry.value, path, f"the neighbours of {key}", "[R_o]", null_ok=True)
+            if items is None:
+                ok = False
+                continue
+            for i, item in enumerate(items):
+                item_path = f"{path}[{i}]"
+                other = self.ref(item, item_path, "region", f"a neighbour of {key}")
+                if other is None:
+                    ok = False
+                    continue
+                if other == key:
+                    continue  # staying in a region is always allowed
+                if other in neighbours[key]:
+                    self.warn(
+                        item,
+                        item_path,
+                        "duplicate-entry",
+                        f"'{other}' is listed twice as a neighbour of {key}",
+                        "remove the second one",
+                    )
+                    continue
+                neighbours[key].append(other)
+                listed[(key, other)] = (item, item_path)
+        reported: set[frozenset[str]] = set()
+        for (a, b), (item, item_path) in listed.items():
+            pair = frozenset((a, b))
+            if (b, a) in listed or pair in reported:
+                continue
+            reported.add(pair)
+            ok = False
+            self.error(
+                item,
+                item_path,
+                "asymmetric-adjacency",
+                f"{a} lists {b} as a neighbour, but {b} does not list {a}: adjacency must be "
+                "symmetric (a vehicle that can fly from one region to the other can fly back)",
+                f"add {a} to {b}'s neighbours (adjacency.{b}), or remove {b} from adjacency.{a}",
+            )
+        if not ok:
+            return None
+        order = list(self.regions)
+        return {r: sorted(n, key=order.index) for r, n in neighbours.items()}
+
+    def geometric_adjacency(
+        self, node: Node | None, hub: str | None
+    ) -> dict[str, list[str]] | None:
+        ok = True
+        for name, region in self.regions.items():
+            if region.polygon is None and name != hub and name not in self.bad_polygons:
+                self.error(
+                    region.where(""),
+                    f"regions.{name}",
+                    "missing-polygon",
+                    f"adjacency: geometry derives the map from polygons, but region {name} has "
+                    "no polygon (only the hub may have none: it is then everything else)",
+                    f"add 'polygon: [[x, y], ...]' to regions.{name}, or use adjacency: star "
+                    "or an explicit adjacency mapping",
+                )
+                ok = False
+        if not ok or self.bad_polygons or hub is None:
+            return None
+        polygons = {n: r.polygon for n, r in self.regions.items() if r.polygon is not None}
+        derived = geometry.derive_adjacency(
+            polygons, list(self.regions), hub, self.options.adjacency_tolerance
+        )
+        for overlap in derived.overlaps:
+            second = overlap.second
+            pnode = self.region_polygon_nodes.get(second) or self.region_polygon_nodes.get(
+                overlap.first
+            )
+            where: Node | SourceLocation = (
+                pnode if pnode is not None else self.regions[second].where("")
+            )
+            self.error(
+                where,
+                f"regions.{second}.polygon",
+                "overlapping-regions",
+                f"the polygons of {overlap.first} and {second} overlap (area "
+                f"{overlap.area:.6g}): regions must be mutually exclusive",
+                "move the points so that the polygons only share edges "
+                f"(tolerance {derived.tolerance:.3g}; options.adjacency_tolerance sets it)",
+            )
+        if derived.overlaps:
+            return None
+        order = list(self.regions)
+        return {r: sorted(n, key=order.index) for r, n in derived.neighbours.items()}
+
+    # --- formulas ----------------------------------------------------------------------
+
+    def vocabulary(self) -> Vocabulary:
+        kinds: dict[str, str] = {}
+        for name in self.regions:
+            kinds.setdefault(name, "region")
+        for name in self.behaviors:
+            kinds.setdefault(name, "behavior")
+        for name, draft in self.sensors.items():
+            kinds.setdefault(name, f"{draft.kind} sensor" if draft.kind else "sensor")
+        for name in self.play_entries:
+            kinds.setdefault(name, "play command")
+        notes = {
+            "region": "it is the specification's region variable; write a region's name "
+            "(e.g. R_BC), which holds while the vehicle is in that region",
+            "behavior": "it is the specification's behavior variable; write a behavior's "
+            "name, which holds while the behavior is performed",
+        }
+        idle = self.options.idle_behavior
+        if self.options.exclusive_behaviors:
+            kinds.setdefault(idle, "idle behavior")
+        elif idle not in kinds:
+            notes[idle] = "the idle behavior exists only with options.exclusive_behaviors: true"
+        return Vocabulary(kinds, notes)
+
+    def read_formulas(self, node: Node, key: str, vocabulary: Vocabulary) -> list[UserFormula]:
+        role: Literal["assumption", "guarantee"] = (
+            "assumption" if key == "assumptions" else "guarantee"
+        )
+        items = self.seq(node, key, key, '["G F Fuel"]', null_ok=True)
+        if items is None:
+            return []
+        out: list[UserFormula] = []
+        for i, item in enumerate(items):
+            path = f"{key}[{i}]"
+            text = self.string(item, path, f"{role} {i + 1}", '"G F Fuel"')
+            if text is None:
+                continue
+            assert isinstance(item, ScalarNode)
+            checked = check_formula(
+                item, self.text, self.source, path, role, f"{role} {i + 1}", vocabulary
+            )
+            self.errors.extend(checked.diagnostics)
+            if checked.formula is None:
+                continue
+            for name in names(checked.formula):
+                if name in self.behaviors:
+                    self.used_behaviors.add(name)
+                if name in self.sensors:
+                    self.used_sensors.add(name)
+            out.append(UserFormula(text, checked.formula, (("", self.loc(item, path)),)))
+        return out
+
+    # --- the whole file ----------------------------------------------------------------
+
+    def run(self) -> Playbook | None:
+        composed = compose(self.text, self.source)
+        if composed.error is not None:
+            self.errors.append(composed.error)
+            return None
+        root = composed.root
+        if root is None:
+            self.error(
+                SourceLocation(self.source, 1, 1),
+                "",
+                "empty-file",
+                "the playbook file is empty",
+                "start with 'playbook: <name>', then vehicles, regions, behaviors, sensors "
+                "and plays (see docs/playbook.md)",
+            )
+            return None
+        if not self.scan(root):
+            return None
+        if not isinstance(root, MappingNode):
+            self.error(
+                root,
+                "",
+                "not-a-mapping",
+                f"the top level of a playbook must be a mapping of keys, not {describe(root)}",
+                "start with 'playbook: <name>' and the other keys, each on its own line at "
+                "column 1",
+            )
+            return None
+        top = self.mapping(root, "", "the playbook", "")
+        assert top is not None
+        self.check_keys(top, TOP_KEYS, "", "the playbook")
+        owner = self.loc(root, "")
+        for key in REQUIRED_TOP_KEYS:
+            if key not in top:
+                example = {
+                    "playbook": "isr-demo",
+                    "vehicles": "[uav-1]",
+                    "regions": "{R_o: {}, R_CS: {}}",
+                    "behaviors": "{SearchArea: {task: AreaSearchTask}}",
+                    "plays": "{Search: {behavior_1: SearchArea, health: []}}",
+                }[key]
+                self.missing(owner, "", "the playbook", key, example)
+        locations: list[tuple[str, SourceLocation]] = [("", owner)]
+        for key, entry in top.items():
+            if key in TOP_KEYS:
+                locations.append((key, self.loc(entry.value, key)))
+
+        def value(key: str) -> Node | None:
+            entry = top.get(key)
+            return entry.value if entry is not None else None
+
+        name = ""
+        if (node := value("playbook")) is not None:
+            name = self.string(node, "playbook", "the playbook name", "isr-demo") or ""
+            if isinstance(node, ScalarNode) and node.tag == STR_TAG and not name.strip():
+                self.error(
+                    node,
+                    "playbook",
+                    "invalid-value",
+                    "the playbook name is empty",
+                    "write a name, e.g. playbook: isr-demo",
+                )
+        description = ""
+        if (node := value("description")) is not None:
+            description = (
+                self.string(node, "description", "the description", "...", null_ok=True) or ""
+            )
+        vehicles: tuple[str, ...] | None = None
+        if (node := value("vehicles")) is not None:
+            vehicles = self.read_vehicles(node)
+            if isinstance(node, SequenceNode):
+                for i, item in enumerate(node.value):
+                    locations.append((f"vehicles[{i}]", self.loc(item, f"vehicles[{i}]")))
+        if (node := value("options")) is not None:
+            self.read_options(node)
+        if (node := value("regions")) is not None:
+            self.read_regions(node)
+        if (node := value("behaviors")) is not None:
+            self.read_behaviors(node)
+        if (node := value("sensors")) is not None:
+            self.read_sensors(node)
+        plays_node = value("plays")
+        if plays_node is not None:
+            entries = self.mapping(
+                plays_node,
+                "plays",
+                "plays",
+                "{TrackTargetBC: {behavior_1: SearchArea, health: [Fuel]}}",
+                null_ok=True,
+            )
+            if entries is not None:
+                if not entries:
+                    self.error(
+                        plays_node,
+                        "plays",
+                        "no-plays",
+                        "the playbook defines no plays: there would be nothing to call",
+                        "add a play, e.g. plays: {Search: {behavior_1: SearchArea, health: []}}",
+                    )
+                for command, entry in entries.items():
+                    self.declare(entry, f"plays.{command}", "play command")
+                    self.play_entries[command] = entry
+        if self.options.exclusive_behaviors:
+            idle_loc = self.option_locations.get(
+                "idle_behavior", self.option_locations.get("exclusive_behaviors", owner)
+            )
+            self.declarations.append(
+                _Declaration(
+                    self.options.idle_behavior,
+                    "idle behavior",
+                    replace(idle_loc, field="options.idle_behavior"),
+                )
+            )
+        self.check_namespace()
+
+        # sensor shorthands
+        sensors: list[Sensor] = []
+        for sname, draft in self.sensors.items():
+            refs: dict[str, str | None] = {}
+            for shorthand in ("holds_until", "restored_by"):
+                snode: Node | None = getattr(draft, shorthand)
+                refs[shorthand] = None
+                if snode is not None:
+                    refs[shorthand] = self.ref(
+                        snode, f"sensors.{sname}.{shorthand}", "behavior", shorthand
+                    )
+            if draft.kind is not None:
+                sensors.append(
+                    Sensor(
+                        sname,
+                        draft.kind,
+                        draft.description,
+                        refs["holds_until"],
+                        refs["restored_by"],
+                        tuple(draft.locations),
+                    )
+                )
+
+        # hub, start, adjacency
+        adjacency_node = value("adjacency")
+        star = (
+            adjacency_node is None
+            or is_null(adjacency_node)
+            or (isinstance(adjacency_node, ScalarNode) and scalar_text(adjacency_node) == "star")
+        )
+        hub: str | None = None
+        if (node := value("hub")) is not None and not is_null(node):
+            hub = self.ref(node, "hub", "region", "hub")
+        elif self.regions and star:
+            first = next(iter(self.regions))
+            self.missing(
+                owner,
+                "",
+                "the playbook",
+                "hub",
+                f"{first}  (the 'others' region; adjacency is a star around it)",
+            )
+        elif self.regions:
+            hub = next(iter(self.regions))
+        start = hub
+        if (node := value("start")) is not None and not is_null(node):
+            start = self.ref(node, "start", "region", "start")
+        mode, neighbours = self.read_adjacency(adjacency_node, hub)
+        if self.options.adjacency_tolerance is not None and mode != "geometry":
+            self.warn(
+                self.option_locations["adjacency_tolerance"],
+                "options.adjacency_tolerance",
+                "unused-option",
+                "options.adjacency_tolerance has an effect only with adjacency: geometry",
+                "remove it, or set adjacency: geometry",
+            )
+        if mode != "geometry":
+            drawn = {n: r.polygon for n, r in self.regions.items() if r.polygon is not None}
+            for overlap in geometry.overlapping_pairs(drawn, hub):
+                self.warn(
+                    self.region_polygon_nodes[overlap.second],
+                    f"regions.{overlap.second}.polygon",
+                    "overlapping-polygons",
+                    f"the polygons of {overlap.first} and {overlap.second} overlap; with "
+                    f"adjacency: {mode} polygons are only drawn, but regions are meant to be "
+                    "mutually exclusive",
+                    "draw them side by side (only the hub's polygon may surround other regions)",
+                )
+
+        # plays, contingencies, formulas
+        plays = [p for c, e in self.play_entries.items() if (p := self.read_play(c, e))]
+        contingencies: list[Contingency] = []
+        if (node := value("contingencies")) is not None:
+            contingencies = self.read_contingencies(node)
+        vocabulary = self.vocabulary()
+        formulas: dict[str, list[UserFormula]] = {"assumptions": [], "guarantees": []}
+        for key in ("assumptions", "guarantees"):
+            if (node := value(key)) is not None:
+                formulas[key] = self.read_formulas(node, key, vocabulary)
+
+        if neighbours is not None and start is not None and start in neighbours:
+            self.reachability(neighbours, start)
+        self.unused()
+
+        if self.errors:
+            return None
+        assert vehicles is not None and hub is not None and start is not None
+        assert neighbours is not None
+        adjacency = tuple((r, tuple(neighbours[r])) for r in self.regions)
+        return Playbook(
+            name=name,
+            vehicles=vehicles,
+            hub=hub,
+            regions=tuple(self.regions.values()),
+            adjacency=adjacency,
+            adjacency_mode=mode,
+            start=start,
+            behaviors=tuple(self.behaviors.values()),
+            sensors=tuple(sensors),
+            plays=tuple(plays),
+            contingencies=tuple(contingencies),
+            assumptions=tuple(formulas["assumptions"]),
+            guarantees=tuple(formulas["guarantees"]),
+            options=self.options,
+            source=self.source,
+            locations=tuple(locations),
+            description=description,
+            warnings=tuple(_sorted(self.warnings)),
+        )
+
+    def reachability(self, neighbours: dict[str, list[str]], start: str) -> None:
+        seen = {start}
+        queue = deque([start])
+        while queue:
+            for nxt in neighbours.get(queue.popleft(), []):
+                if nxt not in seen:
+                    seen.add(nxt)
+                    queue.append(nxt)
+        for name, region in self.regions.items():
+            if name not in seen:
+                self.warn(
+                    region.where(""),
+                    f"regions.{name}",
+                    "unreachable-region",
+                    f"region {name} cannot be reached from the start region {start}",
+                    f"add {name} to the neighbours of a reachable region, or remove it",
+                )
+
+    def unused(self) -> None:
+        for name, behavior in self.behaviors.items():
+            if name not in self.used_behaviors:
+                self.warn(
+                    behavior.where(""),
+                    f"behaviors.{name}",
+                    "unused-behavior",
+                    f"behavior {name} is not used by any play, contingency, sensor or formula",
+                    "use it in a play or remove it",
+                )
+        for name, draft in self.sensors.items():
+            if name not in self.used_sensors:
+                self.warn(
+                    draft.locations[0][1],
+                    f"sensors.{name}",
+                    "unused-sensor",
+                    f"sensor {name} is not used by any play, contingency or formula",
+                    "use it in a play (mission_sensor or health) or remove it",
+                )
+
+
+def _sorted(diagnostics: Iterable[Diagnostic]) -> list[Diagnostic]:
+    return sorted(diagnostics, key=lambda d: (d.location.line, d.location.column))
+
+
+def parse_playbook(text: str, source: str = "<playbook>") -> Playbook:
+    """Validate the playbook ``text`` (YAML) and return it as an immutable model.
+
+    Raises :class:`InputError` with every error of the text, sorted by position.
+    Warnings (which do not stop compilation) are in ``Playbook.warnings``.
+    """
+    loader = _Loader(text, source)
+    playbook = loader.run()
+    if playbook is None or loader.errors:
+        raise InputError(_sorted(loader.errors))
+    return playbook
+
+
+def load_playbook(path: str | Path) -> Playbook:
+    """Read and validate the playbook file at ``path`` (see :func:`parse_playbook`)."""
+    file = Path(path)
+    source = str(path)
+    try:
+        data = file.read_bytes()
+    except FileNotFoundError:
+        raise InputError(
+            [
+                Diagnostic(
+                    SourceLocation(source),
+                    f"playbook file not found: {source}",
+                    "check the path (relative paths are relative to the current directory)",
+                    "file-not-found",
+                )
+            ]
+        ) from None
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise InputError(
+            [
+                Diagnostic(
+                    SourceLocation(source),
+                    f"cannot read the playbook file {source}: {reason}",
+                    "pass a readable YAML file",
+                    "file-unreadable",
+                )
+            ]
+        ) from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise InputError(
+            [
+                Diagnostic(
+                    SourceLocation(source, line),
+                    f"the playbook file is not UTF-8 text (byte {exc.start})",
+                    "save the file as UTF-8",
+                    "file-unreadable",
+                )
+            ]
+        ) from None
+    return parse_playbook(text, source)
+
+
+def render_warning(diagnostic: Diagnostic) -> str:
+    """A warning rendered like :meth:`Diagnostic.render` renders an error."""
+    text = diagnostic.render()
+    return text.replace(": error", ": warning", 1)
+
+
+__all__ = ["KNOWN_TASK_TYPES", "RESERVED", "load_playbook", "parse_playbook", "render_warning"]
