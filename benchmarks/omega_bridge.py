@@ -80,6 +80,11 @@ class _Renderer:
         if isinstance(f, Iff):
             return f"({self.formula(f.left, primed)} <=> {self.formula(f.right, primed)})"
         if isinstance(f, ExactlyOne):
+            whole = self.whole_enum(f.args)
+            if whole is not None:  # exactly one value of one enumeration: its range
+                name, var_primed, high = whole
+                ident = self.ids[name] + ("'" if (primed or var_primed) else "")
+                return rf"((0 <= {ident}) /\ ({ident} <= {high}))"
             args = [self.formula(a, primed) for a in f.args]
             options = []
             for i, arg in enumerate(args):
@@ -97,6 +102,31 @@ class _Renderer:
             raise ValueError("temporal operators do not belong in GR1Spec bodies")
         raise ValueError(f"unsupported formula node {type(f).__name__}")
 
+    def whole_enum(self, args: tuple[Formula, ...]) -> tuple[str, bool, int] | None:
+        """If ``args`` are all the values of one enumeration (all current or all next),
+        its name, whether primed, and its highest index."""
+        seen: set[int] = set()
+        owner: tuple[str, bool] | None = None
+        for arg in args:
+            is_next = isinstance(arg, Next)
+            atom = arg.arg if isinstance(arg, Next) else arg
+            if not isinstance(atom, Var) or atom.name in self.ids:
+                return None
+            found = self.spec.enum_value(atom.name)
+            if found is None:
+                return None
+            key = (found[0].name, is_next)
+            if owner is not None and key != owner:
+                return None
+            owner = key
+            seen.add(found[1])
+        if owner is None:
+            return None
+        var = self.spec.variable(owner[0])
+        if seen != set(range(var.domain_size)):
+            return None
+        return owner[0], owner[1], var.high
+
     def term(self, t: Term, primed: bool) -> str:
         if isinstance(t, IntConst):
             return str(t.value) if t.value >= 0 else f"(0 - {-t.value})"
@@ -105,6 +135,66 @@ class _Renderer:
         if isinstance(t, Arith):
             return f"({self.term(t.left, primed)} {t.op} {self.term(t.right, primed)})"
         raise ValueError(f"unsupported term {t!r}")
+
+
+class _Translator:
+    """GR1Spec formula → BDD of ``aut``: the boolean structure is combined with BDD
+    operations (omega's parser recurses on long expressions), atoms go through
+    ``aut.add_expr``."""
+
+    def __init__(self, renderer: _Renderer, aut: Any) -> None:
+        self.r = renderer
+        self.aut = aut
+        self.atoms: dict[str, Any] = {}
+
+    def atom(self, text: str) -> Any:
+        found = self.atoms.get(text)
+        if found is None:
+            found = self.aut.add_expr(text)
+            self.atoms[text] = found
+        return found
+
+    def bdd(self, f: Formula, primed: bool = False) -> Any:
+        aut = self.aut
+        if isinstance(f, Const):
+            return aut.true if f.value else aut.false
+        if isinstance(f, Var | Compare):
+            return self.atom(self.r.formula(f, primed))
+        if isinstance(f, Not):
+            return ~self.bdd(f.arg, primed)
+        if isinstance(f, And):
+            result = aut.true
+            for arg in f.args:
+                result &= self.bdd(arg, primed)
+            return result
+        if isinstance(f, Or):
+            result = aut.false
+            for arg in f.args:
+                result |= self.bdd(arg, primed)
+            return result
+        if isinstance(f, Implies):
+            return ~self.bdd(f.left, primed) | self.bdd(f.right, primed)
+        if isinstance(f, Iff):
+            return self.bdd(f.left, primed).equiv(self.bdd(f.right, primed))
+        if isinstance(f, ExactlyOne):
+            if self.r.whole_enum(f.args) is not None:
+                return self.atom(self.r.formula(f, primed))
+            args = [self.bdd(a, primed) for a in f.args]
+            result = aut.false
+            for i, arg in enumerate(args):
+                term = arg
+                for j, other in enumerate(args):
+                    if j != i:
+                        term &= ~other
+                result |= term
+            return result
+        if isinstance(f, Next):
+            if primed:
+                raise ValueError("nested next operators are not supported")
+            return self.bdd(f.arg, True)
+        if isinstance(f, Always | Eventually):
+            raise ValueError("temporal operators do not belong in GR1Spec bodies")
+        raise ValueError(f"unsupported formula node {type(f).__name__}")
 
 
 def to_omega_expr(spec: GR1Spec, formula: Formula) -> str:
@@ -129,6 +219,7 @@ def build_automaton(spec: GR1Spec) -> Any:
         "sys": [r.ids[v.name] for v in spec.outputs],
     }
     aut.prime_varlists()
+    t = _Translator(r, aut)
     init = {"env": aut.true, "sys": aut.true}
     action = {"env": aut.true, "sys": aut.true}
     for var in spec.variables:
@@ -138,16 +229,16 @@ def build_automaton(spec: GR1Spec) -> Any:
         init[owner] &= aut.add_expr(rf"({var.low} <= {name}) /\ ({name} <= {var.high})")
         action[owner] &= aut.add_expr(rf"({var.low} <= {name}') /\ ({name}' <= {var.high})")
     for item in spec.env_init:
-        init["env"] &= aut.add_expr(r.formula(item.formula))
+        init["env"] &= t.bdd(item.formula)
     for item in spec.sys_init:
-        init["sys"] &= aut.add_expr(r.formula(item.formula))
+        init["sys"] &= t.bdd(item.formula)
     for owner, items in (("env", spec.env_safety), ("sys", spec.sys_safety)):
         for item in items:
             if has_next(item.formula):
-                action[owner] &= aut.add_expr(r.formula(item.formula))
+                action[owner] &= t.bdd(item.formula)
             else:  # an invariant: ◯body in the action, body initially
-                action[owner] &= aut.add_expr(r.formula(item.formula, primed=True))
-                init[owner] &= aut.add_expr(r.formula(item.formula))
+                action[owner] &= t.bdd(item.formula, primed=True)
+                init[owner] &= t.bdd(item.formula)
     aut.init["env"] = init["env"]
     aut.init["sys"] = init["sys"]
     aut.action["env"] = action["env"]
@@ -156,8 +247,8 @@ def build_automaton(spec: GR1Spec) -> Any:
         for item in items:
             if has_next(item.formula):
                 raise ValueError("omega's GR(1) solver needs liveness goals over current values")
-    holds = [~aut.add_expr(r.formula(item.formula)) for item in spec.env_liveness]
-    goals = [aut.add_expr(r.formula(item.formula)) for item in spec.sys_liveness]
+    holds = [~t.bdd(item.formula) for item in spec.env_liveness]
+    goals = [t.bdd(item.formula) for item in spec.sys_liveness]
     aut.win["<>[]"] = holds or [aut.false]
     aut.win["[]<>"] = goals or [aut.true]
     aut.qinit = r"\A \E"

@@ -10,6 +10,7 @@ import functools
 import json
 import os
 import sys
+import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
@@ -18,7 +19,7 @@ from typing import Any, TypeVar
 import click
 
 from playcall import __version__
-from playcall.errors import InputError, PlaycallError
+from playcall.errors import Diagnostic, InputError, PlaycallError, SourceLocation, UnrealizableError
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -43,6 +44,8 @@ def handle_errors(func: F) -> F:
         except InputError as error:
             count = len(error.diagnostics)
             _fail(error.render() + f"\n{count} error{'s' if count != 1 else ''}", EXIT_INVALID)
+        except UnrealizableError as error:
+            _fail(f"unrealizable: {error}", EXIT_UNREALIZABLE)
         except PlaycallError as error:
             _fail(f"error: {error}", EXIT_INVALID)
         except KeyboardInterrupt:
@@ -135,6 +138,372 @@ def schema_command(output: str | None) -> None:
     from playcall.playbook import playbook_json_schema
 
     _emit(json.dumps(playbook_json_schema(), indent=2) + "\n", output)
+
+
+def _load(path: str) -> Any:
+    from playcall.pipeline import load_spec
+
+    return load_spec(path)
+
+
+def _print_warnings(loaded: Any) -> None:
+    playbook = loaded.playbook
+    if playbook is None:
+        return
+    from playcall.playbook import render_warning
+
+    for warning in getattr(playbook, "warnings", ()):
+        click.echo(render_warning(warning), err=True)
+
+
+@main.command("check")
+@click.argument("playbook", type=click.Path(dir_okay=False))
+@click.option(
+    "--semantics",
+    type=click.Choice(["slugs", "robotics"]),
+    default="slugs",
+    show_default=True,
+    help="slugs: for every admissible initial input there is an initial output; "
+    "robotics: every initial state allowed by both initial conditions must be winning.",
+)
+@click.option("--no-verify", is_flag=True, help="Skip the independent verification.")
+@handle_errors
+def check_command(playbook: str, semantics: str, no_verify: bool) -> None:
+    """Validate, synthesize and verify PLAYBOOK; print a one-screen summary.
+
+    PLAYBOOK may also be a slugs file (.structuredslugs, .slugsin). Exit code 0 when
+    realizable, 1 when unrealizable, 2 when the input is invalid.
+    """
+    from playcall.pipeline import synthesize
+
+    t0 = time.perf_counter()
+    loaded = _load(playbook)
+    load_seconds = time.perf_counter() - t0
+    _print_warnings(loaded)
+    spec = loaded.spec
+    vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
+    with _progress("synthesizing"):
+        result = synthesize(spec, semantics=semantics, vehicles=vehicles)
+    verdict = "REALIZABLE" if result.realizable else "UNREALIZABLE"
+    click.echo(f"{spec.name} ({playbook}): {verdict}")
+    click.echo(_variables_line(spec))
+    counts = [len(spec.part(p)) for p in ("env_init", "env_safety", "env_liveness")]
+    gcounts = [len(spec.part(p)) for p in ("sys_init", "sys_safety", "sys_liveness")]
+    click.echo(
+        f"  formulas: assumptions {counts[0]} init, {counts[1]} safety, {counts[2]} liveness; "
+        f"guarantees {gcounts[0]} init, {gcounts[1]} safety, {gcounts[2]} liveness"
+    )
+    for name, value in result.stats:
+        if name != "semantics":
+            click.echo(f"  {name}: {value}")
+    phases = [("load+compile", load_seconds), *result.timings]
+    verification = None
+    if result.controller is not None and not no_verify:
+        from playcall.verify.checker import verify_controller
+
+        t0 = time.perf_counter()
+        verification = verify_controller(result.controller)
+        phases.append(("verify", time.perf_counter() - t0))
+    click.echo("  time: " + ", ".join(f"{n} {_ms(s)}" for n, s in phases))
+    if result.controller is not None:
+        c = result.controller
+        click.echo(f"  controller: {len(c.states)} states, {c.transition_count} transitions")
+    if verification is not None:
+        click.echo(f"  {verification.summary()}")
+        if not verification.ok:
+            _print_violations(verification)
+            sys.exit(EXIT_INTERNAL)
+    if not result.realizable:
+        click.echo(f"  semantics: {semantics}. Run `playcall explain {playbook}` to see why.")
+        sys.exit(EXIT_UNREALIZABLE)
+
+
+@main.command("synth")
+@click.argument("playbook", type=click.Path(dir_okay=False))
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False),
+    required=True,
+    help="The controller file to write (JSON, docs/controller-format.md).",
+)
+@click.option(
+    "--dot",
+    "dot_file",
+    type=click.Path(dir_okay=False),
+    help="Also write the controller as Graphviz DOT (and SVG when dot is installed).",
+)
+@click.option(
+    "--semantics", type=click.Choice(["slugs", "robotics"]), default="slugs", show_default=True
+)
+@click.option("--no-verify", is_flag=True, help="Skip the independent verification.")
+@handle_errors
+def synth_command(
+    playbook: str, output: str, dot_file: str | None, semantics: str, no_verify: bool
+) -> None:
+    """Synthesize PLAYBOOK's controller and write it to a file.
+
+    Exit code 1 (and no file written) when the playbook is unrealizable.
+    """
+    from playcall.controller.dot import render_dot, to_dot
+    from playcall.controller.jsonio import save_controller
+    from playcall.pipeline import synthesize
+
+    loaded = _load(playbook)
+    _print_warnings(loaded)
+    vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
+    with _progress("synthesizing"):
+        result = synthesize(loaded.spec, semantics=semantics, vehicles=vehicles)
+    if result.controller is None:
+        click.echo(
+            f"{loaded.spec.name}: UNREALIZABLE, no controller written. "
+            f"Run `playcall explain {playbook}` to see why.",
+            err=True,
+        )
+        sys.exit(EXIT_UNREALIZABLE)
+    controller = result.controller
+    if not no_verify:
+        from playcall.verify.checker import verify_controller
+
+        verification = verify_controller(controller)
+        if not verification.ok:
+            _print_violations(verification)
+            sys.exit(EXIT_INTERNAL)
+    path = save_controller(controller, output)
+    click.echo(
+        f"wrote {path}: {len(controller.states)} states, {controller.transition_count} transitions"
+    )
+    if dot_file:
+        dot_path = Path(dot_file)
+        text = to_dot(controller)
+        write_atomic(dot_path, text)
+        click.echo(f"wrote {dot_path}")
+        for fmt in ("svg", "png"):
+            rendered = render_dot(text, dot_path, fmt)
+            if rendered is not None:
+                click.echo(f"wrote {rendered}")
+
+
+@main.command("verify")
+@click.argument("controller", type=click.Path(dir_okay=False))
+@click.argument("playbook", type=click.Path(dir_okay=False), required=False)
+@handle_errors
+def verify_command(controller: str, playbook: str | None) -> None:
+    """Independently verify a CONTROLLER file (against PLAYBOOK's spec if given, else the
+    spec embedded in the file). Exit code 0 when it is correct, 1 when not."""
+    from dataclasses import replace
+
+    from playcall.controller.jsonio import load_controller
+    from playcall.verify.checker import verify_controller
+
+    machine = load_controller(controller)
+    if playbook is not None:
+        spec = _load(playbook).spec
+        embedded = [v.name for v in machine.spec.variables]
+        if [v.name for v in spec.variables] != embedded:
+            raise InputError(
+                [
+                    Diagnostic(
+                        SourceLocation(controller),
+                        "the controller's variables differ from the playbook's",
+                        "synthesize the controller from this playbook",
+                        "controller-mismatch",
+                    )
+                ]
+            )
+        machine = replace(machine, spec=spec)
+    result = verify_controller(machine)
+    click.echo(result.summary())
+    for warning in result.warnings[:5]:
+        click.echo(f"  warning: {warning}")
+    if not result.ok:
+        _print_violations(result)
+        sys.exit(EXIT_UNREALIZABLE)
+
+
+def _print_violations(result: Any) -> None:
+    for violation in result.violations[:10]:
+        click.echo(f"  {violation.kind}: {violation.message}", err=True)
+        for formula in violation.formulas:
+            click.echo(f"      broken: {formula}", err=True)
+        ce = violation.counterexample
+        if ce is not None and ce.views:
+            click.echo("      counterexample:", err=True)
+            n = len(ce.prefix)
+            for index, view in enumerate(ce.views):
+                mark = "loop " if index >= n else "     "
+                on = [s for s, v in view.sensors if v]
+                click.echo(
+                    f"      {mark}{index:>3}  play={view.play or '-'}  "
+                    f"sensors={','.join(on) or '-'}  region={view.region}  "
+                    f"behaviors={','.join(view.behaviors) or '-'}",
+                    err=True,
+                )
+
+
+@main.command("simulate")
+@click.argument("playbook", type=click.Path(dir_okay=False))
+@click.argument("scenario", type=click.Path(dir_okay=False))
+@click.option(
+    "--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(file_okay=False),
+    help="Directory for the timeline and map pictures (PNG and SVG).",
+)
+@handle_errors
+def simulate_command(playbook: str, scenario: str, fmt: str, output: str | None) -> None:
+    """Run PLAYBOOK's controller through SCENARIO and print the trace.
+
+    PLAYBOOK may also be a controller file (.json) written by `playcall synth`.
+    """
+    from playcall.sim.discrete import simulate
+    from playcall.sim.scenario import load_scenario
+
+    controller, book = _controller_for(playbook)
+    commands = tuple(v.name for v in controller.spec.variables if v.role == "command")
+    sensors = tuple(v.name for v in controller.spec.variables if v.role in ("mission", "health"))
+    scen = load_scenario(scenario, commands=commands, sensors=sensors)
+    trace, initial = simulate(controller, scen)
+    if fmt == "json":
+        click.echo(json.dumps(trace.to_json(), indent=1))
+    else:
+        click.echo(f"{trace.title}")
+        click.echo(
+            f"initial: region {initial.region}, no play, "
+            f"behaviors {', '.join(initial.behaviors) or '-'}"
+        )
+        click.echo(f"{'step':>4}  {'play':<24} {'sensors on':<22} {'region':<8} behaviors")
+        for step in trace.steps:
+            on = ",".join(n for n, v in step.sensors if v) or "-"
+            events = f"  [{', '.join(step.events)}]" if step.events else ""
+            click.echo(
+                f"{step.step:>4}  {step.play or '-':<24} {on:<22} {step.region:<8} "
+                f"{', '.join(step.behaviors) or '-'}{events}"
+            )
+    if output:
+        from playcall.sim.plots import plot_map, plot_timeline
+
+        out = Path(output)
+        name = Path(scenario).stem
+        written = list(plot_timeline(trace, out / f"{name}-timeline"))
+        if book is not None:
+            written.extend(plot_map(book, trace, out / f"{name}-map"))
+        for path in written:
+            click.echo(f"wrote {path}", err=True)
+
+
+def _controller_for(path: str) -> tuple[Any, Any]:
+    """A controller from a controller file, or synthesized from a playbook."""
+    if path.endswith(".json"):
+        from playcall.controller.jsonio import load_controller
+
+        return load_controller(path), None
+    from playcall.pipeline import synthesize
+
+    loaded = _load(path)
+    vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
+    result = synthesize(loaded.spec, vehicles=vehicles)
+    if result.controller is None:
+        click.echo(
+            f"{loaded.spec.name}: UNREALIZABLE; nothing to simulate. "
+            f"Run `playcall explain {path}` to see why.",
+            err=True,
+        )
+        sys.exit(EXIT_UNREALIZABLE)
+    return result.controller, loaded.playbook
+
+
+@main.command("demo")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(file_okay=False),
+    default="demo-out",
+    show_default=True,
+    help="Directory for every file the demo writes.",
+)
+@click.option(
+    "--playbook",
+    type=click.Path(dir_okay=False),
+    help="Another playbook with a scenarios/ directory beside it.",
+)
+@handle_errors
+def demo_command(output: str, playbook: str | None) -> None:
+    """The paper's demonstration (section V), end to end.
+
+    Compiles examples/isr/playbook.yaml, synthesizes and verifies the controller, runs
+    the scenarios of Figures 2-5 (examples/isr/scenarios/), and writes the spec (text,
+    LaTeX, JSON), the controller (JSON, DOT), the pictures and report.md.
+    """
+    from playcall.demo import run_demo
+
+    with _progress("running the demonstration"):
+        result = run_demo(Path(output), Path(playbook) if playbook else None)
+    synthesis = result.synthesis
+    controller = synthesis.controller
+    assert controller is not None
+    click.echo(f"playcall demo: {result.playbook}")
+    click.echo(f"  spec: {_variables_line(synthesis.spec).strip()}")
+    click.echo(
+        f"  realizable: yes; controller {len(controller.states)} states, "
+        f"{controller.transition_count} transitions"
+    )
+    if result.verification is not None:
+        click.echo(f"  {result.verification.summary()}")
+    for run in result.scenarios:
+        click.echo(f"  {run.name}: {' -> '.join(run.trace.regions_visited)}")
+    click.echo(
+        "  time: "
+        + ", ".join(f"{n} {_ms(s)}" for n, s in result.timings)
+        + f"; total {_ms(result.seconds)}"
+    )
+    click.echo(f"  {len(result.files)} files in {result.output}/ (open {result.output}/report.md)")
+    if result.verification is not None and not result.verification.ok:
+        _print_violations(result.verification)
+        sys.exit(EXIT_INTERNAL)
+
+
+def _variables_line(spec: Any) -> str:
+    import math
+
+    def bits(v: Any) -> int:
+        return max(1, math.ceil(math.log2(v.domain_size))) if v.domain_size > 1 else 1
+
+    ins = [v for v in spec.variables if v.owner == "env"]
+    outs = [v for v in spec.variables if v.owner == "sys"]
+    return (
+        f"  variables: {len(ins)} inputs ({sum(bits(v) for v in ins)} bits), "
+        f"{len(outs)} outputs ({sum(bits(v) for v in outs)} bits)"
+    )
+
+
+def _ms(seconds: float) -> str:
+    return f"{seconds * 1000:.0f} ms" if seconds < 10 else f"{seconds:.1f} s"
+
+
+class _progress:
+    """A one-line progress note on stderr for runs longer than a second (TTY only)."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self._timer: Any = None
+
+    def __enter__(self) -> None:
+        import threading
+
+        if sys.stderr.isatty():
+            self._timer = threading.Timer(
+                1.0, lambda: click.echo(f"{self.label}...", err=True, nl=True)
+            )
+            self._timer.daemon = True
+            self._timer.start()
+
+    def __exit__(self, *exc: object) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -6,9 +6,12 @@ value of its stage; nothing here prints.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+from playcall.controller.model import Controller
 from playcall.playbook.model import Playbook
 from playcall.spec.model import GR1Spec
 
@@ -38,3 +41,43 @@ def load_spec(path: str | Path, *, paper_literal: bool = False) -> LoadedSpec:
     playbook = load_playbook(file)
     spec = literal(playbook) if paper_literal else compile_playbook(playbook)
     return LoadedSpec(spec, playbook, file)
+
+
+@dataclass(frozen=True)
+class Synthesis:
+    """The result of synthesizing a specification."""
+
+    spec: GR1Spec
+    realizable: bool
+    controller: Controller | None
+    timings: tuple[tuple[str, float], ...]
+    stats: tuple[tuple[str, str], ...]
+    solution: Any  # the engine's Solution (symbolic winning region, rings, strategy)
+
+
+def synthesize(
+    spec: GR1Spec,
+    *,
+    semantics: str = "slugs",
+    vehicles: tuple[str, ...] = (),
+    explicit: bool = True,
+    max_states: int = 200_000,
+) -> Synthesis:
+    """Solve the GR(1) game; when realizable, extract the explicit controller."""
+    from playcall.controller.build import controller_from_machine
+    from playcall.synthesis import explicit_machine, solve
+
+    timings: list[tuple[str, float]] = []
+    t0 = time.perf_counter()
+    solution = solve(spec, semantics=semantics)  # type: ignore[arg-type]
+    timings.append(("realizability", time.perf_counter() - t0))
+    controller = None
+    stats: list[tuple[str, str]] = [("semantics", semantics)]
+    if solution.realizable and explicit:
+        t0 = time.perf_counter()
+        machine = explicit_machine(solution, max_states=max_states)
+        timings.append(("strategy", time.perf_counter() - t0))
+        controller = controller_from_machine(
+            spec, machine, vehicles=vehicles, metadata=(("semantics", semantics),)
+        )
+    return Synthesis(spec, solution.realizable, controller, tuple(timings), tuple(stats), solution)

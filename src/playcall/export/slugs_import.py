@@ -228,6 +228,9 @@ def _section_lines(text: str, reader: _Reader) -> Iterator[tuple[Section, int, i
             if known is None:
                 near = difflib.get_close_matches(name.upper(), SECTIONS, n=1)
                 hint = f"did you mean [{near[0]}]? " if near else ""
+                if not re.fullmatch(r"\[\s*[A-Za-z_]+\s*\]", stripped):
+                    hint = "a line that starts with '[' is a section header; bracket a formula "
+                    hint += "that starts the line with '(' instead; "
                 reader.error(
                     number,
                     column,
@@ -736,9 +739,12 @@ class _Infix:
                 value = str(inner.children[0])
                 if value in ("0", "1"):
                     return Const(value == "1")
+            what = "an integer expression"
+            if isinstance(inner, Tree) and inner.data == "intvar":
+                what = f"the integer variable {str(inner.children[0])!r}"
             raise _LineError(
                 _first_column(kids[0], self.column),
-                "an integer expression is used where a formula is expected",
+                f"{what} is used where a formula is expected",
                 "compare it with something, e.g. x = 3 or x' < x + 1",
                 "int-as-formula",
             )
@@ -939,7 +945,7 @@ def _parse(
             else:
                 formula = _parse_infix(reader, section, body, col)
         except _LineError as err:
-            reader.error(line, err.column, err.message, err.fix, err.code, f"[{section}]")
+            reader.error(line, err.column, err.message, err.fix, err.code, section)
             continue
         _store(reader, section, formula, line, col, body, current_state)
     return _finish(reader, name, current_state)

@@ -161,6 +161,27 @@ def _suggest(word: str, candidates: Iterable[str]) -> str | None:
     return close[0] if close else None
 
 
+def _yaml_float(text: str) -> str | None:
+    """``1e-3`` spelled so that YAML 1.1 reads it as a float (``1.0e-3``), or None."""
+    m = re.fullmatch(r"([-+]?[0-9]+)(?:\.([0-9]*))?[eE]([-+]?)([0-9]+)", text.strip())
+    if m is None:
+        return None
+    return f"{m[1]}.{m[2] or '0'}e{m[3] or '+'}{m[4]}"
+
+
+def _stop(message: str) -> str:
+    return " " if message.endswith(("?", ")")) else ". "
+
+
+_PREFIXES = {"region": "R_", "behavior": "B_", "sensor": "S_", "command": "C_"}
+
+
+def _prefixed(name: str, kind: str) -> str:
+    """A renaming suggestion in the paper's notation: R_x, B_x, S_x, C_x."""
+    prefix = _PREFIXES.get(kind.split()[-1], "")
+    return prefix + name if prefix and not name.startswith(prefix) else name + "_2"
+
+
 def _identifier_like(name: str) -> str:
     fixed = re.sub(r"[^A-Za-z0-9_]", "_", name)
     if not fixed or not re.match(r"[A-Za-z_]", fixed):
@@ -428,6 +449,18 @@ class _Loader:
             value = scalar_value(node)
             if isinstance(value, int | float) and not isinstance(value, bool):
                 return float(value)
+        if isinstance(node, ScalarNode) and node.tag == STR_TAG:
+            spelled = _yaml_float(str(node.value))
+            if spelled is not None:
+                self.error(
+                    node,
+                    path,
+                    "wrong-type",
+                    f"{what} must be a number, not the string '{node.value}' (YAML 1.1 reads "
+                    "exponent notation as a number only with a dot and a signed exponent)",
+                    f"write {path.rsplit('.', 1)[-1]}: {spelled}",
+                )
+                return None
         self.wrong_type(node, path, what, "number", example)
         return None
 
@@ -483,9 +516,7 @@ class _Loader:
                 "reserved-name",
                 f"'{name}' is a reserved word and cannot name a {kind} (reserved: "
                 f"{', '.join(RESERVED)})",
-                f"rename it, e.g. '{name}_{kind.split()[-1]}'"
-                if name[0].islower()
-                else f"rename it, e.g. '{name}_'",
+                f"rename it, e.g. '{_prefixed(name, kind)}'",
             )
             return False
         return True
@@ -529,7 +560,7 @@ class _Loader:
                     f"'{name}' is declared as a {later.kind} here and as a {first.kind} at line "
                     f"{first.location.line}; regions, behaviors, sensors and play commands "
                     "share one namespace because each becomes a proposition",
-                    f"rename one of them, e.g. '{name}_{later.kind.split()[-1]}'",
+                    f"rename one of them, e.g. '{_prefixed(name, later.kind)}'",
                 )
 
     # --- references --------------------------------------------------------------------
@@ -559,7 +590,7 @@ class _Loader:
         if other is not None and other != kind:
             message += f" ('{name}' is a {other}, not a {kind})"
         listed = ", ".join(candidates) if candidates else "(none declared)"
-        message += f". {_plural(kind).capitalize()} are: {listed}"
+        message += f"{_stop(message)}{_plural(kind).capitalize()} are: {listed}"
         fix = f"write '{close}'" if close else f"use one of the declared {_plural(kind)}"
         fix += f", or declare '{name}' under {section}:"
         self.error(node, path, f"unknown-{kind.split()[-1]}", message, fix)
@@ -583,7 +614,8 @@ class _Loader:
             other = self.kind_of(name)
             if other is not None:
                 message += f" ('{name}' is a {other}, not a sensor)"
-            message += f". {want.capitalize()} sensors are: {', '.join(wanted) or '(none)'}"
+            message += f"{_stop(message)}{want.capitalize()} sensors are: "
+            message += ", ".join(wanted) or "(none)"
             fix = f"write '{close}'" if close else f"use a declared {want} sensor"
             fix += f", or declare it: sensors: {{{name}: {{kind: {want}}}}}"
             self.error(node, path, "unknown-sensor", message, fix)

@@ -66,6 +66,10 @@ def compose(text: str, source: str) -> Composed:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
+        problem_text = exc.problem or ""
+        if "end of stream" in problem_text and exc.context_mark is not None:
+            # an unclosed quote or bracket: where it opens is more useful than the end
+            mark = exc.context_mark
         line = mark.line + 1 if mark is not None else 0
         column = mark.column + 1 if mark is not None else 0
         problem = exc.problem or "invalid YAML"
@@ -78,7 +82,7 @@ def compose(text: str, source: str) -> Composed:
         return Composed(
             None,
             Diagnostic(
-                SourceLocation(source, line, column), message, _syntax_fix(problem), "yaml-syntax"
+                SourceLocation(source, line, column), message, _syntax_fix(f"{problem} {exc.context or ''}"), "yaml-syntax"
             ),
         )
     except yaml.reader.ReaderError as exc:

@@ -1,0 +1,423 @@
+"""The benchmark table: ``./run bench [--quick] [--only FAMILY] [--repeat N] [--timeout S]
+[--json [PATH]] [--source generated|reference]``.
+
+For every row (arbiter n = 4, 8, 16, 32; GenBuf n = 4, 8, 12, 16; AMBA n = 2, 3, 4; the
+ISR demo playbook; scaled grid playbooks) and every engine (playcall and omega, on the
+same GR1Spec in the same run), one fresh worker process builds the spec, solves it, builds
+the strategy and reports its times and its peak resident memory
+(``resource.getrusage(RUSAGE_SELF).ru_maxrss``: CUDD allocates outside Python, so
+tracemalloc would not see it; one process per cell makes the peak that cell's). A cell
+that runs past ``--timeout`` seconds is killed and shown as ``timeout``.
+
+Columns: "solve" is GR1Spec → realizability answer (BDD construction included, for both
+engines); "strategy" is strategy construction after solving (omega: its transducer);
+ratios are playcall / omega (below 1: playcall is faster). With ``--repeat N`` times are
+medians of N runs and memory is the largest peak.
+
+Rows whose ingredients are missing (the playbook compiler, the playcall engine) are
+reported as skipped with the reason, not as failures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+RESULT_MARK = "@@bench-result "
+FAMILIES = ("arbiter", "genbuf", "amba", "isr", "grid")
+ENGINE_NAMES = ("playcall", "omega")
+REFERENCE_DIRS = (ROOT / "benchmarks" / "reference", Path("/work/shared/benchmarks"))
+
+
+@dataclass(frozen=True)
+class Row:
+    family: str
+    size: str
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return f"{self.family} {self.size}"
+
+
+def _grid(width: int, height: int, plays: int) -> Row:
+    return Row(
+        "grid",
+        f"{width}x{height}/{plays}",
+        {"width": width, "height": height, "plays": plays, "seed": 0},
+    )
+
+
+FULL_ROWS: tuple[Row, ...] = (
+    *(Row("arbiter", str(n), {"n": n}) for n in (4, 8, 16, 32)),
+    *(Row("genbuf", str(n), {"n": n}) for n in (4, 8, 12, 16)),
+    *(Row("amba", str(n), {"n": n}) for n in (2, 3, 4)),
+    Row("isr", "demo", {"path": "examples/isr/playbook.yaml"}),
+    _grid(4, 4, 4),
+    _grid(8, 8, 8),
+    _grid(12, 12, 16),
+    _grid(16, 16, 32),
+)
+QUICK_ROWS: tuple[Row, ...] = (
+    *(Row("arbiter", str(n), {"n": n}) for n in (4, 8)),
+    Row("genbuf", "4", {"n": 4}),
+    Row("amba", "2", {"n": 2}),
+    Row("isr", "demo", {"path": "examples/isr/playbook.yaml"}),
+    _grid(3, 3, 3),
+)
+
+
+class Skip(Exception):
+    """A row cannot be built in this checkout (an ingredient is missing)."""
+
+
+# --- the worker: one (row, engine) cell in a fresh process ---------------------------------
+
+
+def build_spec(row: Row, source: str) -> Any:
+    """The row's GR1Spec."""
+    if row.family in ("arbiter", "genbuf", "amba"):
+        n = int(row.params["n"])
+        if source == "reference":
+            from playcall.export.slugs_import import load_slugs
+
+            for folder in REFERENCE_DIRS:
+                path = folder / f"{row.family}_{n}.structuredslugs"
+                if path.exists():
+                    return load_slugs(path)
+            raise Skip(f"no reference file {row.family}_{n}.structuredslugs")
+        from benchmarks.generators import generate
+
+        return generate(row.family, n)
+    try:
+        from playcall.playbook import load_playbook, parse_playbook
+        from playcall.spec.compiler import compile_playbook
+    except ImportError as exc:
+        raise Skip(f"the playbook compiler is not available yet ({exc})") from None
+    if row.family == "isr":
+        path = ROOT / str(row.params["path"])
+        if not path.exists():
+            raise Skip(f"{row.params['path']} does not exist")
+        return compile_playbook(load_playbook(path))
+    if row.family == "grid":
+        from benchmarks.generators import grid_playbook_yaml
+
+        p = row.params
+        text = grid_playbook_yaml(int(p["width"]), int(p["height"]), int(p["plays"]), p["seed"])
+        return compile_playbook(parse_playbook(text, f"<grid {row.size}>"))
+    raise ValueError(f"unknown family {row.family!r}")
+
+
+def _peak_mb() -> float:
+    import resource
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    # kilobytes on Linux, bytes on macOS
+    return peak / (1024 * 1024) if sys.platform == "darwin" else peak / 1024
+
+
+def worker(request: dict[str, Any]) -> dict[str, Any]:
+    """Measure one cell. Never raises: problems are reported in ``status``."""
+    row = Row(request["family"], request["size"], request["params"])
+    engine = request["engine"]
+    out: dict[str, Any] = {"row": row.label, "engine": engine}
+    try:
+        from benchmarks import engines
+
+        t0 = time.perf_counter()
+        spec = build_spec(row, request.get("source", "generated"))
+        out["spec_s"] = time.perf_counter() - t0
+        out["inputs"] = len(spec.inputs)
+        out["outputs"] = len(spec.outputs)
+        if engine == "playcall":
+            reason = engines.playcall_unavailable()
+            if reason is not None:
+                raise Skip(reason)
+        out["baseline_mb"] = _peak_mb()
+        out.update(engines.run_engine(engine, spec))
+        out["status"] = "ok"
+    except Skip as skip:
+        out["status"] = "skipped"
+        out["note"] = str(skip)
+    except Exception as exc:  # reported in the table, the run goes on
+        out["status"] = "error"
+        out["note"] = f"{type(exc).__name__}: {exc}"
+    out["peak_mb"] = _peak_mb()
+    return out
+
+
+# --- the parent: run cells, aggregate, print ------------------------------------------------
+
+
+def run_cell(request: dict[str, Any], timeout: float) -> dict[str, Any]:
+    command = [sys.executable, str(Path(__file__).resolve()), "--worker", json.dumps(request)]
+    base = {"row": f"{request['family']} {request['size']}", "engine": request["engine"]}
+    started = time.perf_counter()
+    try:
+        done = subprocess.run(
+            command, capture_output=True, text=True, timeout=timeout, cwd=ROOT, check=False
+        )
+    except subprocess.TimeoutExpired:
+        return {**base, "status": "timeout", "wall_s": time.perf_counter() - started}
+    for line in reversed(done.stdout.splitlines()):
+        if line.startswith(RESULT_MARK):
+            result: dict[str, Any] = json.loads(line[len(RESULT_MARK) :])
+            result["wall_s"] = time.perf_counter() - started
+            return result
+    tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
+    return {**base, "status": "error", "note": f"worker exit {done.returncode}: {tail}"}
+
+
+def aggregate(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Median times and largest peak over repeated runs of one cell."""
+    ok = [r for r in runs if r.get("status") == "ok"]
+    if not ok:
+        return runs[0]
+    out = dict(ok[0])
+    for key in ("spec_s", "solve_s", "build_s", "fixpoint_s", "strategy_s", "wall_s"):
+        values = [r[key] for r in ok if isinstance(r.get(key), int | float)]
+        if values:
+            out[key] = statistics.median(values)
+    out["peak_mb"] = max(r.get("peak_mb", 0.0) for r in ok)
+    out["runs"] = len(ok)
+    if len(ok) < len(runs):
+        out["note"] = f"{len(runs) - len(ok)} of {len(runs)} runs failed"
+    if len({r.get("realizable") for r in ok}) > 1:
+        out["realizable"] = None
+        out["note"] = "realizability differs between runs"
+    return out
+
+
+def _seconds(value: Any) -> str:
+    if not isinstance(value, int | float):
+        return "–"
+    return f"{value:.3f}" if value < 10 else f"{value:.1f}"
+
+
+def _cell(result: dict[str, Any], key: str) -> str:
+    status = result.get("status")
+    if status == "timeout":
+        return "timeout"
+    if status == "skipped":
+        return "n/a"
+    if status != "ok":
+        return "error"
+    if key == "peak_mb":
+        return f"{result.get('peak_mb', 0.0):.0f}"
+    return _seconds(result.get(key))
+
+
+def _ratio(a: dict[str, Any], b: dict[str, Any], key: str) -> str:
+    x, y = a.get(key), b.get(key)
+    if a.get("status") != "ok" or b.get("status") != "ok":
+        return "–"
+    if not isinstance(x, int | float) or not isinstance(y, int | float) or y <= 0:
+        return "–"
+    return f"{x / y:.2f}"
+
+
+def _realizable(cells: dict[str, dict[str, Any]]) -> str:
+    answers = {
+        name: cell.get("realizable") for name, cell in cells.items() if cell.get("status") == "ok"
+    }
+    values = {v for v in answers.values() if v is not None}
+    if not values:
+        return "–"
+    if len(values) > 1:
+        return "MISMATCH " + " ".join(f"{k}={'yes' if v else 'no'}" for k, v in answers.items())
+    return "yes" if values.pop() else "no"
+
+
+def markdown(table: list[dict[str, Any]]) -> str:
+    head = (
+        "| family | size | in/out | realizable | playcall solve (s) | playcall strategy (s) "
+        "| playcall peak (MB) | omega solve (s) | omega strategy (s) | omega peak (MB) "
+        "| solve ratio | strategy ratio |"
+    )
+    lines = [head, "|" + "---|" * 12]
+    notes: dict[tuple[str, str], list[str]] = {}
+    for entry in table:
+        row: Row = entry["row"]
+        p, o = entry["cells"]["playcall"], entry["cells"]["omega"]
+        sizes = next(
+            (f"{c['inputs']}/{c['outputs']}" for c in (p, o) if "inputs" in c),
+            "–",
+        )
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    row.family,
+                    row.size,
+                    sizes,
+                    _realizable(entry["cells"]),
+                    _cell(p, "solve_s"),
+                    _cell(p, "strategy_s"),
+                    _cell(p, "peak_mb"),
+                    _cell(o, "solve_s"),
+                    _cell(o, "strategy_s"),
+                    _cell(o, "peak_mb"),
+                    _ratio(p, o, "solve_s"),
+                    _ratio(p, o, "strategy_s"),
+                ]
+            )
+            + " |"
+        )
+        for name, cell in entry["cells"].items():
+            if cell.get("note"):
+                notes.setdefault((name, cell["note"]), []).append(row.label)
+    if notes:
+        lines += ["", "Notes:"]
+        for (name, note), labels in notes.items():
+            where = "all rows" if len(labels) == len(table) > 1 else ", ".join(labels)
+            lines.append(f"- {name} ({where}): {note}")
+    return "\n".join(lines)
+
+
+def _environment() -> dict[str, Any]:
+    versions = {}
+    for package in ("dd", "omega", "playcall"):
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            versions[package] = None
+    return {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "cpus": os.cpu_count(),
+        "versions": versions,
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+
+
+def select_rows(quick: bool, only: str | None) -> list[Row]:
+    rows = list(QUICK_ROWS if quick else FULL_ROWS)
+    if only:
+        wanted = {name.strip() for name in only.split(",") if name.strip()}
+        unknown = wanted - set(FAMILIES)
+        if unknown:
+            raise SystemExit(
+                f"run.py: unknown family {', '.join(sorted(unknown))}; "
+                f"choose from {', '.join(FAMILIES)}"
+            )
+        rows = [r for r in rows if r.family in wanted]
+    return rows
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="./run bench", description=__doc__.split("\n\n")[1] if __doc__ else None
+    )
+    parser.add_argument("--quick", action="store_true", help="small rows only (a minute)")
+    parser.add_argument("--only", metavar="FAMILY", help=f"comma-separated: {', '.join(FAMILIES)}")
+    parser.add_argument("--repeat", type=int, default=1, metavar="N", help="median of N runs")
+    parser.add_argument(
+        "--timeout", type=float, default=None, metavar="S", help="seconds per cell (600)"
+    )
+    parser.add_argument(
+        "--json",
+        nargs="?",
+        const="-",
+        metavar="PATH",
+        help="write the results as JSON to PATH (or, without PATH, to stdout instead of the table)",
+    )
+    parser.add_argument(
+        "--source",
+        choices=("generated", "reference"),
+        default="generated",
+        help="arbiter/genbuf/amba from the generators (default) or the reference files",
+    )
+    parser.add_argument(
+        "--engines",
+        default=",".join(ENGINE_NAMES),
+        help="comma-separated engines to run (default: playcall,omega)",
+    )
+    parser.add_argument("--worker", metavar="JSON", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.repeat < 1:
+        parser.error("--repeat must be at least 1")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    if args.worker is not None:
+        result = worker(json.loads(args.worker))
+        print(RESULT_MARK + json.dumps(result), flush=True)
+        return 0
+    timeout = args.timeout if args.timeout is not None else (120.0 if args.quick else 600.0)
+    engines_wanted = [e.strip() for e in args.engines.split(",") if e.strip()]
+    for name in engines_wanted:
+        if name not in ENGINE_NAMES:
+            raise SystemExit(f"run.py: unknown engine {name!r}")
+    rows = select_rows(args.quick, args.only)
+    to_stdout = args.json == "-"
+    table: list[dict[str, Any]] = []
+    for row in rows:
+        cells: dict[str, dict[str, Any]] = {}
+        for engine in ENGINE_NAMES:
+            if engine not in engines_wanted:
+                cells[engine] = {"status": "skipped", "note": "not requested (--engines)"}
+                continue
+            request = {
+                "family": row.family,
+                "size": row.size,
+                "params": row.params,
+                "engine": engine,
+                "source": args.source,
+            }
+            runs = []
+            for _ in range(args.repeat):
+                result = run_cell(request, timeout)
+                runs.append(result)
+                if result.get("status") != "ok":
+                    break  # a timeout or a skip will not improve on repetition
+            cells[engine] = aggregate(runs)
+        table.append({"row": row, "cells": cells})
+        if not to_stdout:
+            print(f"  done: {row.label}", file=sys.stderr, flush=True)
+    report = {
+        "environment": _environment(),
+        "options": {
+            "quick": args.quick,
+            "only": args.only,
+            "repeat": args.repeat,
+            "timeout_s": timeout,
+            "source": args.source,
+        },
+        "rows": [
+            {"family": e["row"].family, "size": e["row"].size, "cells": e["cells"]} for e in table
+        ],
+    }
+    if args.json is not None:
+        text = json.dumps(report, indent=2, default=str)
+        if to_stdout:
+            print(text)
+            return 0
+        Path(args.json).write_text(text + "\n", encoding="utf-8")
+    env = report["environment"]
+    print(
+        f"playcall benchmarks — {env['date']}, Python {env['python']}, dd "
+        f"{env['versions']['dd']}, omega {env['versions']['omega']}, {env['cpus']} CPUs; "
+        f"times: median of {args.repeat}; timeout {timeout:.0f} s per cell\n"
+    )
+    print(markdown(table))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
