@@ -147,6 +147,94 @@ playbooks = st.fixed_dictionaries(
 )
 
 
+IDENTIFIERS = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,4}", fullmatch=True)
+
+
+@st.composite
+def coherent_playbooks(draw: st.DrawFn) -> dict[str, Any]:
+    """Playbooks built from declared names, each reference right with high probability:
+    many are valid, the others have a few realistic mistakes."""
+    pool = draw(st.lists(IDENTIFIERS, min_size=4, max_size=12, unique=True))
+    cuts = sorted(draw(st.lists(st.integers(1, len(pool) - 1), min_size=3, max_size=3)))
+    region_names = pool[: cuts[0]]
+    behavior_names = pool[cuts[0] : cuts[1]] or ["B_x"]
+    sensor_names = pool[cuts[1] : cuts[2]]
+    command_names = pool[cuts[2] :]
+    kinds = {n: draw(st.sampled_from(["mission", "health"])) for n in sensor_names}
+    mission = [n for n, k in kinds.items() if k == "mission"]
+    health = [n for n, k in kinds.items() if k == "health"]
+
+    def ref(candidates: list[str]) -> Any:
+        if candidates and draw(st.integers(0, 19)) > 0:
+            return draw(st.sampled_from(candidates))
+        return draw(names | scalars)
+
+    def some(candidates: list[str]) -> list[Any]:
+        return [ref(candidates) for _ in range(draw(st.integers(0, min(2, len(candidates)))))]
+
+    hub = region_names[0]
+    regions: dict[str, Any] = {}
+    for i, name in enumerate(region_names):
+        body: dict[str, Any] = {}
+        if draw(st.booleans()):
+            x = 3 * i + draw(st.sampled_from([0, 0, 0, 2]))  # sometimes touching/overlapping
+            body["polygon"] = [[x, 0], [x + 2, 0], [x + 2, 2], [x, 2]]
+        regions[name] = body
+    data: dict[str, Any] = {
+        "playbook": draw(st.sampled_from(["p", "demo-1"])),
+        "vehicles": draw(st.lists(st.sampled_from(["uav-1", "uav-2", 7]), min_size=1,
+                                  max_size=2, unique=True)),
+        "regions": regions,
+        "behaviors": {b: {"task": draw(st.sampled_from(["LoiterTask", "AreaSearchTask"]))}
+                      for b in behavior_names},
+        "sensors": {n: {"kind": k} for n, k in kinds.items()},
+    }
+    mode = draw(st.sampled_from(["star", "star", "explicit", "geometry", "none"]))
+    if mode != "none":
+        data["hub"] = ref(region_names)
+    if mode == "geometry":
+        data["adjacency"] = "geometry"
+    elif mode == "explicit":
+        data["adjacency"] = {r: [x for x in region_names if x != r and draw(st.booleans())]
+                             for r in region_names}
+    plays: dict[str, Any] = {}
+    for command in command_names:
+        play: dict[str, Any] = {"behavior_1": ref(behavior_names), "health": some(health)}
+        if draw(st.booleans()):
+            play["region_1"] = ref(region_names)
+        if mission and draw(st.booleans()):
+            literal = ref(mission)
+            if isinstance(literal, str) and draw(st.booleans()):
+                literal = "!" + literal
+            play["mission_sensor"] = literal
+            play["behavior_2"] = ref(behavior_names)
+            if draw(st.booleans()):
+                play["region_2"] = ref(region_names)
+        plays[command] = play
+    data["plays"] = plays
+    if health and draw(st.booleans()):
+        data["contingencies"] = [
+            {"health_false": [ref(health)], "behavior": ref(behavior_names),
+             "region": ref(region_names)}
+        ]
+    env = command_names + sensor_names
+    every = env + region_names + behavior_names
+    templates = [
+        lambda: f"G F {ref(every)}",
+        lambda: f"G ({ref(every)} -> X {ref(env)})",
+        lambda: f"!{ref(env)}",
+        lambda: f"G ({ref(env)} -> X {ref(every)})",  # may be a system next in an assumption
+        lambda: f"G ({ref(every)} -> F {ref(every)})",  # not GR(1)
+    ]
+    for key in ("assumptions", "guarantees"):
+        if draw(st.booleans()):
+            data[key] = [draw(st.sampled_from(templates))() for _ in range(draw(st.integers(1, 2)))]
+    if draw(st.booleans()):
+        data["options"] = {"exclusive_behaviors": draw(st.booleans()),
+                           "contingency": draw(st.sampled_from(["triggered", "paper"]))}
+    return data
+
+
 def check(data: Any) -> Playbook | InputError:
     """The property: a Playbook or an InputError; if a Playbook, the schema agrees."""
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
@@ -165,6 +253,12 @@ def check(data: Any) -> Playbook | InputError:
 @SETTINGS
 @given(playbooks)
 def test_random_playbooks(data: dict[str, Any]) -> None:
+    check(data)
+
+
+@SETTINGS
+@given(coherent_playbooks())
+def test_random_coherent_playbooks(data: dict[str, Any]) -> None:
     check(data)
 
 
@@ -210,6 +304,8 @@ def _mutate(data: Any, op: str, path: tuple[Any, ...], value: Any, ref: str) -> 
         current = parent[key]
     except (KeyError, IndexError, TypeError):
         return  # an earlier mutation removed or replaced it
+    if not isinstance(parent, dict | list):
+        return
     if op == "delete":
         del parent[key]
     elif op == "replace":

@@ -16,7 +16,9 @@ enclosed by other regions is not adjacent to the hub), and it never overlaps any
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+import warnings
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import shapely
@@ -27,6 +29,16 @@ from shapely.validation import explain_validity
 from playcall.playbook.model import Point
 
 DEFAULT_RELATIVE_TOLERANCE = 1e-6
+MAX_COORDINATE = 1e12
+"""Coordinates are limited so that areas and tolerances stay far from overflow."""
+
+
+@contextmanager
+def _quiet() -> Iterator[None]:
+    """GEOS/numpy may warn on degenerate input; the caller reports problems itself."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
 
 
 def polygon_problem(points: Sequence[Point]) -> str | None:
@@ -34,16 +46,17 @@ def polygon_problem(points: Sequence[Point]) -> str | None:
     distinct = list(dict.fromkeys(points))
     if len(distinct) < 3:
         return f"a polygon needs at least 3 distinct points, this one has {len(distinct)}"
-    if not all(math.isfinite(c) for p in points for c in p):
-        return "polygon coordinates must be finite numbers"
+    if not all(math.isfinite(c) and abs(c) <= MAX_COORDINATE for p in points for c in p):
+        return f"polygon coordinates must be finite numbers of at most {MAX_COORDINATE:g}"
     try:
-        poly = Polygon(points)
-        valid = bool(poly.is_valid)
-        area = float(poly.area)
+        with _quiet():
+            poly = Polygon(points)
+            valid = bool(poly.is_valid)
+            area = float(poly.area)
+            reason = "" if valid else explain_validity(poly)
     except (ValueError, shapely.errors.GEOSException) as exc:  # pragma: no cover
         return f"not a polygon: {exc}"
     if not valid:
-        reason = explain_validity(poly)
         return f"not a simple polygon ({reason}): its edges must not cross or touch"
     if area <= 0.0:
         return "the polygon has zero area (its points are collinear)"
@@ -98,6 +111,16 @@ def derive_adjacency(
 
     Every region but possibly the hub must have a polygon in ``polygons``.
     """
+    with _quiet():
+        return _derive(polygons, regions, hub, tolerance)
+
+
+def _derive(
+    polygons: Mapping[str, Sequence[Point]],
+    regions: Sequence[str],
+    hub: str,
+    tolerance: float | None,
+) -> DerivedMap:
     size = map_size(polygons)
     tol = tolerance if tolerance is not None else DEFAULT_RELATIVE_TOLERANCE * size
     area_tol = tol * size
@@ -139,9 +162,10 @@ def overlapping_pairs(
     shapes = {n: Polygon(p) for n, p in polygons.items() if n != hub}
     names = list(shapes)
     out: list[Overlap] = []
-    for i, a in enumerate(names):
-        for b in names[i + 1 :]:
-            area = _overlap_area(shapes[a], shapes[b], tol)
-            if area > tol * size:
-                out.append(Overlap(a, b, area))
+    with _quiet():
+        for i, a in enumerate(names):
+            for b in names[i + 1 :]:
+                area = _overlap_area(shapes[a], shapes[b], tol)
+                if area > tol * size:
+                    out.append(Overlap(a, b, area))
     return out

@@ -1,0 +1,522 @@
+"""The symbolic context: a CUDD manager with the bits of a specification's variables.
+
+Encoding
+--------
+* A ``bool`` variable ``p`` is one BDD variable ``p`` with the primed copy ``p'`` for its
+  value in the next step.
+* An ``int`` or ``enum`` variable ``v`` with domain ``[low, high]`` (size
+  ``n = high - low + 1``) is ``w = ceil(log2 n)`` bits ``v@k`` (``k`` the bit's weight
+  ``2**k``) holding the unsigned *offset* ``value - low``; the primed copies are ``v@k'``.
+  A playbook's region is therefore one integer of ``ceil(log2 K)`` bits, not K booleans.
+  A variable with a single value has no bits. Bit patterns with ``offset >= n`` are out of
+  range; :meth:`SymbolicContext.range_constraint` states that they are not taken (the game
+  builder adds it to the owner's initial condition and, over next values, to the owner's
+  safety, as slugs does for its integer variables).
+
+Variable order
+--------------
+Bits are declared variable by variable (in the spec's order by default, see
+:class:`ContextOptions`), most significant bit first, each bit immediately followed by its
+primed copy: ``x@1, x@1', x@0, x@0', y, y', ...``. Interleaving current and next copies
+keeps the BDDs of transition relations (``x' = x``, ``x' <= x + 1``) linear in the number
+of bits.
+
+Grouping and reordering
+-----------------------
+``dd.cudd`` does expose CUDD's variable groups (``BDD.group``, a wrapper of
+``Cudd_MakeTreeNode``), and its dynamic reordering method is group sifting
+(``CUDD_REORDER_GROUP_SIFT``). With ``ContextOptions.group_primed`` (default) every bit is
+grouped with its primed copy, so reordering moves the pair as a block and never separates
+``x@k`` from ``x@k'`` (renaming between current and next values stays cheap and
+transition relations stay small). The reordering policy (:data:`Reordering`) decides when
+CUDD may reorder; see :meth:`SymbolicContext.enter_fixpoint_phase`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal, TypeAlias
+
+from playcall.spec.model import Variable
+from playcall.symbolic.backend import Node, load_cudd, manager_statistics
+
+__all__ = [
+    "ContextOptions",
+    "Reordering",
+    "SymbolicContext",
+    "VarEncoding",
+    "VariableOrder",
+]
+
+Reordering: TypeAlias = Literal["off", "compile", "sift", "dynamic"]
+"""When CUDD may reorder variables.
+
+* ``"off"``: never; the declared order is kept.
+* ``"compile"`` (default): dynamic reordering (group sifting) is enabled while formulas are
+  translated into BDDs, where it pays off most, and disabled for the fixpoint computation,
+  where the relations are fixed and reordering mostly costs time.
+* ``"sift"``: like ``"compile"``, plus one explicit group-sifting pass right before the
+  fixpoint.
+* ``"dynamic"``: dynamic reordering stays enabled during the fixpoints too (for specs
+  whose intermediate BDDs blow up).
+"""
+
+VariableOrder: TypeAlias = Literal["spec", "inputs_first", "outputs_first"]
+
+
+@dataclass(frozen=True, slots=True)
+class ContextOptions:
+    """How the context lays out and manages its BDD variables."""
+
+    reordering: Reordering = "compile"
+    group_primed: bool = True
+    variable_order: VariableOrder = "spec"
+    memory_bytes: int | None = None  # CUDD's memory limit (dd's default: 1 GiB)
+    cache_slots: int | None = None  # initial computed-table size (CUDD's default if None)
+
+
+@dataclass(frozen=True, slots=True)
+class VarEncoding:
+    """How one spec variable is represented: bit names, most significant first."""
+
+    variable: Variable
+    position: int  # index in the spec's variables
+    bits: tuple[str, ...]
+    next_bits: tuple[str, ...]
+
+    @property
+    def name(self) -> str:
+        return self.variable.name
+
+    @property
+    def width(self) -> int:
+        return len(self.bits)
+
+    @property
+    def low(self) -> int:
+        return self.variable.low
+
+    @property
+    def size(self) -> int:
+        return self.variable.domain_size
+
+    def offset_bits(self, offset: int) -> tuple[bool, ...]:
+        """The bit values (most significant first) of ``offset``."""
+        w = len(self.bits)
+        return tuple(bool((offset >> (w - 1 - k)) & 1) for k in range(w))
+
+
+def _width(var: Variable) -> int:
+    if var.kind == "bool":
+        return 1
+    return (var.domain_size - 1).bit_length()
+
+
+class SymbolicContext:
+    """A CUDD manager holding the current and next bits of a list of variables, with
+    cached renaming maps, cubes and literals, and valuation ↔ BDD conversions.
+
+    Valuations are ``dict[str, int]``: booleans 0/1, enums the value's index, integers the
+    value itself.
+    """
+
+    def __init__(
+        self, variables: Sequence[Variable], options: ContextOptions | None = None
+    ) -> None:
+        self.options = options if options is not None else ContextOptions()
+        self._cudd = load_cudd()
+        kwargs: dict[str, int] = {}
+        if self.options.memory_bytes is not None:
+            kwargs["memory_estimate"] = self.options.memory_bytes
+        if self.options.cache_slots is not None:
+            kwargs["initial_cache_size"] = self.options.cache_slots
+        self.bdd: Any = self._cudd.BDD(**kwargs)
+        self.bdd.configure(reordering=False)
+        self.variables: tuple[Variable, ...] = tuple(variables)
+        names = [v.name for v in self.variables]
+        if len(set(names)) != len(names):
+            raise ValueError("duplicate variable names")
+        self._enc: dict[str, VarEncoding] = {}
+        for position, var in enumerate(self.variables):
+            w = _width(var)
+            if var.kind == "bool":
+                bits: tuple[str, ...] = (var.name,)
+            else:
+                bits = tuple(f"{var.name}@{k}" for k in reversed(range(w)))
+            self._enc[var.name] = VarEncoding(var, position, bits, tuple(b + "'" for b in bits))
+        for enc in self._declaration_order():
+            for bit, nbit in zip(enc.bits, enc.next_bits, strict=True):
+                self.bdd.declare(bit, nbit)
+                if self.options.group_primed:
+                    self.bdd.group({bit: 2})
+        self.true: Node = self.bdd.true
+        self.false: Node = self.bdd.false
+
+        def collect(owner: str | None, nxt: bool) -> tuple[str, ...]:
+            out: list[str] = []
+            for var in self.variables:
+                if owner is None or var.owner == owner:
+                    enc = self._enc[var.name]
+                    out.extend(enc.next_bits if nxt else enc.bits)
+            return tuple(out)
+
+        self.env_bits = collect("env", False)
+        self.sys_bits = collect("sys", False)
+        self.env_next_bits = collect("env", True)
+        self.sys_next_bits = collect("sys", True)
+        self.current_bits = collect(None, False)
+        self.next_bits = collect(None, True)
+        self._prime_map: dict[str, Node] = {
+            b: self.bdd.var(nb) for b, nb in zip(self.current_bits, self.next_bits, strict=True)
+        }
+        self._unprime_map: dict[str, Node] = {
+            nb: self.bdd.var(b) for b, nb in zip(self.current_bits, self.next_bits, strict=True)
+        }
+        self._literals: dict[tuple[str, bool], Node] = {}
+        for bit in (*self.current_bits, *self.next_bits):
+            node = self.bdd.var(bit)
+            self._literals[(bit, True)] = node
+            self._literals[(bit, False)] = ~node
+        self._cubes: dict[frozenset[str], Node] = {}
+        self._value_cubes: dict[tuple[str, int, bool], Node] = {}
+        self._ranges: dict[tuple[str, bool], Node] = {}
+        self.reorder_seconds = 0.0
+        self._apply_compile_reordering()
+
+    # --- layout -----------------------------------------------------------------
+
+    def _declaration_order(self) -> list[VarEncoding]:
+        encs = [self._enc[v.name] for v in self.variables]
+        order = self.options.variable_order
+        if order == "inputs_first":
+            encs.sort(key=lambda e: (e.variable.owner != "env", e.position))
+        elif order == "outputs_first":
+            encs.sort(key=lambda e: (e.variable.owner != "sys", e.position))
+        return encs
+
+    def encoding(self, name: str) -> VarEncoding:
+        return self._enc[name]
+
+    def has_variable(self, name: str) -> bool:
+        return name in self._enc
+
+    @property
+    def encodings(self) -> tuple[VarEncoding, ...]:
+        return tuple(self._enc[v.name] for v in self.variables)
+
+    def bits_of(self, names: Iterable[str], *, next: bool = False) -> tuple[str, ...]:
+        out: list[str] = []
+        for name in names:
+            enc = self._enc[name]
+            out.extend(enc.next_bits if next else enc.bits)
+        return tuple(out)
+
+    # --- reordering policy ------------------------------------------------------
+
+    def _apply_compile_reordering(self) -> None:
+        policy = self.options.reordering
+        self.bdd.configure(reordering=policy in ("compile", "sift", "dynamic"))
+
+    def set_dynamic_reordering(self, enabled: bool) -> bool:
+        """Enable or disable CUDD's dynamic reordering; returns the previous setting."""
+        previous: bool = self.bdd.configure(reordering=enabled)["reordering"]
+        return previous
+
+    def enter_fixpoint_phase(self) -> None:
+        """Switch from the compile phase to the fixpoint phase of the reordering policy:
+        ``"compile"`` disables dynamic reordering, ``"sift"`` runs one group-sifting pass
+        and then disables it, ``"dynamic"`` keeps it, ``"off"`` keeps it off."""
+        policy = self.options.reordering
+        if policy == "sift":
+            start = time.perf_counter()
+            self.bdd.configure(reordering=False)
+            self.bdd.reorder()
+            self.reorder_seconds += time.perf_counter() - start
+        self.bdd.configure(reordering=policy == "dynamic")
+
+    # --- basic operations --------------------------------------------------------
+
+    def var(self, bit: str) -> Node:
+        return self._literals[(bit, True)]
+
+    def literal(self, bit: str, value: bool) -> Node:
+        return self._literals[(bit, value)]
+
+    def cube(self, bits: Iterable[str]) -> Node:
+        """The positive cube (conjunction) of ``bits``, cached; used for quantification."""
+        key = frozenset(bits)
+        node = self._cubes.get(key)
+        if node is None:
+            node = self.bdd.cube(set(key)) if key else self.true
+            self._cubes[key] = node
+        return node
+
+    def prime(self, u: Node) -> Node:
+        """Rename every current bit of ``u`` to its next copy (``u`` must not mention next
+        bits)."""
+        result: Node = self.bdd.let(self._prime_map, u)
+        return result
+
+    def unprime(self, u: Node) -> Node:
+        """Rename every next bit of ``u`` to its current copy (``u`` must not mention
+        current bits)."""
+        result: Node = self.bdd.let(self._unprime_map, u)
+        return result
+
+    def exist(self, bits: Iterable[str], u: Node) -> Node:
+        """∃ bits . u"""
+        result: Node = self.bdd.apply("\\E", self.cube(bits), u)
+        return result
+
+    def forall(self, bits: Iterable[str], u: Node) -> Node:
+        """∀ bits . u"""
+        result: Node = self.bdd.apply("\\A", self.cube(bits), u)
+        return result
+
+    def and_exists(self, u: Node, v: Node, bits: Iterable[str]) -> Node:
+        """∃ bits . u ∧ v in one CUDD pass (``Cudd_bddAndAbstract``)."""
+        result: Node = self._cudd.and_exists(u, v, bits)
+        return result
+
+    def or_forall(self, u: Node, v: Node, bits: Iterable[str]) -> Node:
+        """∀ bits . u ∨ v in one CUDD pass."""
+        result: Node = self._cudd.or_forall(u, v, bits)
+        return result
+
+    def restrict(self, u: Node, cube: Node) -> Node:
+        """The cofactor of ``u`` by the cube ``cube`` (a conjunction of literals)."""
+        result: Node = self._cudd.restrict(u, cube)
+        return result
+
+    def xor(self, u: Node, v: Node) -> Node:
+        result: Node = self.bdd.apply("xor", u, v)
+        return result
+
+    def ite(self, g: Node, u: Node, v: Node) -> Node:
+        result: Node = self.bdd.ite(g, u, v)
+        return result
+
+    def support(self, u: Node) -> set[str]:
+        result: set[str] = self.bdd.support(u)
+        return result
+
+    def conj(self, nodes: Iterable[Node]) -> Node:
+        acc = self.true
+        for node in nodes:
+            acc = acc & node
+            if acc == self.false:
+                break
+        return acc
+
+    def disj(self, nodes: Iterable[Node]) -> Node:
+        acc = self.false
+        for node in nodes:
+            acc = acc | node
+            if acc == self.true:
+                break
+        return acc
+
+    # --- values ------------------------------------------------------------------
+
+    def value_cube(self, name: str, value: int, *, next: bool = False) -> Node:
+        """The BDD of ``name = value`` (false if ``value`` is outside the domain)."""
+        key = (name, value, next)
+        node = self._value_cubes.get(key)
+        if node is None:
+            enc = self._enc[name]
+            offset = value - enc.low
+            if not 0 <= offset < enc.size:
+                node = self.false
+            else:
+                bits = enc.next_bits if next else enc.bits
+                node = self.true
+                for bit, val in zip(bits, enc.offset_bits(offset), strict=True):
+                    node = node & self._literals[(bit, val)]
+            self._value_cubes[key] = node
+        return node
+
+    def range_constraint(self, name: str, *, next: bool = False) -> Node:
+        """The BDD of ``offset(name) < domain size``: true unless the size is not a power
+        of two."""
+        key = (name, next)
+        node = self._ranges.get(key)
+        if node is None:
+            enc = self._enc[name]
+            bits = enc.next_bits if next else enc.bits
+            node = unsigned_less_than(
+                self, [self._literals[(b, True)] for b in reversed(bits)], enc.size
+            )
+            self._ranges[key] = node
+        return node
+
+    def ranges(self, names: Iterable[str], *, next: bool = False) -> Node:
+        return self.conj(self.range_constraint(n, next=next) for n in names)
+
+    def assignment(self, valuation: Mapping[str, int], *, next: bool = False) -> dict[str, bool]:
+        """Bit values of a (partial) valuation."""
+        out: dict[str, bool] = {}
+        for name, value in valuation.items():
+            enc = self._enc[name]
+            offset = int(value) - enc.low
+            if not 0 <= offset < enc.size:
+                raise ValueError(
+                    f"value {value} of {name} is outside its domain [{enc.low}, "
+                    f"{enc.variable.high}]"
+                )
+            bits = enc.next_bits if next else enc.bits
+            out.update(zip(bits, enc.offset_bits(offset), strict=True))
+        return out
+
+    def minterm(self, valuation: Mapping[str, int], *, next: bool = False) -> Node:
+        """The cube of a (partial) valuation over current (or next) bits."""
+        node = self.true
+        for bit, value in self.assignment(valuation, next=next).items():
+            node = node & self._literals[(bit, value)]
+        return node
+
+    def decode(
+        self,
+        assignment: Mapping[str, bool],
+        names: Iterable[str] | None = None,
+        *,
+        next: bool = False,
+    ) -> dict[str, int]:
+        """Integer values of ``names`` (default: all variables) from bit values; missing
+        bits count as 0."""
+        selected = [v.name for v in self.variables] if names is None else list(names)
+        out: dict[str, int] = {}
+        for name in selected:
+            enc = self._enc[name]
+            bits = enc.next_bits if next else enc.bits
+            offset = 0
+            for bit in bits:
+                offset = (offset << 1) | int(bool(assignment.get(bit, False)))
+            out[name] = enc.low + offset
+        return out
+
+    def holds(self, u: Node, cube: Node) -> bool:
+        """Whether ``u`` holds everywhere on the (minterm) cube ``cube``; for a full
+        valuation cube this evaluates ``u``."""
+        return (cube & ~u) == self.false
+
+    def evaluate(
+        self,
+        u: Node,
+        current: Mapping[str, int],
+        next_values: Mapping[str, int] | None = None,
+    ) -> bool:
+        """Evaluate ``u`` at a valuation of current (and next) values."""
+        cube = self.minterm(current)
+        if next_values is not None:
+            cube = cube & self.minterm(next_values, next=True)
+        return self.restrict(u, cube) == self.true
+
+    def pick(
+        self,
+        u: Node,
+        names: Sequence[str],
+        *,
+        next: bool = False,
+        keep: Mapping[str, int] | None = None,
+    ) -> dict[str, int] | None:
+        """A deterministic satisfying valuation of ``names`` (other bits are existentially
+        quantified): variables are fixed one by one in the given order; a variable in
+        ``keep`` keeps that value when ``u`` allows it, otherwise it takes its smallest
+        allowed value. The result does not depend on the BDD variable order. ``None`` if
+        ``u`` has no in-range solution."""
+        u = u & self.ranges(names, next=next)
+        if u == self.false:
+            return None
+        result: dict[str, int] = {}
+        for name in names:
+            enc = self._enc[name]
+            if keep is not None and name in keep:
+                kept = self.restrict(u, self.value_cube(name, keep[name], next=next))
+                if kept != self.false:
+                    u = kept
+                    result[name] = keep[name]
+                    continue
+            offset = 0
+            for bit in enc.next_bits if next else enc.bits:
+                low = self.restrict(u, self._literals[(bit, False)])
+                offset <<= 1
+                if low != self.false:
+                    u = low
+                else:
+                    u = self.restrict(u, self._literals[(bit, True)])
+                    offset |= 1
+            result[name] = enc.low + offset
+        return result
+
+    def iter_valuations(
+        self, u: Node, names: Sequence[str], *, next: bool = False
+    ) -> Iterator[dict[str, int]]:
+        """All in-range valuations of ``names`` that extend to a solution of ``u``, in
+        lexicographic order of the value tuples (in ``names`` order)."""
+        bits = list(self.bits_of(names, next=next))
+        others = set(self.current_bits) | set(self.next_bits)
+        others.difference_update(bits)
+        u = u & self.ranges(names, next=next)
+        if others:
+            u = self.exist(others, u)
+        encs = [self._enc[n] for n in names]
+        values: dict[str, bool] = {}
+
+        def rec(k: int, node: Node) -> Iterator[dict[str, int]]:
+            if node == self.false:
+                return
+            if k == len(bits):
+                yield self.decode(values, names, next=next)
+                return
+            bit = bits[k]
+            for val in (False, True):
+                values[bit] = val
+                if node == self.true:
+                    yield from rec(k + 1, node)
+                else:
+                    yield from rec(k + 1, self.restrict(node, self._literals[(bit, val)]))
+            del values[bit]
+
+        if not encs:
+            if u != self.false:
+                yield {}
+            return
+        yield from rec(0, u)
+
+    def count(self, u: Node, names: Sequence[str], *, next: bool = False) -> int:
+        """Number of in-range valuations of ``names`` extending to a solution of ``u``."""
+        bits = self.bits_of(names, next=next)
+        others = (set(self.current_bits) | set(self.next_bits)) - set(bits)
+        v = u & self.ranges(names, next=next)
+        if others:
+            v = self.exist(others, v)
+        if v == self.false:
+            return 0
+        count: float = self.bdd.count(v, nvars=len(bits))
+        return round(count)
+
+    # --- statistics --------------------------------------------------------------
+
+    def statistics(self) -> dict[str, Any]:
+        """CUDD's manager statistics (node counts, reordering time, cache use ...)."""
+        return manager_statistics(self.bdd)
+
+    def level_order(self) -> list[str]:
+        """The bits in their current BDD level order."""
+        levels: dict[str, int] = self.bdd.var_levels
+        return sorted(levels, key=levels.__getitem__)
+
+
+def unsigned_less_than(ctx: SymbolicContext, bits_lsb: Sequence[Node], bound: int) -> Node:
+    """The BDD of ``unsigned(bits) < bound`` for bits given least significant first."""
+    w = len(bits_lsb)
+    if bound <= 0:
+        return ctx.false
+    if bound >= 1 << w:
+        return ctx.true
+    result = ctx.false
+    for k, bit in enumerate(bits_lsb):
+        result = (~bit | result) if (bound >> k) & 1 else (~bit & result)
+    return result
