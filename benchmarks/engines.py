@@ -1,15 +1,15 @@
 """The two engines the runner times, behind one interface.
 
-``run_engine(name, spec)`` returns a dict with ``realizable``, ``solve_s`` (GR1Spec to
-the realizability answer, BDD construction included) and ``strategy_s`` (strategy
-construction after solving, or None), plus engine details. Both engines run in the same
-kind of fresh worker process, so their times and peak memory compare.
+``run_engine(name, spec)`` returns a dict with ``realizable``, ``realizability_s``
+(GR1Spec to the realizability answer, BDD construction included) and ``strategy_s``
+(GR1Spec to a runnable strategy: playcall's symbolic strategy, omega's transducer; None
+when unrealizable), plus engine details. Both engines run in the same kind of fresh
+worker process, so their times and peak memory compare.
 """
 
 from __future__ import annotations
 
 import importlib
-import inspect
 import time
 from typing import Any
 
@@ -22,60 +22,91 @@ def playcall_unavailable() -> str | None:
     """Why the playcall engine cannot be timed (None if it can)."""
     try:
         synthesis = importlib.import_module("playcall.synthesis")
-    except Exception as exc:  # the engine is being written concurrently
+    except Exception as exc:  # the engine is written concurrently
         return f"playcall.synthesis does not import: {exc}"
     if not callable(getattr(synthesis, "solve", None)):
         return "playcall.synthesis.solve is not available yet"
     return None
 
 
-def _strategy_function(synthesis: Any) -> Any:
-    for name in ("extract_strategy", "strategy", "synthesize_strategy", "make_strategy"):
-        fn = getattr(synthesis, name, None)
-        if callable(fn):
-            return fn
-    return None
+def run_playcall(spec: GR1Spec, *, explicit_states: int = 0) -> dict[str, Any]:
+    """playcall's engine: ``solve(spec, semantics="slugs")``.
 
+    * ``realizability_s``: ``solve`` with ``SolverOptions(realizability_only=True)`` (the
+      fixpoint may stop as soon as an initial state is lost; no rings kept);
+    * ``strategy_s``: spec to a runnable strategy: ``solve`` keeping the rings, then
+      ``Solution.strategy()`` (the symbolic strategy, stepped lazily);
+    * ``explicit_s`` / ``explicit_states``: enumerating the explicit controller
+      (``explicit_machine``) up to ``explicit_states`` states (skipped when 0).
+    """
+    from playcall.synthesis import SolverOptions, StateLimitExceeded, explicit_machine, solve
 
-def run_playcall(spec: GR1Spec) -> dict[str, Any]:
-    synthesis = importlib.import_module("playcall.synthesis")
-    solve = synthesis.solve
-    kwargs: dict[str, Any] = {}
-    if "semantics" in inspect.signature(solve).parameters:
-        kwargs["semantics"] = "slugs"
     t0 = time.perf_counter()
-    solution = solve(spec, **kwargs)
+    quick = solve(spec, semantics="slugs", options=SolverOptions(realizability_only=True))
     t1 = time.perf_counter()
-    realizable = bool(solution.realizable)
-    strategy_s: float | None = None
-    extract = _strategy_function(synthesis)
-    if realizable:
-        if extract is not None:
-            extract(solution)
-            strategy_s = time.perf_counter() - t1
-        elif callable(getattr(solution, "strategy", None)):
-            solution.strategy()
-            strategy_s = time.perf_counter() - t1
-    return {"realizable": realizable, "solve_s": t1 - t0, "strategy_s": strategy_s}
+    solution = solve(spec, semantics="slugs")
+    strategy = solution.strategy() if solution.realizable else None
+    t2 = time.perf_counter()
+    out: dict[str, Any] = {
+        "realizable": bool(solution.realizable),
+        "realizability_s": t1 - t0,
+        "strategy_s": t2 - t1 if strategy is not None else None,
+        "stats": solution.stats.as_dict(),
+    }
+    if bool(quick.realizable) != bool(solution.realizable):
+        out["note"] = "realizability_only and the full solve disagree"
+    if strategy is not None and explicit_states > 0:
+        t3 = time.perf_counter()
+        try:
+            machine = explicit_machine(strategy, max_states=explicit_states)
+            out["explicit_states"] = len(machine)
+        except StateLimitExceeded:
+            out["explicit_states"] = f"> {explicit_states}"
+        out["explicit_s"] = time.perf_counter() - t3
+    return out
 
 
-def run_omega(spec: GR1Spec) -> dict[str, Any]:
+def run_omega(spec: GR1Spec, *, explicit_states: int = 0) -> dict[str, Any]:
+    """omega: ``realizability_s`` is GR1Spec → BDDs → Streett(1) fixpoint → initial check;
+    ``strategy_s`` adds ``make_streett_transducer`` (spec to a runnable strategy)."""
     from benchmarks.omega_bridge import solve_with_omega
 
+    del explicit_states
     result = solve_with_omega(spec)
+    realizability = result.build_s + result.solve_s
     return {
         "realizable": result.realizable,
-        "solve_s": result.build_s + result.solve_s,
+        "realizability_s": realizability,
+        "strategy_s": None if result.transducer_s is None else realizability + result.transducer_s,
         "build_s": result.build_s,
         "fixpoint_s": result.solve_s,
-        "strategy_s": result.transducer_s,
+        "transducer_s": result.transducer_s,
         "bdd_nodes": result.bdd_nodes,
     }
 
 
-def run_engine(name: str, spec: GR1Spec) -> dict[str, Any]:
+def _tiny_spec() -> GR1Spec:
+    from playcall.ltl.ast import Iff, Next, Var
+    from playcall.spec.model import SpecFormula, Variable
+
+    return GR1Spec(
+        "warm-up",
+        (Variable("r", "env"), Variable("g", "sys")),
+        sys_safety=(SpecFormula(Iff(Next(Var("g")), Next(Var("r")))),),
+        env_liveness=(SpecFormula(Var("r")),),
+        sys_liveness=(SpecFormula(Var("g")),),
+    )
+
+
+def warm_up(name: str) -> None:
+    """Solve a two-variable spec once, untimed, so that one-time costs (lazy imports,
+    parser tables, the first CUDD manager) are not charged to the first row."""
+    run_engine(name, _tiny_spec())
+
+
+def run_engine(name: str, spec: GR1Spec, *, explicit_states: int = 0) -> dict[str, Any]:
     if name == "playcall":
-        return run_playcall(spec)
+        return run_playcall(spec, explicit_states=explicit_states)
     if name == "omega":
-        return run_omega(spec)
+        return run_omega(spec, explicit_states=explicit_states)
     raise ValueError(f"unknown engine {name!r}; known: {', '.join(ENGINES)}")

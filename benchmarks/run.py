@@ -9,10 +9,18 @@ the strategy and reports its times and its peak resident memory
 tracemalloc would not see it; one process per cell makes the peak that cell's). A cell
 that runs past ``--timeout`` seconds is killed and shown as ``timeout``.
 
-Columns: "solve" is GR1Spec → realizability answer (BDD construction included, for both
-engines); "strategy" is strategy construction after solving (omega: its transducer);
-ratios are playcall / omega (below 1: playcall is faster). With ``--repeat N`` times are
-medians of N runs and memory is the largest peak.
+Columns (both engines start from the same GR1Spec; BDD construction is included):
+
+* "realizability": the time to the realizability answer. playcall: ``solve`` with
+  ``realizability_only`` (may stop early, keeps no rings); omega: ``solve_streett_game``
+  and the initial-condition check.
+* "strategy": the time from the spec to a runnable strategy. playcall: ``solve`` keeping
+  the rings plus ``Solution.strategy()`` (a symbolic strategy, stepped lazily); omega: the
+  same solve plus ``make_streett_transducer`` (a symbolic transducer relation).
+* "explicit states": playcall's explicit controller (``explicit_machine``), enumerated up
+  to ``--explicit-states`` states ("> N" when larger); omega has no counterpart.
+* ratios are playcall / omega (below 1: playcall is faster). With ``--repeat N`` times are
+  medians of N runs and memory is the largest peak.
 
 Rows whose ingredients are missing (the playbook compiler, the playcall engine) are
 reported as skipped with the reason, not as failures.
@@ -147,8 +155,10 @@ def worker(request: dict[str, Any]) -> dict[str, Any]:
             reason = engines.playcall_unavailable()
             if reason is not None:
                 raise Skip(reason)
+        engines.warm_up(engine)
         out["baseline_mb"] = _peak_mb()
-        out.update(engines.run_engine(engine, spec))
+        explicit = int(request.get("explicit_states", 0))
+        out.update(engines.run_engine(engine, spec, explicit_states=explicit))
         out["status"] = "ok"
     except Skip as skip:
         out["status"] = "skipped"
@@ -188,7 +198,16 @@ def aggregate(runs: list[dict[str, Any]]) -> dict[str, Any]:
     if not ok:
         return runs[0]
     out = dict(ok[0])
-    for key in ("spec_s", "solve_s", "build_s", "fixpoint_s", "strategy_s", "wall_s"):
+    for key in (
+        "spec_s",
+        "realizability_s",
+        "strategy_s",
+        "explicit_s",
+        "build_s",
+        "fixpoint_s",
+        "transducer_s",
+        "wall_s",
+    ):
         values = [r[key] for r in ok if isinstance(r.get(key), int | float)]
         if values:
             out[key] = statistics.median(values)
@@ -244,11 +263,12 @@ def _realizable(cells: dict[str, dict[str, Any]]) -> str:
 
 def markdown(table: list[dict[str, Any]]) -> str:
     head = (
-        "| family | size | in/out | realizable | playcall solve (s) | playcall strategy (s) "
-        "| playcall peak (MB) | omega solve (s) | omega strategy (s) | omega peak (MB) "
-        "| solve ratio | strategy ratio |"
+        "| family | size | in/out | realizable | playcall realizability (s) "
+        "| playcall strategy (s) | playcall explicit states | playcall peak (MB) "
+        "| omega realizability (s) | omega strategy (s) | omega peak (MB) "
+        "| realizability ratio | strategy ratio |"
     )
-    lines = [head, "|" + "---|" * 12]
+    lines = [head, "|" + "---|" * 13]
     notes: dict[tuple[str, str], list[str]] = {}
     for entry in table:
         row: Row = entry["row"]
@@ -257,6 +277,7 @@ def markdown(table: list[dict[str, Any]]) -> str:
             (f"{c['inputs']}/{c['outputs']}" for c in (p, o) if "inputs" in c),
             "–",
         )
+        states = p.get("explicit_states", "–") if p.get("status") == "ok" else _cell(p, "")
         lines.append(
             "| "
             + " | ".join(
@@ -265,13 +286,14 @@ def markdown(table: list[dict[str, Any]]) -> str:
                     row.size,
                     sizes,
                     _realizable(entry["cells"]),
-                    _cell(p, "solve_s"),
+                    _cell(p, "realizability_s"),
                     _cell(p, "strategy_s"),
+                    str(states),
                     _cell(p, "peak_mb"),
-                    _cell(o, "solve_s"),
+                    _cell(o, "realizability_s"),
                     _cell(o, "strategy_s"),
                     _cell(o, "peak_mb"),
-                    _ratio(p, o, "solve_s"),
+                    _ratio(p, o, "realizability_s"),
                     _ratio(p, o, "strategy_s"),
                 ]
             )
@@ -346,6 +368,14 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         default=",".join(ENGINE_NAMES),
         help="comma-separated engines to run (default: playcall,omega)",
     )
+    parser.add_argument(
+        "--explicit-states",
+        type=int,
+        default=None,
+        metavar="N",
+        help="enumerate playcall's explicit controller up to N states (10000; 2000 with "
+        "--quick; 0 skips it)",
+    )
     parser.add_argument("--worker", metavar="JSON", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.repeat < 1:
@@ -364,6 +394,9 @@ def main(argv: list[str] | None = None) -> int:
     for name in engines_wanted:
         if name not in ENGINE_NAMES:
             raise SystemExit(f"run.py: unknown engine {name!r}")
+    explicit = args.explicit_states
+    if explicit is None:
+        explicit = 2000 if args.quick else 10000
     rows = select_rows(args.quick, args.only)
     to_stdout = args.json == "-"
     table: list[dict[str, Any]] = []
@@ -379,6 +412,7 @@ def main(argv: list[str] | None = None) -> int:
                 "params": row.params,
                 "engine": engine,
                 "source": args.source,
+                "explicit_states": explicit,
             }
             runs = []
             for _ in range(args.repeat):
@@ -398,6 +432,7 @@ def main(argv: list[str] | None = None) -> int:
             "repeat": args.repeat,
             "timeout_s": timeout,
             "source": args.source,
+            "explicit_states": explicit,
         },
         "rows": [
             {"family": e["row"].family, "size": e["row"].size, "cells": e["cells"]} for e in table

@@ -282,8 +282,12 @@ def test_runner_quick_end_to_end(tmp_path: Path) -> None:
     assert set(rows) >= {("arbiter", "4"), ("arbiter", "8")}
     cell = rows[("arbiter", "4")]["cells"]["omega"]
     assert cell["status"] == "ok" and cell["realizable"] is True
-    assert cell["solve_s"] > 0 and cell["strategy_s"] > 0 and cell["peak_mb"] > 10
-    assert rows[("arbiter", "4")]["cells"]["playcall"]["status"] in ("ok", "skipped")
+    assert cell["realizability_s"] > 0 and cell["strategy_s"] > 0 and cell["peak_mb"] > 10
+    playcall = rows[("arbiter", "4")]["cells"]["playcall"]
+    assert playcall["status"] in ("ok", "skipped")
+    if playcall["status"] == "ok":
+        assert playcall["realizable"] is True and playcall["explicit_states"] == 168
+        assert "MISMATCH" not in table
     if ("isr", "demo") in rows:
         assert rows[("isr", "demo")]["cells"]["omega"]["status"] in ("ok", "skipped")
 
@@ -305,14 +309,37 @@ def test_runner_timeout_and_options() -> None:
     }
     assert run.run_cell(request, timeout=0.5)["status"] == "timeout"
     runs = [
-        {"status": "ok", "solve_s": 3.0, "peak_mb": 50.0, "realizable": True},
-        {"status": "ok", "solve_s": 1.0, "peak_mb": 70.0, "realizable": True},
-        {"status": "ok", "solve_s": 2.0, "peak_mb": 60.0, "realizable": True},
+        {"status": "ok", "realizability_s": 3.0, "peak_mb": 50.0, "realizable": True},
+        {"status": "ok", "realizability_s": 1.0, "peak_mb": 70.0, "realizable": True},
+        {"status": "ok", "realizability_s": 2.0, "peak_mb": 60.0, "realizable": True},
     ]
     merged = run.aggregate(runs)
-    assert merged["solve_s"] == 2.0 and merged["peak_mb"] == 70.0 and merged["runs"] == 3
+    assert merged["realizability_s"] == 2.0 and merged["peak_mb"] == 70.0 and merged["runs"] == 3
     cell = run.worker({**request, "size": "2", "params": {"n": 2}})
     assert cell["status"] == "ok" and cell["realizable"] is True
     assert (cell["inputs"], cell["outputs"]) == (2, 2)
     skipped = run.worker({**request, "family": "isr", "params": {"path": "nowhere.yaml"}})
     assert skipped["status"] == "skipped" and "nowhere.yaml" in skipped["note"]
+
+
+# --- the playcall engine, where it exists -----------------------------------------------------
+
+
+def _playcall_solve() -> object:
+    try:
+        from playcall.synthesis import solve
+    except ImportError as exc:  # the engine is written concurrently
+        pytest.skip(f"playcall.synthesis.solve not available: {exc}")
+    return solve
+
+
+@needs_reference
+@pytest.mark.parametrize(
+    ("family", "n"), [("arbiter", 2), ("arbiter", 5), ("genbuf", 2), ("amba", 1)]
+)
+def test_playcall_agrees_with_the_reference(family: str, n: int) -> None:
+    solve = _playcall_solve()
+    assert REFERENCE is not None
+    reference = load_slugs(REFERENCE / f"{family}_{n}.structuredslugs")
+    for spec in (generate(family, n), reference, generate(family, n, current_state="invariant")):
+        assert solve(spec, semantics="slugs").realizable is True  # type: ignore[operator]

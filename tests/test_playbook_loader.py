@@ -807,7 +807,7 @@ def test_tab_indentation() -> None:
 @pytest.mark.parametrize(
     ("item", "line", "column"),
     [
-        ('- G (Fuel -> )', 21, 16),  # plain: the node's mark + offset
+        ("- G (Fuel -> )", 21, 16),  # plain: the node's mark + offset
         ('- "G (Fuel -> )"', 21, 17),  # double-quoted: + 1 for the quote
         ("- 'G (Fuel -> )'", 21, 17),  # single-quoted
         ("- 'G (Fuel'' -> )'", 21, 19),  # '' is one character (a prime) in the value
@@ -825,7 +825,7 @@ def test_formula_syntax_error_position(item: str, line: int, column: int) -> Non
 
 
 def test_unknown_name_position_in_quoted_formula() -> None:
-    text = BASE + "guarantees:\n  - \"G ((Fuel & Target) -> X Refule)\"\n"
+    text = BASE + 'guarantees:\n  - "G ((Fuel & Target) -> X Refule)"\n'
     d = expect(text, "formula-unknown-name", 21, "guarantees[0]", contains=("'Refuel'",))
     assert d.location.column == len('  - "G ((Fuel & Target) -> X ') + 1
 
@@ -843,7 +843,7 @@ def test_good_formulas_are_parsed_and_classified() -> None:
         "  - G (Refuel -> R_CS) & GF R_o\n"
     )
     pb = parse_playbook(text)
-    assert [u.text for u in pb.assumptions][0] == "!Target"
+    assert pb.assumptions[0].text == "!Target"
     assert len(pb.assumptions) == 4 and len(pb.guarantees) == 3
     assert pb.guarantees[0].where("").line == 26
     assert not [w for w in pb.warnings if w.code == "unused-sensor"]  # Target is used
@@ -909,7 +909,9 @@ def test_options() -> None:
         "  merge_behaviors: false\n"
         "guarantees: [G F Loiter]\n"
     )
-    opts = parse_playbook(text).options
+    pb = parse_playbook(text)
+    opts = pb.options
+    assert pb.where("options.idle_behavior").line == 23
     assert (opts.contingency, opts.exclusive_behaviors, opts.idle_behavior) == (
         "paper",
         True,
@@ -956,8 +958,13 @@ def test_warnings() -> None:
     text = mutate("    health: [Fuel]", "    health: [Fuel, Fuel]", text)
     pb = parse_playbook(text)
     assert sorted(_codes(pb)) == sorted(
-        ["unreachable-region", "unused-behavior", "unknown-task-type", "duplicate-entry",
-         "unused-sensor"]
+        [
+            "unreachable-region",
+            "unused-behavior",
+            "unknown-task-type",
+            "duplicate-entry",
+            "unused-sensor",
+        ]
     )
     unknown = next(w for w in pb.warnings if w.code == "unknown-task-type")
     assert "did you mean 'LoiterTask'?" in unknown.message
@@ -975,8 +982,8 @@ def test_overlapping_drawing_polygons_warn_in_star_mode() -> None:
 
 
 def test_unused_option_warning() -> None:
-    pb = parse_playbook(BASE + "options: {adjacency_tolerance: 0.5}\n")
-    assert "unused-option" in _codes(pb)
+    pb = parse_playbook(BASE + "options: {adjacency_tolerance: 0.5, idle_behavior: Wait}\n")
+    assert _codes(pb).count("unused-option") == 2
 
 
 def test_shorthands_for_behaviors_and_sensors() -> None:
@@ -1010,3 +1017,27 @@ def test_explicit_adjacency_and_start() -> None:
     assert pb.hub == "R_o"  # the first region
     assert pb.start == "R_CS"
     assert pb.adjacency == (("R_o", ("R_CS",)), ("R_CS", ("R_o",)))  # self-loop implicit
+
+
+# --- the docs ------------------------------------------------------------------------
+
+DOCS = HERE.parent / "docs" / "playbook.md"
+
+
+def test_docs_example_loads() -> None:
+    text = DOCS.read_text(encoding="utf-8")
+    blocks = re.findall(r"```yaml\n(.*?)```", text, re.S)
+    example = next(b for b in blocks if b.startswith("playbook: isr-demo"))
+    pb = parse_playbook(example, "docs/playbook.md")
+    assert pb.warnings == ()
+    assert pb.adjacency == load_playbook(ISR).adjacency
+
+
+def test_docs_list_every_code() -> None:
+    text = DOCS.read_text(encoding="utf-8")
+    errors_part, warnings_part = text.split("### Warning codes")
+    errors_part = errors_part.split("### Error codes")[1]
+    documented_errors = set(re.findall(r"^\| `([a-z0-9-]+)` \|", errors_part, re.M))
+    documented_warnings = set(re.findall(r"^\| `([a-z0-9-]+)` \|", warnings_part, re.M))
+    assert documented_errors == set(ERRORS)
+    assert documented_warnings == set(WARNINGS)

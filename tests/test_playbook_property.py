@@ -19,9 +19,7 @@ ISR_TEXT = (Path(__file__).parent / "playbooks" / "isr.yaml").read_text(encoding
 ISR: dict[str, Any] = yaml.safe_load(ISR_TEXT)
 VALIDATOR = jsonschema.Draft202012Validator(playbook_json_schema())
 
-SETTINGS = settings(
-    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow]
-)
+SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 # Names: mostly valid and colliding (so references sometimes resolve), some invalid.
 GOOD_NAMES = ["R_o", "R_CS", "R_BC", "A", "B", "Search", "Refuel", "Fuel", "Target", "Go"]
@@ -41,8 +39,19 @@ values = st.recursive(
     max_leaves=8,
 )
 formulas = st.sampled_from(
-    ["G F Fuel", "G (Fuel -> X Fuel)", "Target", "G (R_CS -> F Go)", "F G A", "G (", "x = 1",
-     "G (Target -> X R_CS)", "GF (Refuel -> Fuel)", "X X Fuel", "!Target & !Fuel"]
+    [
+        "G F Fuel",
+        "G (Fuel -> X Fuel)",
+        "Target",
+        "G (R_CS -> F Go)",
+        "F G A",
+        "G (",
+        "x = 1",
+        "G (Target -> X R_CS)",
+        "GF (Refuel -> Fuel)",
+        "X X Fuel",
+        "!Target & !Fuel",
+    ]
 ) | st.text(max_size=12)
 
 
@@ -56,8 +65,9 @@ regions = st.dictionaries(
     | st.fixed_dictionaries(
         {},
         optional={
-            "polygon": st.lists(st.lists(st.integers(-2, 4), min_size=2, max_size=2) | scalars,
-                                max_size=5),
+            "polygon": st.lists(
+                st.lists(st.integers(-2, 4), min_size=2, max_size=2) | scalars, max_size=5
+            ),
             "description": st.text(max_size=5),
         },
     ),
@@ -165,14 +175,13 @@ def coherent_playbooks(draw: st.DrawFn) -> dict[str, Any]:
     health = [n for n, k in kinds.items() if k == "health"]
 
     def ref(candidates: list[str]) -> Any:
-        if candidates and draw(st.integers(0, 19)) > 0:
+        if candidates and draw(st.integers(0, 19)) < 19:  # the simplest draw is right
             return draw(st.sampled_from(candidates))
         return draw(names | scalars)
 
     def some(candidates: list[str]) -> list[Any]:
         return [ref(candidates) for _ in range(draw(st.integers(0, min(2, len(candidates)))))]
 
-    hub = region_names[0]
     regions: dict[str, Any] = {}
     for i, name in enumerate(region_names):
         body: dict[str, Any] = {}
@@ -182,11 +191,14 @@ def coherent_playbooks(draw: st.DrawFn) -> dict[str, Any]:
         regions[name] = body
     data: dict[str, Any] = {
         "playbook": draw(st.sampled_from(["p", "demo-1"])),
-        "vehicles": draw(st.lists(st.sampled_from(["uav-1", "uav-2", 7]), min_size=1,
-                                  max_size=2, unique=True)),
+        "vehicles": draw(
+            st.lists(st.sampled_from(["uav-1", "uav-2", 7]), min_size=1, max_size=2, unique=True)
+        ),
         "regions": regions,
-        "behaviors": {b: {"task": draw(st.sampled_from(["LoiterTask", "AreaSearchTask"]))}
-                      for b in behavior_names},
+        "behaviors": {
+            b: {"task": draw(st.sampled_from(["LoiterTask", "AreaSearchTask"]))}
+            for b in behavior_names
+        },
         "sensors": {n: {"kind": k} for n, k in kinds.items()},
     }
     mode = draw(st.sampled_from(["star", "star", "explicit", "geometry", "none"]))
@@ -195,8 +207,9 @@ def coherent_playbooks(draw: st.DrawFn) -> dict[str, Any]:
     if mode == "geometry":
         data["adjacency"] = "geometry"
     elif mode == "explicit":
-        data["adjacency"] = {r: [x for x in region_names if x != r and draw(st.booleans())]
-                             for r in region_names}
+        data["adjacency"] = {
+            r: [x for x in region_names if x != r and draw(st.booleans())] for r in region_names
+        }
     plays: dict[str, Any] = {}
     for command in command_names:
         play: dict[str, Any] = {"behavior_1": ref(behavior_names), "health": some(health)}
@@ -214,8 +227,11 @@ def coherent_playbooks(draw: st.DrawFn) -> dict[str, Any]:
     data["plays"] = plays
     if health and draw(st.booleans()):
         data["contingencies"] = [
-            {"health_false": [ref(health)], "behavior": ref(behavior_names),
-             "region": ref(region_names)}
+            {
+                "health_false": [ref(health)],
+                "behavior": ref(behavior_names),
+                "region": ref(region_names),
+            }
         ]
     env = command_names + sensor_names
     every = env + region_names + behavior_names
@@ -230,8 +246,10 @@ def coherent_playbooks(draw: st.DrawFn) -> dict[str, Any]:
         if draw(st.booleans()):
             data[key] = [draw(st.sampled_from(templates))() for _ in range(draw(st.integers(1, 2)))]
     if draw(st.booleans()):
-        data["options"] = {"exclusive_behaviors": draw(st.booleans()),
-                           "contingency": draw(st.sampled_from(["triggered", "paper"]))}
+        data["options"] = {
+            "exclusive_behaviors": draw(st.booleans()),
+            "contingency": draw(st.sampled_from(["triggered", "paper"])),
+        }
     return data
 
 
@@ -286,8 +304,21 @@ def _parent(data: Any, path: tuple[Any, ...]) -> Any:
 
 
 references = st.sampled_from(
-    ["R_o", "R_CS", "R_BC", "R_F", "R_B", "SearchArea", "Refuel", "Fuel", "Target", "!Target",
-     "DataOut", "TrackTargetBC", "Nope"]
+    [
+        "R_o",
+        "R_CS",
+        "R_BC",
+        "R_F",
+        "R_B",
+        "SearchArea",
+        "Refuel",
+        "Fuel",
+        "Target",
+        "!Target",
+        "DataOut",
+        "TrackTargetBC",
+        "Nope",
+    ]
 )
 mutation = st.tuples(
     st.sampled_from(["delete", "replace", "reference", "rename", "type"]),
@@ -335,8 +366,13 @@ def test_mutations_of_the_example(mutations: list[tuple[str, tuple[Any, ...], An
 
 
 @SETTINGS
-@given(st.lists(st.tuples(st.integers(0, len(ISR_TEXT)), st.integers(0, 4),
-                          st.text(max_size=3)), min_size=1, max_size=3))
+@given(
+    st.lists(
+        st.tuples(st.integers(0, len(ISR_TEXT)), st.integers(0, 4), st.text(max_size=3)),
+        min_size=1,
+        max_size=3,
+    )
+)
 def test_text_edits_of_the_example(edits: list[tuple[int, int, str]]) -> None:
     """Raw character edits (YAML syntax errors, broken indentation, odd characters)."""
     text = ISR_TEXT

@@ -109,8 +109,10 @@ BAD_EDITS = [
     ("invalid-name", lambda d: d["regions"].update({"R-X": {}})),
     ("missing-behavior-2", lambda d: d["plays"]["SearchForest"].pop("behavior_2")),
     ("missing-mission-sensor", lambda d: d["plays"]["SearchForest"].pop("mission_sensor")),
-    ("region-2-without-behavior-2", _set("plays", "X", {"behavior_1": "Refuel", "region_2": "R_o",
-                                                         "health": []})),
+    (
+        "region-2-without-behavior-2",
+        _set("plays", "X", {"behavior_1": "Refuel", "region_2": "R_o", "health": []}),
+    ),
     ("empty-contingency", _set("contingencies", 0, "health_false", [])),
     ("invalid-value", _set("options", "contingency", "printed")),
     ("invalid-value", _set("adjacency", "ring")),

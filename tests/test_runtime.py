@@ -81,8 +81,10 @@ def test_two_plays_at_once_is_detected_and_falls_back_safely() -> None:
 def test_dropping_data_out_before_delivery_breaks_the_user_assumption() -> None:
     ex = Executor(isr_controller())
     ex.reset()
-    ex.step(inputs(SearchForest=True))
-    ex.step(inputs(SearchForest=True, DataOut=True))
+    while ex.view().region != "R_F":
+        ex.step(inputs(SearchForest=True))
+    ex.step(inputs(SearchForest=True, DataOut=True))  # storage full, far from R_CS
+    assert "DeliverData" not in ex.view().behaviors
     result = ex.step(inputs(SearchForest=True, DataOut=False))
     violation = next(e for e in result.events if isinstance(e, AssumptionViolation))
     assert violation.labels == ("assumption:1:safety",)

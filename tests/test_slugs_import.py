@@ -501,3 +501,13 @@ def test_both_readings_agree_on_the_benchmarks(name: str) -> None:
     path = REFERENCE / f"{name}.structuredslugs"
     assert omega_realizable(load_slugs(path)) is True
     assert omega_realizable(load_slugs(path, current_state="invariant")) is True
+
+
+def test_the_playcall_engine_reads_them_as_slugs_does() -> None:
+    try:
+        from playcall.synthesis import solve
+    except ImportError as exc:  # the engine is written concurrently
+        pytest.skip(f"playcall.synthesis.solve not available: {exc}")
+    assert solve(parse_structuredslugs(DEADLOCK), semantics="slugs").realizable is True
+    invariant = parse_structuredslugs(DEADLOCK, current_state="invariant")
+    assert solve(invariant, semantics="slugs").realizable is False

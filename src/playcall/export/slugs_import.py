@@ -9,7 +9,8 @@ Two formats, both from the slugs GR(1) synthesizer (Ehlers and Raman):
   in slugs' ``StructuredSlugsParser`` (``tools/StructuredSlugsParser/grammar.wi``):
   ``! ~``, ``& && /\\``, ``| || \\/``, ``^``, ``-> -->``, ``<-> <-->``, ``TRUE FALSE``,
   postfix ``'`` (next value), prefix ``X`` / ``next`` / ``()`` (next of a subformula),
-  ``( )`` and ``[ ]`` brackets, comparisons ``= != < <= > >=`` between integer terms built
+  ``( )`` and ``[ ]`` brackets (a line that *starts* with ``[`` is a section header, as in
+  slugs), comparisons ``= != < <= > >=`` between integer terms built
   from integer variables, numerals and ``+`` / ``-``. Precedence, loosest first:
   ``<->``, ``->``, ``^``, ``|``, ``&``, unary. Like slugs, every binary operator groups to
   the *left*: ``a -> b -> c`` is ``(a -> b) -> c``. A line that is already in slugs'
@@ -55,7 +56,19 @@ nothing to its meaning, which is exactly "φ holds in the pre-state". This is th
 to slugs should print φ alone). ``current_state="invariant"`` stores φ unchanged (the
 GR1Spec invariant: ◯φ plus φ initially) where that is expressible, i.e. for system lines
 and environment lines over inputs only; it gives the same realizability whenever neither
-player can be left without a legal move (true of every shipped benchmark).
+player can be left without a legal move (true of every shipped benchmark; the tests show
+a small spec where the two readings disagree and slugs' answer is the exact one's).
+
+The engine (:func:`playcall.symbolic.build_game`) classifies safety bodies with
+:func:`~playcall.ltl.ast.has_next`, which sees the ``◯⊤`` conjunct, so it solves the exact
+reading. Anything that simplifies ``Next(TRUE)`` away before that classification would
+silently switch to the invariant reading; an explicit "pre-state" marker in GR1Spec
+would be more robust than this syntactic one.
+
+The formula grammar is a Lark (LALR) grammar string in this module rather than a
+``.lark`` file, so that it ships without a package-data entry. Errors are
+:class:`~playcall.errors.InputError` with file, line, column, the section, and a fix;
+every problem of a file is reported at once.
 """
 
 from __future__ import annotations

@@ -153,9 +153,7 @@ def _derive(
     return DerivedMap(neighbours, tuple(overlaps), tol)
 
 
-def overlapping_pairs(
-    polygons: Mapping[str, Sequence[Point]], hub: str | None
-) -> list[Overlap]:
+def overlapping_pairs(polygons: Mapping[str, Sequence[Point]], hub: str | None) -> list[Overlap]:
     """Pairs of non-hub polygons that overlap (for the warning of star/explicit maps)."""
     size = map_size(polygons)
     tol = DEFAULT_RELATIVE_TOLERANCE * size

@@ -412,7 +412,8 @@ class _Loader:
             _join(path, key),
             "missing-key",
             f"{what} has no '{key}'",
-            f"add '{key}: {example}'",
+            f"add '{key}: {example.split('  (')[0]}'"
+            + (f" ({example.split('  (', 1)[1]}" if "  (" in example else ""),
         )
 
     def seq(
@@ -1650,6 +1651,14 @@ class _Loader:
                 "options.adjacency_tolerance has an effect only with adjacency: geometry",
                 "remove it, or set adjacency: geometry",
             )
+        if "idle_behavior" in self.option_locations and not self.options.exclusive_behaviors:
+            self.warn(
+                self.option_locations["idle_behavior"],
+                "options.idle_behavior",
+                "unused-option",
+                "options.idle_behavior has an effect only with exclusive_behaviors: true",
+                "remove it, or set options.exclusive_behaviors: true",
+            )
         if mode != "geometry":
             drawn = {n: r.polygon for n, r in self.regions.items() if r.polygon is not None}
             for overlap in geometry.overlapping_pairs(drawn, hub):
@@ -1676,6 +1685,7 @@ class _Loader:
 
         if neighbours is not None and start is not None and start in neighbours:
             self.reachability(neighbours, start)
+        locations.extend((f"options.{k}", loc) for k, loc in self.option_locations.items())
         self.unused()
 
         if self.errors:

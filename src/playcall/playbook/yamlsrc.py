@@ -8,7 +8,6 @@ duplicate mapping keys (which the constructor silently overwrites) can be report
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import yaml
@@ -82,7 +81,10 @@ def compose(text: str, source: str) -> Composed:
         return Composed(
             None,
             Diagnostic(
-                SourceLocation(source, line, column), message, _syntax_fix(f"{problem} {exc.context or ''}"), "yaml-syntax"
+                SourceLocation(source, line, column),
+                message,
+                _syntax_fix(f"{problem} {exc.context or ''}"),
+                "yaml-syntax",
             ),
         )
     except yaml.reader.ReaderError as exc:
@@ -191,8 +193,6 @@ def describe(node: Node) -> str:
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, int | float):
-        if isinstance(value, float) and not math.isfinite(value):
-            return f"the number {node.value}"
         return f"the number {node.value}"
     text = value if len(value) <= 40 else value[:37] + "..."
     return f"the string {text!r}"

@@ -461,29 +461,26 @@ class SymbolicContext:
         u = u & self.ranges(names, next=next)
         if others:
             u = self.exist(others, u)
-        encs = [self._enc[n] for n in names]
-        values: dict[str, bool] = {}
-
-        def rec(k: int, node: Node) -> Iterator[dict[str, int]]:
-            if node == self.false:
-                return
-            if k == len(bits):
-                yield self.decode(values, names, next=next)
-                return
-            bit = bits[k]
-            for val in (False, True):
-                values[bit] = val
-                if node == self.true:
-                    yield from rec(k + 1, node)
-                else:
-                    yield from rec(k + 1, self.restrict(node, self._literals[(bit, val)]))
-            del values[bit]
-
-        if not encs:
+        if not bits:
             if u != self.false:
-                yield {}
+                yield self.decode({}, names, next=next)
             return
-        yield from rec(0, u)
+        # Depth-first over the bits in order, 0 before 1 (iterative: no closure cycles,
+        # which would leave the CUDD manager to the cyclic garbage collector).
+        stack: list[tuple[int, Node, tuple[bool, ...]]] = [(0, u, ())]
+        while stack:
+            k, node, prefix = stack.pop()
+            if node == self.false:
+                continue
+            if k == len(bits):
+                yield self.decode(dict(zip(bits, prefix, strict=True)), names, next=next)
+                continue
+            bit = bits[k]
+            for val in (True, False):
+                child = node if node == self.true else self.restrict(
+                    node, self._literals[(bit, val)]
+                )
+                stack.append((k + 1, child, (*prefix, val)))
 
     def count(self, u: Node, names: Sequence[str], *, next: bool = False) -> int:
         """Number of in-range valuations of ``names`` extending to a solution of ``u``."""
