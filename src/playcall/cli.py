@@ -214,7 +214,15 @@ def check_command(playbook: str, semantics: str, no_verify: bool) -> None:
             _print_violations(verification)
             sys.exit(EXIT_INTERNAL)
     if not result.realizable:
-        click.echo(f"  semantics: {semantics}. Run `playcall explain {playbook}` to see why.")
+        from playcall.verify.explain import minimal_core
+
+        core, _minimal, _checks = minimal_core(spec, semantics)
+        if core:
+            click.echo("  unrealizable core: " + "; ".join(e.description for e in core))
+        click.echo(
+            f"  semantics: {semantics}. Run `playcall explain {playbook}` for a "
+            "counter-play and suggestions."
+        )
         sys.exit(EXIT_UNREALIZABLE)
 
 
@@ -414,6 +422,118 @@ def _controller_for(path: str) -> tuple[Any, Any]:
         )
         sys.exit(EXIT_UNREALIZABLE)
     return result.controller, loaded.playbook
+
+
+@main.command("explain")
+@click.argument("playbook", type=click.Path(dir_okay=False))
+@click.option(
+    "--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True
+)
+@click.option(
+    "--semantics", type=click.Choice(["slugs", "robotics"]), default="slugs", show_default=True
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(file_okay=False),
+    help="Directory for the counter-play's timeline picture.",
+)
+@handle_errors
+def explain_command(playbook: str, fmt: str, semantics: str, output: str | None) -> None:
+    """Explain why PLAYBOOK is unrealizable, in its own terms.
+
+    Prints a minimal unrealizable core (removing any of its elements makes the playbook
+    realizable), a counter-play (how the environment defeats the vehicle, step by step)
+    and suggestions. Exit code 0 when realizable, 1 when unrealizable.
+    """
+    from playcall.verify.explain import explain
+
+    loaded = _load(playbook)
+    _print_warnings(loaded)
+    with _progress("explaining"):
+        result = explain(loaded.spec, loaded.playbook, semantics=semantics)
+    if fmt == "json":
+        click.echo(json.dumps(result.to_json(), indent=1))
+    else:
+        _print_explanation(result, playbook)
+    if output and result.counterplay is not None:
+        from playcall.sim.plots import plot_timeline
+        from playcall.sim.trace import Trace, TraceStep
+
+        spec = result.spec
+        lanes = _lanes(spec)
+        steps = tuple(
+            TraceStep(s.step, s.view.play, s.view.sensors, s.view.region or "", s.view.behaviors)
+            for s in result.counterplay.steps
+        )
+        trace = Trace(f"counter-play: {result.counterplay.summary}", lanes, steps)
+        for path in plot_timeline(trace, Path(output) / "counterplay-timeline"):
+            click.echo(f"wrote {path}", err=True)
+    if not result.realizable:
+        sys.exit(EXIT_UNREALIZABLE)
+
+
+def _lanes(spec: Any) -> Any:
+    from playcall.sim.trace import Lanes
+
+    behaviors: list[str] = []
+    regions: tuple[str, ...] = ()
+    for var in spec.variables:
+        if var.role == "behavior":
+            behaviors.extend(var.values[1:] if var.kind == "enum" else (var.name,))
+        elif var.role == "region" and var.kind == "enum":
+            regions = var.values
+    return Lanes(
+        tuple(v.name for v in spec.variables if v.role == "command"),
+        tuple(v.name for v in spec.variables if v.role == "mission"),
+        tuple(v.name for v in spec.variables if v.role == "health"),
+        tuple(behaviors),
+        regions,
+    )
+
+
+def _sensor_text(sensors: Any, health: set[str]) -> str:
+    """True mission sensors, and failed health sensors as !Name."""
+    shown = [n for n, v in sensors if v and n not in health]
+    shown += [f"!{n}" for n, v in sensors if not v and n in health]
+    return ",".join(shown) or "-"
+
+
+def _print_explanation(result: Any, playbook: str) -> None:
+    if result.realizable:
+        click.echo(f"{result.spec.name} ({playbook}): REALIZABLE, nothing to explain")
+        return
+    click.echo(f"{result.spec.name} ({playbook}): UNREALIZABLE")
+    click.echo("")
+    qualifier = "minimal " if result.minimal else ""
+    click.echo(
+        f"A {qualifier}unrealizable core ({len(result.core)} of {len(result.elements)} "
+        f"parts; removing any one of them makes the playbook realizable):"
+    )
+    for element in result.core:
+        click.echo(f"  - {element.render()}")
+    cp = result.counterplay
+    if cp is not None:
+        click.echo("")
+        click.echo(f"Counter-play: {cp.summary}")
+        health = {v.name for v in result.spec.variables if v.role == "health"}
+        for step in cp.steps:
+            on = _sensor_text(step.view.sensors, health)
+            note = f"   <- {step.note}" if step.note else ""
+            click.echo(
+                f"  {step.step:>3}  play={step.view.play or '-':<22} sensors={on:<20} "
+                f"region={step.view.region or '-':<6} "
+                f"behaviors={','.join(step.view.behaviors) or '-'}{note}"
+            )
+        if cp.reason == "liveness" and cp.loop_start is not None:
+            click.echo(f"  ... steps {cp.loop_start}-{len(cp.steps) - 1} repeat forever")
+    if result.suggestions:
+        click.echo("")
+        click.echo("Suggestions:")
+        for suggestion in result.suggestions:
+            where = f"{suggestion.location}: " if suggestion.location else ""
+            click.echo(f"  - {where}{suggestion.message}")
+            click.echo(f"    fix: {suggestion.fix}")
 
 
 @main.command("demo")

@@ -7,7 +7,13 @@
   invariant and domain rules.
 """
 
-from playcall.symbolic.backend import INSTALL_HINT, Node, load_cudd, manager_statistics
+from playcall.symbolic.backend import (
+    INSTALL_HINT,
+    Node,
+    load_cudd,
+    manager_statistics,
+    new_manager,
+)
 from playcall.symbolic.context import (
     ContextOptions,
     Reordering,
@@ -35,5 +41,6 @@ __all__ = [
     "build_game",
     "load_cudd",
     "manager_statistics",
+    "new_manager",
     "unsigned_less_than",
 ]

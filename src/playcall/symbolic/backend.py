@@ -14,13 +14,14 @@ by the small structural :class:`Node` protocol: the operators the engine uses on
 
 from __future__ import annotations
 
+import sys
 import warnings
 from types import ModuleType
 from typing import Any, Protocol
 
 from playcall.errors import BackendError
 
-__all__ = ["INSTALL_HINT", "Node", "load_cudd", "manager_statistics"]
+__all__ = ["INSTALL_HINT", "Node", "load_cudd", "manager_statistics", "new_manager"]
 
 INSTALL_HINT = (
     "playcall needs the CUDD binding of the `dd` package (module `dd.cudd`). "
@@ -72,6 +73,37 @@ def load_cudd() -> ModuleType:
     module: ModuleType = cudd
     _CUDD = module
     return module
+
+
+# Managers are kept alive here until nothing else refers to them. dd.cudd frees a manager
+# with ``Cudd_Quit`` in ``BDD.__dealloc__`` and fails if nodes are still referenced; when a
+# manager and its nodes end up in a reference cycle (an exception traceback holding a frame
+# with a context is enough), the cyclic garbage collector may clear the nodes' reference to
+# the manager first and free the manager before the nodes. Holding every manager here
+# means the collector only ever frees nodes; a manager is dropped (and freed normally) once
+# this registry holds the only reference, checked whenever a new manager is made.
+_MANAGERS: list[Any] = []
+
+
+def _release_unused() -> None:
+    keep = [m for m in _MANAGERS if sys.getrefcount(m) > 3]  # list + loop variable + arg
+    _MANAGERS[:] = keep
+
+
+def new_manager(
+    memory_bytes: int | None = None, cache_slots: int | None = None
+) -> Any:
+    """A new ``dd.cudd.BDD`` manager, registered so that it outlives its nodes."""
+    cudd = load_cudd()
+    _release_unused()
+    kwargs: dict[str, int] = {}
+    if memory_bytes is not None:
+        kwargs["memory_estimate"] = memory_bytes
+    if cache_slots is not None:
+        kwargs["initial_cache_size"] = cache_slots
+    bdd = cudd.BDD(**kwargs)
+    _MANAGERS.append(bdd)
+    return bdd
 
 
 def manager_statistics(bdd: Any) -> dict[str, Any]:

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 from typing import Any, Literal, TypeAlias
 
 from playcall.spec.model import Variable
-from playcall.symbolic.backend import Node, load_cudd, manager_statistics
+from playcall.symbolic.backend import Node, load_cudd, manager_statistics, new_manager
 
 __all__ = [
     "ContextOptions",
@@ -127,12 +127,7 @@ class SymbolicContext:
     ) -> None:
         self.options = options if options is not None else ContextOptions()
         self._cudd = load_cudd()
-        kwargs: dict[str, int] = {}
-        if self.options.memory_bytes is not None:
-            kwargs["memory_estimate"] = self.options.memory_bytes
-        if self.options.cache_slots is not None:
-            kwargs["initial_cache_size"] = self.options.cache_slots
-        self.bdd: Any = self._cudd.BDD(**kwargs)
+        self.bdd: Any = new_manager(self.options.memory_bytes, self.options.cache_slots)
         self.bdd.configure(reordering=False)
         self.variables: tuple[Variable, ...] = tuple(variables)
         names = [v.name for v in self.variables]

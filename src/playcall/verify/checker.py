@@ -183,17 +183,17 @@ def verify_controller(controller: Controller, *, max_violations: int = 20) -> Ve
                 )
             ):
                 break
-    for state in controller.initial:
-        values = model.valuations[state]
+    for first in controller.initial:
+        values = model.valuations[first]
         broken = [_describe(f) for f, check in sys_init + sys_inv_init if not check(values, {})]
         if not domain_ok(values):
             broken.append("variable out of its domain")
         if broken and add(
             Violation(
                 "initial",
-                f"initial state {state} breaks the system initial condition",
+                f"initial state {first} breaks the system initial condition",
                 tuple(broken),
-                Counterexample((state,), views=model.views([state])),
+                Counterexample((first,), views=model.views([first])),
             )
         ):
             break

@@ -1,0 +1,559 @@
+"""Why a playbook is unrealizable, in the playbook's own words.
+
+Three answers (``playcall explain``):
+
+1. **A minimal unrealizable core.** The elements of a specification are the playbook's
+   parts that produced its formulas, read off their provenance: each play (its
+   behavior rules and its liveness goal), each contingency, each user assumption and
+   guarantee, each sensor shorthand, each region's map constraint, the one-play-at-a-time
+   assumption (5), and the initial conditions (6) of the environment and of the vehicle.
+   Removing an element removes exactly its formulas (from a merged biconditional only
+   its own disjunct). Starting from all elements, elements are removed one at a time as
+   long as the rest stays unrealizable (the linear variant of delta debugging, Zeller and
+   Hildebrandt 2002), and the result is checked to be 1-minimal: removing any one of its
+   elements makes the specification realizable.
+2. **A counter-play**: the environment's counter-strategy (Könighofer, Hofferek and
+   Bloem 2009) played against the vehicle on the core, as a short run in playbook terms.
+3. **Suggestions** for recognised patterns, each with a concrete change to the playbook.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from playcall.controller.model import StateView, view_valuation
+from playcall.errors import SourceLocation
+from playcall.ltl.ast import Iff, Or, Var, atoms, disj
+from playcall.playbook.model import Playbook
+from playcall.spec.model import GR1Spec, Provenance, SpecFormula
+from playcall.synthesis import SolverOptions, counterstrategy, play_counterstrategy, solve
+
+ElementKey = tuple[str, str]
+
+
+@dataclass(frozen=True, slots=True)
+class Element:
+    """One removable part of a playbook (or of an imported spec)."""
+
+    kind: str  # play, contingency, assumption, guarantee, sensor, map, mutex, initial, formula
+    name: str
+    description: str
+    location: SourceLocation | None = None
+
+    @property
+    def key(self) -> ElementKey:
+        return (self.kind, self.name)
+
+    def render(self) -> str:
+        where = f" ({self.location})" if self.location is not None and self.location.line else ""
+        return f"{self.description}{where}"
+
+
+@dataclass(frozen=True, slots=True)
+class Suggestion:
+    message: str
+    fix: str
+    location: SourceLocation | None = None
+    code: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class CounterPlayStep:
+    step: int
+    view: StateView
+    note: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class CounterPlay:
+    reason: str  # initial, deadlock, liveness, ...
+    steps: tuple[CounterPlayStep, ...]
+    loop_start: int | None
+    blocked_goal: str  # the system goal the environment keeps from happening
+    summary: str
+
+
+@dataclass(frozen=True)
+class Explanation:
+    realizable: bool
+    spec: GR1Spec
+    elements: tuple[Element, ...]
+    core: tuple[Element, ...] = ()
+    minimal: bool = False
+    counterplay: CounterPlay | None = None
+    suggestions: tuple[Suggestion, ...] = ()
+    checks: int = 0  # realizability checks made
+    core_spec: GR1Spec | None = field(default=None)
+
+    def to_json(self) -> dict[str, Any]:
+        def loc(location: SourceLocation | None) -> dict[str, Any] | None:
+            if location is None:
+                return None
+            return {
+                "file": location.file,
+                "line": location.line,
+                "column": location.column,
+                "field": location.field,
+            }
+
+        def view(v: StateView) -> dict[str, Any]:
+            return {
+                "play": v.play,
+                "sensors": dict(v.sensors),
+                "region": v.region,
+                "behaviors": list(v.behaviors),
+            }
+
+        out: dict[str, Any] = {
+            "realizable": self.realizable,
+            "name": self.spec.name,
+            "core": [
+                {
+                    "kind": e.kind,
+                    "name": e.name,
+                    "description": e.description,
+                    "location": loc(e.location),
+                }
+                for e in self.core
+            ],
+            "minimal": self.minimal,
+            "checks": self.checks,
+            "suggestions": [
+                {"code": s.code, "message": s.message, "fix": s.fix, "location": loc(s.location)}
+                for s in self.suggestions
+            ],
+        }
+        if self.counterplay is not None:
+            cp = self.counterplay
+            out["counterplay"] = {
+                "reason": cp.reason,
+                "blocked_goal": cp.blocked_goal,
+                "loop_start": cp.loop_start,
+                "summary": cp.summary,
+                "steps": [{"step": s.step, **view(s.view), "note": s.note} for s in cp.steps],
+            }
+        return out
+
+
+# --- elements ----------------------------------------------------------------------------
+
+
+def _element(prov: Provenance, label: str) -> Element | None:
+    """The element a formula's provenance entry belongs to (None: always kept)."""
+    kind = prov.kind
+    if kind == "map":
+        if prov.name == "regions":
+            return None  # exactly-one region: implied by the encoding
+        return Element("map", prov.name, f"map: {prov.detail or prov.name}", prov.location)
+    if kind == "initial":
+        who = "env" if label.startswith("init:env") else "sys"
+        text = (
+            "initial condition (6) of the environment"
+            if who == "env"
+            else f"initial condition (6) of the vehicle (no behavior, in {prov.name})"
+        )
+        return Element("initial", who, text, prov.location)
+    if kind == "mutex":
+        return Element("mutex", "(5)", "assumption (5): one play is called at a time", None)
+    if kind == "play":
+        return Element("play", prov.name, f"play {prov.name}", prov.location)
+    if kind == "contingency":
+        return Element("contingency", prov.name, f"contingency {prov.name}", prov.location)
+    if kind in ("assumption", "guarantee"):
+        return Element(kind, prov.name, f"{kind} {prov.name}: {prov.detail}", prov.location)
+    if kind == "sensor":
+        field_name = label.rsplit(":", 1)[-1]
+        return Element(
+            "sensor",
+            f"{prov.name}.{field_name}",
+            f"sensor {prov.name}: {prov.detail}",
+            prov.location,
+        )
+    return Element("formula", label, f"formula {label}", prov.location)
+
+
+def spec_elements(spec: GR1Spec) -> tuple[Element, ...]:
+    seen: dict[ElementKey, Element] = {}
+    for _part, items in spec.parts():
+        for item in items:
+            provs = item.provenance or (Provenance("formula", item.label),)
+            for prov in provs:
+                element = _element(prov, item.label)
+                if element is not None and element.key not in seen:
+                    seen[element.key] = element
+    return tuple(seen.values())
+
+
+def _keys(item: SpecFormula) -> list[ElementKey | None]:
+    provs = item.provenance or (Provenance("formula", item.label),)
+    out: list[ElementKey | None] = []
+    for prov in provs:
+        element = _element(prov, item.label)
+        out.append(element.key if element is not None else None)
+    return out
+
+
+def restrict(spec: GR1Spec, keep: set[ElementKey]) -> GR1Spec:
+    """The specification with only the formulas of the kept elements."""
+    parts: dict[str, tuple[SpecFormula, ...]] = {}
+    for part, items in spec.parts():
+        kept: list[SpecFormula] = []
+        for item in items:
+            keys = _keys(item)
+            formula = item.formula
+            merged = (
+                item.label.startswith("behavior:")
+                and isinstance(formula, Iff)
+                and isinstance(formula.left, Var)
+                and len(keys) > 1
+            )
+            if merged:
+                assert isinstance(formula, Iff)
+                disjuncts = (
+                    formula.right.args if isinstance(formula.right, Or) else (formula.right,)
+                )
+                if len(disjuncts) == len(keys):
+                    chosen = [
+                        (d, p)
+                        for d, p, k in zip(disjuncts, item.provenance, keys, strict=True)
+                        if k is None or k in keep
+                    ]
+                    if chosen:
+                        body = Iff(formula.left, disj(d for d, _ in chosen))
+                        kept.append(SpecFormula(body, tuple(p for _, p in chosen), item.label))
+                    continue
+            if all(k is None or k in keep for k in keys):
+                kept.append(item)
+        parts[part] = tuple(kept)
+    return replace(spec, **parts)  # type: ignore[arg-type]
+
+
+# --- the core ----------------------------------------------------------------------------
+
+
+class _Oracle:
+    def __init__(self, spec: GR1Spec, semantics: str) -> None:
+        self.spec = spec
+        self.semantics = semantics
+        self.calls = 0
+        self.cache: dict[frozenset[ElementKey], bool] = {}
+        self.options = SolverOptions(realizability_only=True)
+
+    def realizable(self, keep: Iterable[ElementKey]) -> bool:
+        key = frozenset(keep)
+        if key not in self.cache:
+            self.calls += 1
+            solution = solve(
+                restrict(self.spec, set(key)),
+                semantics=self.semantics,  # type: ignore[arg-type]
+                options=self.options,
+            )
+            self.cache[key] = solution.realizable
+        return self.cache[key]
+
+
+# Elements are tried for removal in this order: environment parts first (removing them
+# never helps the vehicle, so they leave the core early), then plays, contingencies and
+# guarantees, and last the map and the initial conditions, so that a core tells its story
+# from the vehicle's real start on the real map whenever that is possible.
+_REMOVAL_ORDER = (
+    "assumption",
+    "sensor",
+    "mutex",
+    "formula",
+    "play",
+    "contingency",
+    "guarantee",
+    "map",
+    "initial",
+)
+
+
+def minimal_core(spec: GR1Spec, semantics: str = "slugs") -> tuple[tuple[Element, ...], bool, int]:
+    """A 1-minimal unrealizable subset of the spec's elements.
+
+    Returns (core, verified_minimal, realizability checks made)."""
+    oracle = _Oracle(spec, semantics)
+    elements = list(spec_elements(spec))
+    if oracle.realizable(e.key for e in elements):
+        return (), False, oracle.calls
+    order = sorted(
+        elements,
+        key=lambda e: _REMOVAL_ORDER.index(e.kind) if e.kind in _REMOVAL_ORDER else 0,
+    )
+    core = [e.key for e in order]
+    changed = True
+    while changed:
+        changed = False
+        for key in list(core):
+            trial = [k for k in core if k != key]
+            if not oracle.realizable(trial):
+                core = trial
+                changed = True
+    by_key = {e.key: e for e in elements}
+    # by construction, removing any single element of the final core is realizable
+    minimal = all(oracle.realizable([k for k in core if k != key]) for key in core)
+    chosen = [by_key[k] for k in (e.key for e in elements) if k in core]
+    return tuple(chosen), minimal, oracle.calls
+
+
+# --- the counter-play --------------------------------------------------------------------
+
+
+def counter_play(
+    spec: GR1Spec, semantics: str = "slugs", max_steps: int = 40
+) -> CounterPlay | None:
+    solution = solve(spec, semantics=semantics)  # type: ignore[arg-type]
+    if solution.realizable:
+        return None
+    strategy = counterstrategy(solution)
+    run = play_counterstrategy(strategy, _EagerVehicle(spec), max_steps=max_steps)
+    steps: list[CounterPlayStep] = []
+    for index, state in enumerate(run.states):
+        values = dict(state)
+        note = ""
+        if run.loop_start is not None and index == run.loop_start:
+            note = "the loop starts here and repeats forever"
+        steps.append(CounterPlayStep(index, view_valuation(spec, values), note))
+    goals = spec.sys_liveness
+    blocked = ""
+    if run.blocked_goal:
+        j = run.blocked_goal[-1]
+        if 0 <= j < len(goals):
+            g = goals[j]
+            blocked = "; ".join(p.describe() for p in g.provenance) or g.label
+    summaries = {
+        "initial": "the vehicle has no initial state that satisfies its initial condition "
+        "for the environment's initial inputs",
+        "deadlock": "the environment reaches a state from which the vehicle has no move "
+        "that keeps its safety formulas",
+        "liveness": "the environment can keep the vehicle from a goal forever"
+        + (f" ({blocked})" if blocked else ""),
+        "safety": "the vehicle is forced to break a safety formula",
+        "max_steps": "the run was cut off",
+        "assumption": "the vehicle escapes only by breaking an assumption",
+    }
+    return CounterPlay(
+        run.reason, tuple(steps), run.loop_start, blocked, summaries.get(run.reason, run.reason)
+    )
+
+
+class _EagerVehicle:
+    """The vehicle the counter-play is shown against: one that tries. Among the outputs
+    its safety formulas allow, it takes one that meets the most system goals at once, and
+    otherwise moves to the region it has not been to for the longest time, so the
+    counter-play shows the environment defeating a vehicle that explores, not one that
+    waits. Falls back to the engine's default player when the outputs are too many to
+    enumerate."""
+
+    LIMIT = 4096
+
+    def __init__(self, spec: GR1Spec) -> None:
+        from playcall.runtime.evaluate import EnumTable, compile_formula, compile_safety
+
+        self.spec = spec
+        enums = EnumTable(spec)
+        self.safety = [compile_safety(f.formula, enums) for f in spec.sys_safety]
+        self.init = [compile_formula(f.formula, enums) for f in spec.sys_init]
+        self.goals = [compile_formula(f.formula, enums) for f in spec.sys_liveness]
+        self.outputs = [v for v in spec.variables if v.owner == "sys"]
+        self.region = next((v.name for v in self.outputs if v.role == "region"), None)
+        self.last_seen: dict[int, int] = {}
+        self.time = 0
+        size = 1
+        for v in self.outputs:
+            size *= v.domain_size
+        self.enumerable = size <= self.LIMIT
+
+    def __call__(self, current: Any, inputs: Any) -> dict[str, int] | None:
+        import itertools
+
+        if not self.enumerable:
+            return None
+        self.time += 1
+        best: tuple[tuple[int, int], dict[str, int]] | None = None
+        names = [v.name for v in self.outputs]
+        for combo in itertools.product(*(range(v.low, v.high + 1) for v in self.outputs)):
+            nxt = dict(current) if current is not None else {}
+            nxt.update(inputs)
+            nxt.update(zip(names, combo, strict=True))
+            if current is None:
+                if not all(c(nxt, {}) for c in self.init) or not all(
+                    c(nxt, nxt) for c in self.safety
+                ):
+                    continue
+            elif not all(c(current, nxt) for c in self.safety):
+                continue
+            met = sum(1 for g in self.goals if g(nxt, {}))
+            fresh = 0
+            if self.region is not None:
+                fresh = -self.last_seen.get(nxt[self.region], -1)
+            score = (met, fresh)
+            if best is None or score > best[0]:
+                best = (score, {n: nxt[n] for n in names})
+        if best is None:
+            return None
+        if self.region is not None:
+            self.last_seen[best[1][self.region]] = self.time
+        return best[1]
+
+
+# --- suggestions -------------------------------------------------------------------------
+
+
+def _distances(playbook: Playbook, source: str) -> dict[str, int]:
+    dist = {source: 0}
+    queue = deque([source])
+    while queue:
+        node = queue.popleft()
+        for near in playbook.neighbours(node):
+            if near not in dist:
+                dist[near] = dist[node] + 1
+                queue.append(near)
+    return dist
+
+
+def _mentions_next(spec: GR1Spec, name: str) -> bool:
+    return any((name, True) in atoms(item.formula) for item in spec.env_safety)
+
+
+def suggest(playbook: Playbook, spec: GR1Spec, core: tuple[Element, ...]) -> tuple[Suggestion, ...]:
+    out: list[Suggestion] = []
+    in_core = {e.key for e in core}
+    reach = _distances(playbook, playbook.start)
+    for play in playbook.plays:
+        if ("play", play.command) not in in_core:
+            continue
+        for field_name in ("region_1", "region_2"):
+            region = getattr(play, field_name)
+            if region is not None and region not in reach:
+                out.append(
+                    Suggestion(
+                        f"play {play.command}: {field_name} {region} cannot be reached from the "
+                        f"start region {playbook.start}",
+                        f"connect {region} to the map: add it to a neighbour's list under "
+                        "`adjacency` (and the neighbour to its list)",
+                        play.where(field_name),
+                        "unreachable-play-region",
+                    )
+                )
+        m = play.mission_sensor
+        if m is not None and play.region_1 and play.region_2 and play.behavior_2:
+            d1 = _distances(playbook, play.region_1)
+            d2 = _distances(playbook, play.region_2)
+            common = [r for r in d1 if r in d2 and d1[r] <= 1 and d2[r] <= 1]
+            if not common and not _mentions_next(spec, m.sensor):
+                if m.positive:
+                    fix = (
+                        f"add a persistence assumption: under `sensors:` write "
+                        f"`{m.sensor}: {{kind: mission, holds_until: {play.behavior_2}}}` "
+                        f"({m.sensor} stays true until {play.behavior_2} is performed)"
+                    )
+                else:
+                    fix = (
+                        f'add the assumption "G ((!{m.sensor} & !{play.behavior_2}) -> '
+                        f'X !{m.sensor})" under `assumptions:`'
+                    )
+                out.append(
+                    Suggestion(
+                        f"play {play.command}: its regions {play.region_1} and {play.region_2} "
+                        f"share no neighbour, and nothing stops the environment from flipping "
+                        f"{m.sensor} every time the vehicle is about to arrive",
+                        fix,
+                        play.where("mission_sensor"),
+                        "far-mission-sensor",
+                    )
+                )
+    for cont in playbook.contingencies:
+        if ("contingency", cont.label) in in_core and cont.region and cont.region not in reach:
+            out.append(
+                Suggestion(
+                    f"{cont.label}: its region {cont.region} cannot be reached from "
+                    f"{playbook.start}",
+                    f"connect {cont.region} to the map under `adjacency`",
+                    cont.where("region"),
+                    "unreachable-contingency-region",
+                )
+            )
+    # one behavior forced by two sources
+    if not playbook.options.merge_behaviors:
+        uses: dict[str, list[str]] = {}
+        for play in playbook.plays:
+            for b in (play.behavior_1, play.behavior_2):
+                if b and ("play", play.command) in in_core:
+                    uses.setdefault(b, []).append(f"play {play.command}")
+        for cont in playbook.contingencies:
+            if ("contingency", cont.label) in in_core:
+                uses.setdefault(cont.behavior, []).append(cont.label)
+        for behavior, sources in uses.items():
+            if len(sources) > 1:
+                out.append(
+                    Suggestion(
+                        f"behavior {behavior} is forced by {' and '.join(sources)} with separate "
+                        "biconditionals, which requires their conditions to be equal",
+                        "set `options: {merge_behaviors: true}` (one merged biconditional per "
+                        "behavior, NOTES.md item 2)",
+                        playbook.where("options"),
+                        "contradictory-shared-behavior",
+                    )
+                )
+    if playbook.options.exclusive_behaviors:
+        behaviors = [e for e in core if e.kind in ("play", "contingency")]
+        if len(behaviors) > 1:
+            out.append(
+                Suggestion(
+                    "with exclusive behaviors, two behaviors of "
+                    + ", ".join(e.description for e in behaviors)
+                    + " can be required at the same time",
+                    "make their conditions disjoint (regions or health sensors), or set "
+                    "`options: {exclusive_behaviors: false}`",
+                    playbook.where("options"),
+                    "exclusive-behaviors-overlap",
+                )
+            )
+    guarantees = [e for e in core if e.kind == "guarantee"]
+    plays = [e for e in core if e.kind in ("play", "contingency")]
+    if guarantees and plays:
+        for g in guarantees:
+            out.append(
+                Suggestion(
+                    f"{g.description} conflicts with " + ", ".join(p.description for p in plays),
+                    "weaken or remove the guarantee, or restrict it to when the play is not called",
+                    g.location,
+                    "guarantee-conflict",
+                )
+            )
+    if any(e.kind == "initial" for e in core) and not plays:
+        parts = [e.description for e in core if e.kind != "initial"]
+        out.append(
+            Suggestion(
+                "the initial conditions cannot be met" + (": " + ", ".join(parts) if parts else ""),
+                "check `start:` and initial-state guarantees (formulas without G)",
+                playbook.where("start"),
+                "initial-conflict",
+            )
+        )
+    return tuple(out)
+
+
+def explain(
+    spec: GR1Spec, playbook: Playbook | None = None, *, semantics: str = "slugs"
+) -> Explanation:
+    """Explain an unrealizable specification (a realizable one gets an empty answer)."""
+    elements = spec_elements(spec)
+    core, minimal, checks = minimal_core(spec, semantics)
+    if not core:
+        realizable = solve(
+            spec,
+            semantics=semantics,  # type: ignore[arg-type]
+            options=SolverOptions(realizability_only=True),
+        ).realizable
+        if realizable:
+            return Explanation(True, spec, elements, checks=checks)
+    core_spec = restrict(spec, {e.key for e in core}) if core else spec
+    play = counter_play(core_spec, semantics)
+    suggestions = suggest(playbook, spec, core) if playbook is not None else ()
+    return Explanation(False, spec, elements, core, minimal, play, suggestions, checks, core_spec)
