@@ -10,6 +10,7 @@ worker process, so their times and peak memory compare.
 from __future__ import annotations
 
 import importlib
+import signal
 import time
 from typing import Any
 
@@ -29,7 +30,49 @@ def playcall_unavailable() -> str | None:
     return None
 
 
-def run_playcall(spec: GR1Spec, *, explicit_states: int = 0) -> dict[str, Any]:
+def peak_rss_mb() -> float:
+    """This process's peak resident memory so far (``getrusage``; CUDD included)."""
+    import resource
+    import sys
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (1024 * 1024) if sys.platform == "darwin" else peak / 1024  # bytes / KiB
+
+
+class _OutOfTime(Exception):
+    pass
+
+
+def _explicit(strategy: Any, max_states: int, budget_s: float) -> dict[str, Any]:
+    """Time ``explicit_machine`` up to ``max_states`` states and ``budget_s`` seconds (a
+    single state of a wide spec can have 2^inputs successors, so a state bound alone does
+    not bound the time)."""
+    from playcall.synthesis import StateLimitExceeded, explicit_machine
+
+    def out_of_time(signum: int, frame: Any) -> None:
+        raise _OutOfTime
+
+    use_alarm = budget_s > 0 and hasattr(signal, "setitimer")
+    if use_alarm:
+        previous = signal.signal(signal.SIGALRM, out_of_time)
+        signal.setitimer(signal.ITIMER_REAL, budget_s)
+    t0 = time.perf_counter()
+    try:
+        states: int | str = len(explicit_machine(strategy, max_states=max_states))
+    except StateLimitExceeded:
+        states = f"> {max_states}"
+    except _OutOfTime:
+        states = f"> {budget_s:g} s"
+    finally:
+        if use_alarm:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+    return {"explicit_states": states, "explicit_s": time.perf_counter() - t0}
+
+
+def run_playcall(
+    spec: GR1Spec, *, explicit_states: int = 0, explicit_budget_s: float = 10.0
+) -> dict[str, Any]:
     """playcall's engine: ``solve(spec, semantics="slugs")``.
 
     * ``realizability_s``: ``solve`` with ``SolverOptions(realizability_only=True)`` (the
@@ -37,9 +80,10 @@ def run_playcall(spec: GR1Spec, *, explicit_states: int = 0) -> dict[str, Any]:
     * ``strategy_s``: spec to a runnable strategy: ``solve`` keeping the rings, then
       ``Solution.strategy()`` (the symbolic strategy, stepped lazily);
     * ``explicit_s`` / ``explicit_states``: enumerating the explicit controller
-      (``explicit_machine``) up to ``explicit_states`` states (skipped when 0).
+      (``explicit_machine``) up to ``explicit_states`` states and ``explicit_budget_s``
+      seconds (skipped when ``explicit_states`` is 0).
     """
-    from playcall.synthesis import SolverOptions, StateLimitExceeded, explicit_machine, solve
+    from playcall.synthesis import SolverOptions, solve
 
     t0 = time.perf_counter()
     quick = solve(spec, semantics="slugs", options=SolverOptions(realizability_only=True))
@@ -55,23 +99,20 @@ def run_playcall(spec: GR1Spec, *, explicit_states: int = 0) -> dict[str, Any]:
     }
     if bool(quick.realizable) != bool(solution.realizable):
         out["note"] = "realizability_only and the full solve disagree"
+    out["strategy_peak_mb"] = peak_rss_mb()  # before the explicit controller's own memory
     if strategy is not None and explicit_states > 0:
-        t3 = time.perf_counter()
-        try:
-            machine = explicit_machine(strategy, max_states=explicit_states)
-            out["explicit_states"] = len(machine)
-        except StateLimitExceeded:
-            out["explicit_states"] = f"> {explicit_states}"
-        out["explicit_s"] = time.perf_counter() - t3
+        out.update(_explicit(strategy, explicit_states, explicit_budget_s))
     return out
 
 
-def run_omega(spec: GR1Spec, *, explicit_states: int = 0) -> dict[str, Any]:
+def run_omega(
+    spec: GR1Spec, *, explicit_states: int = 0, explicit_budget_s: float = 0.0
+) -> dict[str, Any]:
     """omega: ``realizability_s`` is GR1Spec → BDDs → Streett(1) fixpoint → initial check;
     ``strategy_s`` adds ``make_streett_transducer`` (spec to a runnable strategy)."""
     from benchmarks.omega_bridge import solve_with_omega
 
-    del explicit_states
+    del explicit_states, explicit_budget_s  # omega has no explicit controller
     result = solve_with_omega(spec)
     realizability = result.build_s + result.solve_s
     return {
@@ -104,9 +145,13 @@ def warm_up(name: str) -> None:
     run_engine(name, _tiny_spec())
 
 
-def run_engine(name: str, spec: GR1Spec, *, explicit_states: int = 0) -> dict[str, Any]:
+def run_engine(
+    name: str, spec: GR1Spec, *, explicit_states: int = 0, explicit_budget_s: float = 10.0
+) -> dict[str, Any]:
     if name == "playcall":
-        return run_playcall(spec, explicit_states=explicit_states)
+        return run_playcall(
+            spec, explicit_states=explicit_states, explicit_budget_s=explicit_budget_s
+        )
     if name == "omega":
-        return run_omega(spec, explicit_states=explicit_states)
+        return run_omega(spec)
     raise ValueError(f"unknown engine {name!r}; known: {', '.join(ENGINES)}")

@@ -6,7 +6,8 @@ ISR demo playbook; scaled grid playbooks) and every engine (playcall and omega, 
 same GR1Spec in the same run), one fresh worker process builds the spec, solves it, builds
 the strategy and reports its times and its peak resident memory
 (``resource.getrusage(RUSAGE_SELF).ru_maxrss``: CUDD allocates outside Python, so
-tracemalloc would not see it; one process per cell makes the peak that cell's). A cell
+tracemalloc would not see it; one process per cell makes the peak that cell's; for
+playcall it is taken before the explicit controller is enumerated). A cell
 that runs past ``--timeout`` seconds is killed and shown as ``timeout``.
 
 Columns (both engines start from the same GR1Spec; BDD construction is included):
@@ -18,7 +19,8 @@ Columns (both engines start from the same GR1Spec; BDD construction is included)
   the rings plus ``Solution.strategy()`` (a symbolic strategy, stepped lazily); omega: the
   same solve plus ``make_streett_transducer`` (a symbolic transducer relation).
 * "explicit states": playcall's explicit controller (``explicit_machine``), enumerated up
-  to ``--explicit-states`` states ("> N" when larger); omega has no counterpart.
+  to ``--explicit-states`` states and ``--explicit-budget`` seconds ("> N" / "> T s" when
+  larger; not part of the strategy time); omega has no counterpart.
 * ratios are playcall / omega (below 1: playcall is faster). With ``--repeat N`` times are
   medians of N runs and memory is the largest peak.
 
@@ -131,11 +133,9 @@ def build_spec(row: Row, source: str) -> Any:
 
 
 def _peak_mb() -> float:
-    import resource
+    from benchmarks.engines import peak_rss_mb
 
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    # kilobytes on Linux, bytes on macOS
-    return peak / (1024 * 1024) if sys.platform == "darwin" else peak / 1024
+    return peak_rss_mb()
 
 
 def worker(request: dict[str, Any]) -> dict[str, Any]:
@@ -158,7 +158,10 @@ def worker(request: dict[str, Any]) -> dict[str, Any]:
         engines.warm_up(engine)
         out["baseline_mb"] = _peak_mb()
         explicit = int(request.get("explicit_states", 0))
-        out.update(engines.run_engine(engine, spec, explicit_states=explicit))
+        budget = float(request.get("explicit_budget_s", 10.0))
+        out.update(
+            engines.run_engine(engine, spec, explicit_states=explicit, explicit_budget_s=budget)
+        )
         out["status"] = "ok"
     except Skip as skip:
         out["status"] = "skipped"
@@ -166,7 +169,10 @@ def worker(request: dict[str, Any]) -> dict[str, Any]:
     except Exception as exc:  # reported in the table, the run goes on
         out["status"] = "error"
         out["note"] = f"{type(exc).__name__}: {exc}"
-    out["peak_mb"] = _peak_mb()
+    out["process_peak_mb"] = _peak_mb()
+    # the peak of solving and building the strategy; playcall's explicit controller
+    # enumeration comes after and is reported separately (process_peak_mb)
+    out["peak_mb"] = out.pop("strategy_peak_mb", out["process_peak_mb"])
     return out
 
 
@@ -376,6 +382,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="enumerate playcall's explicit controller up to N states (10000; 2000 with "
         "--quick; 0 skips it)",
     )
+    parser.add_argument(
+        "--explicit-budget",
+        type=float,
+        default=None,
+        metavar="S",
+        help="seconds for the explicit controller (10; 2 with --quick)",
+    )
     parser.add_argument("--worker", metavar="JSON", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.repeat < 1:
@@ -397,6 +410,9 @@ def main(argv: list[str] | None = None) -> int:
     explicit = args.explicit_states
     if explicit is None:
         explicit = 2000 if args.quick else 10000
+    budget = args.explicit_budget
+    if budget is None:
+        budget = 2.0 if args.quick else 10.0
     rows = select_rows(args.quick, args.only)
     to_stdout = args.json == "-"
     table: list[dict[str, Any]] = []
@@ -413,6 +429,7 @@ def main(argv: list[str] | None = None) -> int:
                 "engine": engine,
                 "source": args.source,
                 "explicit_states": explicit,
+                "explicit_budget_s": budget,
             }
             runs = []
             for _ in range(args.repeat):
@@ -433,6 +450,7 @@ def main(argv: list[str] | None = None) -> int:
             "timeout_s": timeout,
             "source": args.source,
             "explicit_states": explicit,
+            "explicit_budget_s": budget,
         },
         "rows": [
             {"family": e["row"].family, "size": e["row"].size, "cells": e["cells"]} for e in table

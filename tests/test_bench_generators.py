@@ -263,6 +263,8 @@ def test_runner_quick_end_to_end(tmp_path: Path) -> None:
             "arbiter,isr",
             "--timeout",
             "60",
+            "--explicit-states",
+            "200",
             "--json",
             str(out),
         ],
@@ -287,6 +289,7 @@ def test_runner_quick_end_to_end(tmp_path: Path) -> None:
     assert playcall["status"] in ("ok", "skipped")
     if playcall["status"] == "ok":
         assert playcall["realizable"] is True and playcall["explicit_states"] == 168
+        assert rows[("arbiter", "8")]["cells"]["playcall"]["explicit_states"] == "> 200"
         assert "MISMATCH" not in table
     if ("isr", "demo") in rows:
         assert rows[("isr", "demo")]["cells"]["omega"]["status"] in ("ok", "skipped")

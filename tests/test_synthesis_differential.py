@@ -25,6 +25,7 @@ def _winning(sol: Solution, brute: ExplicitResult) -> frozenset[tuple[int, ...]]
 
 def test_verdicts_agree_with_brute_force_and_omega() -> None:
     realizable = {"slugs": 0, "robotics": 0}
+    differ = {"slugs-only": 0, "robotics-only": 0}
     for seed in range(N_SPECS):
         spec = random_spec(seed)
         brute = brute_force(spec)
@@ -37,9 +38,12 @@ def test_verdicts_agree_with_brute_force_and_omega() -> None:
         assert omega_realizable(spec) == slugs.realizable, seed
         realizable["slugs"] += slugs.realizable
         realizable["robotics"] += robotics.realizable
+        differ["slugs-only"] += slugs.realizable and not robotics.realizable
+        differ["robotics-only"] += robotics.realizable and not slugs.realizable
     # the generator is balanced enough for the comparison to mean something
     assert 0.25 * N_SPECS < realizable["slugs"] < 0.75 * N_SPECS
-    assert realizable["robotics"] < realizable["slugs"]
+    assert 0.25 * N_SPECS < realizable["robotics"] < 0.9 * N_SPECS
+    assert differ["slugs-only"] >= 5 and differ["robotics-only"] >= 50
 
 
 def test_liveness_over_next_values_agrees_with_brute_force() -> None:
@@ -85,10 +89,10 @@ def test_realizability_only_exits_early_with_the_same_verdict() -> None:
     for seed in range(3000, 3150):
         spec = random_spec(seed)
         for semantics in ("slugs", "robotics"):
-            full = solve(spec, semantics=semantics)  # type: ignore[arg-type]
+            full = solve(spec, semantics=semantics)
             quick = solve(
                 spec,
-                semantics=semantics,  # type: ignore[arg-type]
+                semantics=semantics,
                 options=SolverOptions(realizability_only=True),
             )
             assert quick.realizable == full.realizable, seed

@@ -54,6 +54,11 @@ _OPS: dict[str, Callable[[int, int], bool]] = {
 }
 
 
+def _on_next(body: Eval) -> Eval:
+    """An invariant's step reading: the body over next values."""
+    return lambda c, n: body(n, n)
+
+
 class Evaluator:
     """Compiles formulas to Python closures over (current, next) value tuples."""
 
@@ -171,7 +176,7 @@ class ExplicitGame:
                 else:
                     body = ev.formula(sf.formula)
                     init.append(body)
-                    step.append(lambda c, nx, body=body: body(nx, nx))
+                    step.append(_on_next(body))
             return step, init
 
         env_step, env_inv = split("env_safety")
@@ -248,10 +253,10 @@ class ExplicitGame:
                             X = X_new
                         Y_acc |= X
                     Y = Y_acc
-                    if Y == Y_old:
+                    if Y_old == Y:
                         break
                 Z &= Y
-            if Z == Z_old:
+            if Z_old == Z:
                 return Z
 
     def solve(self) -> ExplicitResult:

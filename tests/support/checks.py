@@ -11,7 +11,7 @@ from playcall.ltl.ast import has_next
 from playcall.spec.model import GR1Spec
 from playcall.synthesis import ExplicitMachine, LosingRun, SymbolicStrategy
 
-from .brute import Eval, Evaluator, Valuation
+from .brute import Eval, Evaluator, Valuation, _on_next
 
 
 class SpecChecker:
@@ -34,7 +34,7 @@ class SpecChecker:
                     step.append(f)
                 else:
                     inv.append(f)
-                    step.append(lambda c, n, f=f: f(n, n))
+                    step.append(_on_next(f))
             return step, inv
 
         self.env_step, env_inv = split("env_safety")

@@ -50,29 +50,46 @@ __all__ = [
     "VariableOrder",
 ]
 
-Reordering: TypeAlias = Literal["off", "compile", "sift", "dynamic"]
-"""When CUDD may reorder variables.
+Reordering: TypeAlias = Literal["off", "adaptive", "compile", "sift", "dynamic"]
+"""When CUDD may reorder variables (dynamic reordering is CUDD's group sifting).
 
 * ``"off"``: never; the declared order is kept.
-* ``"compile"`` (default): dynamic reordering (group sifting) is enabled while formulas are
-  translated into BDDs, where it pays off most, and disabled for the fixpoint computation,
-  where the relations are fixed and reordering mostly costs time.
-* ``"sift"``: like ``"compile"``, plus one explicit group-sifting pass right before the
-  fixpoint.
-* ``"dynamic"``: dynamic reordering stays enabled during the fixpoints too (for specs
-  whose intermediate BDDs blow up).
+* ``"adaptive"`` (default): no reordering while formulas are translated and while the
+  fixpoint runs, until the manager holds more than ``ContextOptions.adaptive_nodes`` live
+  nodes; then dynamic reordering is switched on for the rest of the solve. A good
+  declared order (see :data:`VariableOrder`) is kept where it works, and a bad one is
+  repaired where BDDs blow up.
+* ``"compile"``: dynamic reordering while formulas are translated, off in the fixpoint.
+* ``"sift"``: like ``"compile"``, plus one explicit sifting pass before the fixpoint.
+* ``"dynamic"``: dynamic reordering always on.
+
+Measured on grid patrol specs (2–4 vehicles, 16–64 cells, threat sensors): with the
+interleaved order, ``"off"``/``"adaptive"`` solve 2–3 times faster than ``"dynamic"`` and
+2 times faster than ``"compile"`` (sifting during translation optimizes the transition
+relation, not the fixpoint's sets); with the per-variable ``"spec"`` order the fixpoint
+blows up without reordering and ``"dynamic"`` is 2 times faster than ``"off"``.
 """
 
-VariableOrder: TypeAlias = Literal["spec", "inputs_first", "outputs_first"]
+VariableOrder: TypeAlias = Literal["spec", "inputs_first", "outputs_first", "interleaved"]
+"""The declared order of the variables' bits.
+
+* ``"spec"``: variable by variable in the spec's order;
+* ``"inputs_first"`` / ``"outputs_first"``: environment (system) variables first;
+* ``"interleaved"``: booleans first (spec order), then the bits of all integer and enum
+  variables interleaved by significance (all most significant bits, then the next ...,
+  aligned at the least significant bit), which keeps comparisons between integer
+  variables (``loc1' != loc2``) linear.
+"""
 
 
 @dataclass(frozen=True, slots=True)
 class ContextOptions:
     """How the context lays out and manages its BDD variables."""
 
-    reordering: Reordering = "compile"
+    reordering: Reordering = "adaptive"
     group_primed: bool = True
-    variable_order: VariableOrder = "spec"
+    variable_order: VariableOrder = "interleaved"
+    adaptive_nodes: int = 500_000  # peak live nodes that switch "adaptive" reordering on
     memory_bytes: int | None = None  # CUDD's memory limit (dd's default: 1 GiB)
     cache_slots: int | None = None  # initial computed-table size (CUDD's default if None)
 
@@ -141,11 +158,10 @@ class SymbolicContext:
             else:
                 bits = tuple(f"{var.name}@{k}" for k in reversed(range(w)))
             self._enc[var.name] = VarEncoding(var, position, bits, tuple(b + "'" for b in bits))
-        for enc in self._declaration_order():
-            for bit, nbit in zip(enc.bits, enc.next_bits, strict=True):
-                self.bdd.declare(bit, nbit)
-                if self.options.group_primed:
-                    self.bdd.group({bit: 2})
+        for bit, nbit in self._declaration_order():
+            self.bdd.declare(bit, nbit)
+            if self.options.group_primed:
+                self.bdd.group({bit: 2})
         self.true: Node = self.bdd.true
         self.false: Node = self.bdd.false
 
@@ -178,18 +194,32 @@ class SymbolicContext:
         self._value_cubes: dict[tuple[str, int, bool], Node] = {}
         self._ranges: dict[tuple[str, bool], Node] = {}
         self.reorder_seconds = 0.0
+        self._adaptive_on = False
+        self._adaptive_checked = time.perf_counter()
         self._apply_compile_reordering()
 
     # --- layout -----------------------------------------------------------------
 
-    def _declaration_order(self) -> list[VarEncoding]:
+    def _declaration_order(self) -> list[tuple[str, str]]:
         encs = [self._enc[v.name] for v in self.variables]
         order = self.options.variable_order
         if order == "inputs_first":
             encs.sort(key=lambda e: (e.variable.owner != "env", e.position))
         elif order == "outputs_first":
             encs.sort(key=lambda e: (e.variable.owner != "sys", e.position))
-        return encs
+        elif order == "interleaved":
+            pairs = [
+                (e.bits[0], e.next_bits[0]) for e in encs if e.variable.kind == "bool"
+            ]
+            ints = [e for e in encs if e.variable.kind != "bool"]
+            top = max((e.width for e in ints), default=0)
+            for k in reversed(range(top)):  # bit weight 2**k
+                for e in ints:
+                    if k < e.width:
+                        i = e.width - 1 - k
+                        pairs.append((e.bits[i], e.next_bits[i]))
+            return pairs
+        return [p for e in encs for p in zip(e.bits, e.next_bits, strict=True)]
 
     def encoding(self, name: str) -> VarEncoding:
         return self._enc[name]
@@ -222,7 +252,8 @@ class SymbolicContext:
     def enter_fixpoint_phase(self) -> None:
         """Switch from the compile phase to the fixpoint phase of the reordering policy:
         ``"compile"`` disables dynamic reordering, ``"sift"`` runs one group-sifting pass
-        and then disables it, ``"dynamic"`` keeps it, ``"off"`` keeps it off."""
+        and then disables it, ``"dynamic"`` keeps it, ``"off"`` and ``"adaptive"`` keep it
+        off (see :meth:`check_adaptive_reordering`)."""
         policy = self.options.reordering
         if policy == "sift":
             start = time.perf_counter()
@@ -230,6 +261,21 @@ class SymbolicContext:
             self.bdd.reorder()
             self.reorder_seconds += time.perf_counter() - start
         self.bdd.configure(reordering=policy == "dynamic")
+
+    def check_adaptive_reordering(self) -> bool:
+        """Under the ``"adaptive"`` policy, switch dynamic reordering on once the peak of
+        live nodes exceeded ``adaptive_nodes`` (checked at most every 0.5 s: reading CUDD's
+        statistics scans the unique table). Returns whether it is on."""
+        if self.options.reordering != "adaptive" or self._adaptive_on:
+            return self._adaptive_on
+        now = time.perf_counter()
+        if now - self._adaptive_checked < 0.5:
+            return False
+        self._adaptive_checked = now
+        if int(self.statistics()["peak_live_nodes"]) > self.options.adaptive_nodes:
+            self.bdd.configure(reordering=True)
+            self._adaptive_on = True
+        return self._adaptive_on
 
     # --- basic operations --------------------------------------------------------
 

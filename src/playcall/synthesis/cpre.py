@@ -92,8 +92,9 @@ class TransitionRelation:
                     acc, members = node, 1
             if acc is not None:
                 pieces.append((acc, support, members))
-        # Conjuncts without y' bits first; then greedy: the piece whose y' bits are
-        # mentioned by no other remaining piece the most (ties: smaller support, first).
+        # Conjuncts without y' bits first. Then greedily the piece that (1) lets the most
+        # y' bits be quantified (no remaining piece mentions them), (2) mentions the most
+        # bits already brought in by earlier pieces, (3) brings in the fewest new bits.
         free = [p for p in pieces if not p[1]]
         rest = [p for p in pieces if p[1]]
         ordered: list[tuple[Node, frozenset[str], int]] = list(free)
@@ -101,19 +102,21 @@ class TransitionRelation:
         for _, support, _ in rest:
             for bit in support:
                 counts[bit] = counts.get(bit, 0) + 1
+        active: set[str] = set()
         remaining = list(range(len(rest)))
+
+        def score(k: int) -> tuple[int, int, int, int]:
+            support = rest[k][1]
+            freed = sum(1 for b in support if counts[b] == 1)
+            overlap = sum(1 for b in support if b in active)
+            return (freed, overlap, overlap - len(support), -k)
+
         while remaining:
-            best = max(
-                remaining,
-                key=lambda k: (
-                    sum(1 for b in rest[k][1] if counts[b] == 1),
-                    -len(rest[k][1]),
-                    -k,
-                ),
-            )
+            best = max(remaining, key=score)
             remaining.remove(best)
             for bit in rest[best][1]:
                 counts[bit] -= 1
+            active.update(rest[best][1])
             ordered.append(rest[best])
         # Merge consecutive pieces while the result stays within the bound.
         merged_list: list[tuple[Node, frozenset[str], int]] = []

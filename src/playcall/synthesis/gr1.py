@@ -255,6 +255,7 @@ class _Fixpoint:
         J = self.goals[j]
         recycle = self.options.recycle
         keep = not self.options.realizability_only
+        adaptive = ctx.options.reordering == "adaptive"
         # J_j ∧ Z' (a step target) in the combined form, J_j ∧ cpre(Z) in the separate one.
         reach_goal = J & (ctx.prime(Z) if combined else trans.cpre(Z))
         Y = ctx.false
@@ -279,6 +280,8 @@ class _Fixpoint:
                     X = self.prev.get(key, ctx.true) if recycle else ctx.true
                     while True:
                         self.x_iterations += 1
+                        if adaptive:
+                            ctx.check_adaptive_reordering()
                         if combined:
                             X_new = trans.cpre_next(base | (not_je & ctx.prime(X)))
                         else:
