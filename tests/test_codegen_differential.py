@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import itertools
 import random
 import shutil
 import subprocess
@@ -80,7 +81,7 @@ def random_playbook_yaml(seed: int) -> str:
         lines.append("adjacency: star")
     else:
         lines.append("adjacency:")
-        for a, b in zip(regions, regions[1:], strict=False):
+        for a, b in itertools.pairwise(regions):
             lines.append(f"  {a}: [{b}]")
     lines.append("behaviors:")
     tasks = ["AreaSearchTask", "LineSearchTask", "PointSearchTask", "LoiterTask"]
@@ -254,7 +255,9 @@ def run_executor(controller: Controller, script: Script) -> list[Record]:
     return out
 
 
-def scripts(controller: Controller, count: int, seed: int) -> tuple[list[Script], list[list[Record]]]:
+def scripts(
+    controller: Controller, count: int, seed: int
+) -> tuple[list[Script], list[list[Record]]]:
     rng = random.Random(seed)
     batch, expected = [], []
     for _ in range(count):
@@ -287,7 +290,11 @@ def run_python(module: ModuleType, controller: Controller, script: Script) -> li
     for cmd, values in script:
         given = dict(zip(names, values, strict=True))
         code, outputs = machine.init(given) if cmd == "i" else machine.step(given)
-        assert outputs == {v.name: machine.values[i] for i, v in enumerate(controller.spec.variables) if v.owner == "sys"}
+        assert outputs == {
+            v.name: machine.values[i]
+            for i, v in enumerate(controller.spec.variables)
+            if v.owner == "sys"
+        }
         violated = tuple(machine.violated) if cmd == "s" else ()
         out.append((code, machine.state, machine.goal, tuple(machine.values), violated))
     return out
@@ -329,7 +336,9 @@ def run_c(exe: Path, controller: Controller, batch: list[Script]) -> list[list[R
             full = tuple(map(int, values.split()))
             assert tuple(map(int, outs.split())) == tuple(full[p] for p in output_positions)
             bits = list(map(int, flags.split()))
-            violated = tuple(lab for lab, b in zip(labels, bits, strict=False) if b) if cmd == "s" else ()
+            violated = (
+                tuple(lab for lab, b in zip(labels, bits, strict=False) if b) if cmd == "s" else ()
+            )
             records.append((code, state, goal, full, violated))
         results.append(records)
     return results
@@ -345,9 +354,7 @@ def test_random_controllers_are_varied() -> None:
     assert any(
         any(v.role == "region" for v in c.spec.variables) for c in random_playbook_controllers()
     )
-    assert any(
-        any(v.kind == "int" for v in c.spec.variables) for c in random_spec_controllers()
-    )
+    assert any(any(v.kind == "int" for v in c.spec.variables) for c in random_spec_controllers())
 
 
 @functools.cache

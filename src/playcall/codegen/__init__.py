@@ -14,12 +14,15 @@ modes:
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from playcall.codegen.exprs import CodegenError
 from playcall.codegen.names import prefix_for
 from playcall.codegen.plan import Layout, Mode, Plan, make_plan
 from playcall.controller.model import Controller
+
+if TYPE_CHECKING:
+    from playcall.codegen.bdd import BddTable
 
 Language = Literal["c", "python"]
 
@@ -61,7 +64,7 @@ def render(
     return {f"{prefix}.py": render_python(plan, table)}
 
 
-def _bdd(plan: Plan):  # type: ignore[no-untyped-def]
+def _bdd(plan: Plan) -> BddTable | None:
     if plan.mode != "bdd":
         return None
     from playcall.codegen.bdd import build_bdd_table

@@ -184,7 +184,7 @@ def build_bdd_table(plan: Plan) -> BddTable:
     for s, succ in enumerate(plan.successors):
         if not succ:
             continue
-        pairs = []
+        pairs: list[tuple[int, bool]] = []
         for field in current:
             pairs.extend(_bits(plan.state_values[s][field.position], field))
         pairs.extend(_bits(plan.state_goals[s], goal_field))
@@ -195,8 +195,12 @@ def build_bdd_table(plan: Plan) -> BddTable:
                 k
                 for k, t in succ
                 if (
-                    (plan.state_goals[t] if position < 0 else
-                     plan.state_values[t][position] - lows[position]) >> b
+                    (
+                        plan.state_goals[t]
+                        if position < 0
+                        else plan.state_values[t][position] - lows[position]
+                    )
+                    >> b
                 )
                 & 1
             )

@@ -48,7 +48,9 @@ def _literal(value: int, type_name: str) -> str:
     return f"({value})" if value < 0 else str(value)
 
 
-def _array(name: str, type_name: str, values: list[int] | tuple[int, ...], per_line: int = 16) -> list[str]:
+def _array(
+    name: str, type_name: str, values: list[int] | tuple[int, ...], per_line: int = 16
+) -> list[str]:
     """A static const array (a single 0 for an empty one: C has no empty arrays)."""
     items = [_literal(v, type_name) for v in values] or ["0"]
     lines = [f"static const {type_name} {name}[{len(items)}] = {{"]
@@ -115,14 +117,14 @@ class _Emitter:
             "#include <stdint.h>",
             "",
             "/* Result codes: a step's flags (bitwise or), or a negative error. */",
-            f"#define {P}_OK 0                       /* followed the controller */",
-            f"#define {P}_ASSUMPTION_VIOLATION 1     /* the inputs broke the assumptions */",
-            f"#define {P}_FALLBACK 2                 /* outputs are the safe fallback */",
-            f"#define {P}_UNSAFE_FALLBACK 4          /* no output satisfied the safety formulas */",
-            f"#define {P}_RESYNCHRONIZED 8           /* back under the controller */",
-            f"#define {P}_ERR_NULL (-1)              /* a NULL argument */",
-            f"#define {P}_ERR_RANGE (-2)             /* an input outside its domain; nothing changed */",
-            f"#define {P}_ERR_NOT_INITIALIZED (-3)   /* step before init */",
+            f"#define {P}_OK 0                      /* followed the controller */",
+            f"#define {P}_ASSUMPTION_VIOLATION 1    /* the inputs broke the assumptions */",
+            f"#define {P}_FALLBACK 2                /* outputs are the safe fallback */",
+            f"#define {P}_UNSAFE_FALLBACK 4         /* no output met the safety formulas */",
+            f"#define {P}_RESYNCHRONIZED 8          /* back under the controller */",
+            f"#define {P}_ERR_NULL (-1)             /* a NULL argument */",
+            f"#define {P}_ERR_RANGE (-2)            /* an input outside its domain */",
+            f"#define {P}_ERR_NOT_INITIALIZED (-3)  /* step before init */",
             "",
             f"#define {P}_NUM_INPUTS {len(plan.inputs)}",
             f"#define {P}_NUM_OUTPUTS {len(plan.outputs)}",
@@ -172,6 +174,10 @@ class _Emitter:
             f"extern const char *const {p}_env_safety_labels[{max(len(self.env), 1)}];",
             f"extern const char *const {p}_variable_names[{P}_NUM_VARIABLES];",
             "",
+            "/* The inputs of the first initial state (for playbooks: no play, mission",
+            "   sensors false, health sensors true), for init. */",
+            f"extern const {p}_inputs_t {p}_default_inputs;",
+            "",
             f"#endif /* {guard} */",
             "",
         ]
@@ -216,6 +222,9 @@ class _Emitter:
         out += ["};", "", f"const char *const {p}_variable_names[{P}_NUM_VARIABLES] = {{"]
         out += [f"    {c_string(v.name)}," for v in plan.variables]
         out += ["};", ""]
+        first = plan.state_values[plan.controller.initial[0]]
+        defaults = [str(first[v.position]) for v in plan.inputs] or ["0"]
+        out += [f"const {p}_inputs_t {p}_default_inputs = {{{', '.join(defaults)}}};", ""]
         out += self._tables()
         out += self._io()
         out += self._safety()
@@ -228,7 +237,9 @@ class _Emitter:
     def _tables(self) -> list[str]:
         plan, p = self.plan, self.p
         out = ["/* state id -> full valuation (specification order) and goal counter */"]
-        out.append(f"static const {self.value_t} {p}_state_values[{plan.state_count}][{self.nv}] = {{")
+        out.append(
+            f"static const {self.value_t} {p}_state_values[{plan.state_count}][{self.nv}] = {{"
+        )
         for row in plan.state_values:
             out.append("    {" + ", ".join(_literal(x, self.value_t) for x in row) + "},")
         out.append("};")
@@ -242,16 +253,18 @@ class _Emitter:
                     f"[{plan.input_space}] = {{"
                 )
                 for succ in plan.successors:
-                    row = [-1] * plan.input_space
+                    dense = [-1] * plan.input_space
                     for key, t in succ:
-                        row[key] = t
-                    out.append("    {" + ", ".join(_literal(x, self.state_t) for x in row) + "},")
+                        dense[key] = t
+                    out.append("    {" + ", ".join(_literal(x, self.state_t) for x in dense) + "},")
                 out.append("};")
             else:
                 offsets = [0]
                 for succ in plan.successors:
                     offsets.append(offsets[-1] + len(succ))
-                out.append("/* successors of state s: entries succ_offset[s] .. succ_offset[s+1]-1,")
+                out.append(
+                    "/* successors of state s: entries succ_offset[s] .. succ_offset[s+1]-1,"
+                )
                 out.append("   sorted by input key */")
                 out += _array(f"{p}_succ_offset", ctype(0, offsets[-1]), offsets)
                 out += _array(
@@ -288,7 +301,9 @@ class _Emitter:
             "/* state ids by valuation key (full valuation and goal), sorted */",
             f"typedef {vkey_t} {p}_vkey_t;",
             *_array(f"{p}_vkey", vkey_t, [k for k, _ in b.value_keys]),
-            *_array(f"{p}_vkey_state", ctype(0, self.plan.state_count), [s for _, s in b.value_keys]),
+            *_array(
+                f"{p}_vkey_state", ctype(0, self.plan.state_count), [s for _, s in b.value_keys]
+            ),
         ]
 
     def _fallback_tables(self) -> list[str]:
@@ -297,7 +312,9 @@ class _Emitter:
             return []
         return [
             "/* boolean outputs other than regions, in the fallback's order */",
-            *_array(f"{self.p}_bool_pos", ctype(0, self.nv), [v.position for v in plan.bool_others]),
+            *_array(
+                f"{self.p}_bool_pos", ctype(0, self.nv), [v.position for v in plan.bool_others]
+            ),
         ]
 
     def _io(self) -> list[str]:
@@ -333,9 +350,8 @@ class _Emitter:
         out.append(f"    {p}_key_t key = 0;")
         for v in plan.inputs:
             low = f" - ({v.low})" if v.low else ""
-            out.append(
-                f"    key = ({p}_key_t)(key * ({p}_key_t){v.size}u + ({p}_key_t)(v[{v.position}]{low}));"
-            )
+            digit = f"({p}_key_t)(v[{v.position}]{low})"
+            out.append(f"    key = ({p}_key_t)(key * ({p}_key_t){v.size}u + {digit});")
         if not plan.inputs:
             out.append("    (void)v;")
         out += ["    return key;", "}", ""]
@@ -381,7 +397,9 @@ class _Emitter:
         out.append(f"static int {p}_sys_safe(const int32_t *c, const int32_t *n) {{")
         if self.sys:
             out.append(
-                "    return " + " && ".join(f"{p}_sys_{k}(c, n)" for k in range(len(self.sys))) + ";"
+                "    return "
+                + " && ".join(f"{p}_sys_{k}(c, n)" for k in range(len(self.sys)))
+                + ";"
             )
         else:
             out += ["    (void)c;", "    (void)n;", "    return 1;"]
@@ -409,7 +427,7 @@ class _Emitter:
         ]
 
     def _lookups(self) -> list[str]:
-        plan, p, P = self.plan, self.p, self.P
+        plan, p = self.plan, self.p
         out = self._bsearch("lower_bound", f"{p}_key_t")
         out += [
             f"static int32_t {p}_initial({p}_key_t key) {{",
@@ -458,7 +476,8 @@ class _Emitter:
             "    uint32_t u = root;",
             "    uint32_t k;",
             f"    for (k = 0; k < {b.bit_count + 1}u && u > 1u; k++) {{",
-            f"        u = bits[{p}_bdd_var[u]] ? (uint32_t){p}_bdd_high[u] : (uint32_t){p}_bdd_low[u];",
+            f"        u = bits[{p}_bdd_var[u]] ? (uint32_t){p}_bdd_high[u]",
+            f"                                  : (uint32_t){p}_bdd_low[u];",
             "    }",
             "    return (int)u;",
             "}",
@@ -477,7 +496,11 @@ class _Emitter:
 
         def fill(field_offset: int, width: int, expr: str, low: int) -> None:
             for bit in range(width):
-                shifted = f"((uint32_t)({expr} - ({low})) >> {bit})" if bit else f"(uint32_t)({expr} - ({low}))"
+                shifted = (
+                    f"((uint32_t)({expr} - ({low})) >> {bit})"
+                    if bit
+                    else f"(uint32_t)({expr} - ({low}))"
+                )
                 out.append(f"    bits[{field_offset + bit}] = (uint8_t)({shifted} & 1u);")
 
         for field in b.current:
@@ -520,7 +543,9 @@ class _Emitter:
 
     def _resync(self) -> list[str]:
         plan, p, P = self.plan, self.p, self.P
-        changes = " + ".join(f"(nxt[{v.position}] != cur[{v.position}])" for v in plan.outputs) or "0"
+        changes = (
+            " + ".join(f"(nxt[{v.position}] != cur[{v.position}])" for v in plan.outputs) or "0"
+        )
         return [
             "/* re-enter at the state with these inputs that is a legal move from the current",
             "   outputs and changes the fewest outputs (the lowest id among equals) */",
@@ -639,7 +664,7 @@ class _Emitter:
             "                        goto none;",
             "                    }",
             "                }",
-            "                /* the next combination of cnt boolean outputs, in lexicographic order */",
+            "                /* the next combination of cnt boolean outputs (lexicographic) */",
             "                for (j = cnt - 1; j >= 0; j--) {",
             f"                    if (idx[j] != (uint16_t)({nb} - cnt + j)) {{",
             "                        break;",
@@ -793,26 +818,26 @@ def render_driver(plan: Plan, prefix: str) -> str:
         "    int rc;",
         "    unsigned k;",
         "    s.ready = 0;",
-        "    while (scanf(\"%7s\", cmd) == 1) {",
+        '    while (scanf("%7s", cmd) == 1) {',
     ]
     for v in plan.inputs:
         t = ctype(v.low, v.high)
         out += [
-            "        if (scanf(\"%ld\", &v) != 1) return 2;",
+            '        if (scanf("%ld", &v) != 1) return 2;',
             f"        in.{n.fields[v.position]} = ({t})v;",
         ]
     out += [
         f"        rc = cmd[0] == 'i' ? {p}_init(&s, &in, &out) : {p}_step(&s, &in, &out);",
-        "        printf(\"%d %ld %ld |\", rc, (long)s.state, (long)s.goal);",
-        f"        for (k = 0; k < {len(plan.variables)}u; k++) printf(\" %ld\", (long)s.values[k]);",
-        "        printf(\" |\");",
-        f"        for (k = 0; k < {nviol}u; k++) printf(\" %d\", (int)s.violated[k]);",
-        "        printf(\" |\");",
+        '        printf("%d %ld %ld |", rc, (long)s.state, (long)s.goal);',
+        f'        for (k = 0; k < {len(plan.variables)}u; k++) printf(" %ld", (long)s.values[k]);',
+        '        printf(" |");',
+        f'        for (k = 0; k < {nviol}u; k++) printf(" %d", (int)s.violated[k]);',
+        '        printf(" |");',
     ]
     for v in plan.outputs:
-        out.append(f"        printf(\" %ld\", (long)out.{n.fields[v.position]});")
+        out.append(f'        printf(" %ld", (long)out.{n.fields[v.position]});')
     out += [
-        "        printf(\"\\n\");",
+        '        printf("\\n");',
         "    }",
         "    return 0;",
         "}",

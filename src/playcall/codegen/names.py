@@ -18,14 +18,67 @@ import re
 from collections.abc import Iterable
 
 C_KEYWORDS = frozenset(
-    """
-    auto break case char const continue default do double else enum extern float for goto
-    if inline int long register restrict return short signed sizeof static struct switch
-    typedef union unsigned void volatile while _Bool _Complex _Imaginary
-    alignas alignof bool false true static_assert thread_local nullptr typeof constexpr
-    NULL errno assert main
-    int8_t int16_t int32_t int64_t uint8_t uint16_t uint32_t uint64_t
-    """.split()
+    [
+        "auto",
+        "break",
+        "case",
+        "char",
+        "const",
+        "continue",
+        "default",
+        "do",
+        "double",
+        "else",
+        "enum",
+        "extern",
+        "float",
+        "for",
+        "goto",
+        "if",
+        "inline",
+        "int",
+        "long",
+        "register",
+        "restrict",
+        "return",
+        "short",
+        "signed",
+        "sizeof",
+        "static",
+        "struct",
+        "switch",
+        "typedef",
+        "union",
+        "unsigned",
+        "void",
+        "volatile",
+        "while",
+        "_Bool",
+        "_Complex",
+        "_Imaginary",
+        "alignas",
+        "alignof",
+        "bool",
+        "false",
+        "true",
+        "static_assert",
+        "thread_local",
+        "nullptr",
+        "typeof",
+        "constexpr",
+        "NULL",
+        "errno",
+        "assert",
+        "main",
+        "int8_t",
+        "int16_t",
+        "int32_t",
+        "int64_t",
+        "uint8_t",
+        "uint16_t",
+        "uint32_t",
+        "uint64_t",
+    ]
 )
 
 PYTHON_RESERVED = frozenset(keyword.kwlist) | frozenset(keyword.softkwlist)

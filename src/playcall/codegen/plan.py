@@ -136,10 +136,10 @@ def make_plan(controller: Controller, *, mode: Mode = "table", layout: Layout = 
     states = controller.states
     values = tuple(s.values for s in states)
     goals = tuple(s.goal for s in states)
-    for var in variables:
+    for info in variables:
         for row in values:
-            if not var.low <= row[var.position] <= var.high:
-                raise CodegenError(f"a state gives {var.name} a value outside its domain")
+            if not info.low <= row[info.position] <= info.high:
+                raise CodegenError(f"a state gives {info.name} a value outside its domain")
 
     def key_of(state: int) -> int:
         row = values[state]

@@ -181,7 +181,7 @@ class Machine:
         return code, self.outputs()
 '''
 
-_TABLE_SPARSE = '''
+_TABLE_SPARSE = """
 
 def _successor(machine, given, key):
     keys = SUCC_KEYS[machine.state]
@@ -189,15 +189,15 @@ def _successor(machine, given, key):
     if k < len(keys) and keys[k] == key:
         return SUCC_STATES[machine.state][k]
     return -1
-'''
+"""
 
-_TABLE_DENSE = '''
+_TABLE_DENSE = """
 
 def _successor(machine, given, key):
     return SUCC[machine.state][key]
-'''
+"""
 
-_BDD = '''
+_BDD = """
 
 def _bdd_eval(root, bits):
     u = root
@@ -241,7 +241,7 @@ def _successor(machine, given, key):
     if k < len(VKEYS) and VKEYS[k] == vkey:
         return VKEY_STATES[k]
     return -1
-'''
+"""
 
 
 def _const(name: str, value: object) -> str:
@@ -271,6 +271,10 @@ def render_python(plan: Plan, bdd: BddTable | None = None) -> str:
         _const("DOMAINS", tuple((v.low, v.high) for v in plan.variables)),
         _const("ENUMS", {v.name: v.var.values for v in plan.variables if v.var.kind == "enum"}),
         _const("ENV_SAFETY_LABELS", tuple(f.label for f in spec.env_safety)),
+        _const(
+            "DEFAULT_INPUTS",
+            {v.name: plan.state_values[controller.initial[0]][v.position] for v in plan.inputs},
+        ),
         "\n",
         _const("_INPUT_FIELDS", tuple((v.name, v.position, v.low, v.high) for v in plan.inputs)),
         _const("_OUTPUT_NAMES", tuple((v.name, v.position) for v in plan.outputs)),
@@ -336,11 +340,11 @@ def render_python(plan: Plan, bdd: BddTable | None = None) -> str:
             _const("VKEY_STATES", tuple(s for _, s in bdd.value_keys)),
         ]
     # input key, safety
-    key = "0"
+    key_text = "0"
     for v in plan.inputs:
         term = f"g[{v.position}]" + (f" - ({v.low})" if v.low else "")
-        key = f"({key}) * {v.size} + {term}" if key != "0" else term
-    out.append(f"\n\ndef _input_key(g):\n    return {key}\n")
+        key_text = f"({key_text}) * {v.size} + {term}" if key_text != "0" else term
+    out.append(f"\n\ndef _input_key(g):\n    return {key_text}\n")
     checks = []
     for k, f in enumerate(spec.env_safety):
         expr = safety_expression(f.formula, spec, "python")
@@ -351,9 +355,7 @@ def render_python(plan: Plan, bdd: BddTable | None = None) -> str:
         "_ENV_CHECKS if not check(c, n))\n"
     )
     out.append(
-        "\n\n_ENV_CHECKS = ("
-        + "".join(f"(_env_{k}, {label!r}), " for k, label in checks)
-        + ")\n"
+        "\n\n_ENV_CHECKS = (" + "".join(f"(_env_{k}, {label!r}), " for k, label in checks) + ")\n"
     )
     sys_exprs = [safety_expression(f.formula, spec, "python") for f in spec.sys_safety]
     body = "\n        and ".join(sys_exprs) if sys_exprs else "True"

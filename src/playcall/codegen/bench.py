@@ -1,0 +1,168 @@
+"""Step latency of the executor and of the generated code (for the benchmark runner).
+
+:func:`step_latency` walks the controller along random admissible successors (seeded,
+so every implementation steps the same inputs), then times ``n_steps`` steps of
+
+* ``executor``: :class:`playcall.runtime.executor.Executor`;
+* ``python`` / ``python_bdd``: the generated Python module, table and symbolic mode;
+* ``c`` / ``c_bdd``: the generated C, compiled with ``gcc -O2`` into a driver that reads
+  the input sequence first, then times the steps with ``clock_gettime`` (best of a few
+  repetitions); left out when gcc is not installed.
+
+Every figure is nanoseconds per step, including the input conversion each API does
+(dicts for Python, structs for C).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from types import ModuleType
+
+from playcall.codegen import render
+from playcall.codegen.c import CNames
+from playcall.codegen.plan import make_plan
+from playcall.controller.model import Controller
+from playcall.runtime.executor import Executor
+
+
+def input_walk(controller: Controller, n_steps: int, seed: int = 0) -> list[tuple[int, ...]]:
+    """``n_steps + 1`` input vectors (the first for init): a random admissible walk."""
+    rng = random.Random(seed)
+    positions = controller.input_positions
+    state = controller.initial[0]
+    walk = [tuple(controller.states[state].values[p] for p in positions)]
+    for _ in range(n_steps):
+        succ = controller.successors[state]
+        state = rng.choice(succ) if succ else state
+        walk.append(tuple(controller.states[state].values[p] for p in positions))
+    return walk
+
+
+def _load(path: Path) -> ModuleType:
+    name = f"playcall_bench_{path.stem}_{abs(hash(str(path)))}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def _driver(controller: Controller, prefix: str) -> str:
+    names = CNames.make(make_plan(controller), prefix)
+    fields = [names.fields[p] for p in controller.input_positions]
+    p = prefix
+    reads = "\n".join(
+        f'        if (scanf("%ld", &v) != 1) return 2;\n        seq[k].{f} = v;' for f in fields
+    )
+    return f"""#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "{p}.h"
+
+int main(int argc, char **argv) {{
+    long n = 0, k, v;
+    int rep, reps = argc > 1 ? atoi(argv[1]) : 5;
+    double best = -1.0;
+    volatile long sink = 0;
+    {p}_inputs_t *seq;
+    {p}_state_t s;
+    {p}_outputs_t out;
+    if (scanf("%ld", &n) != 1 || n < 1) return 2;
+    seq = calloc((size_t)(n + 1), sizeof *seq);
+    if (seq == NULL) return 3;
+    for (k = 0; k <= n; k++) {{
+{reads}
+    }}
+    for (rep = 0; rep < reps; rep++) {{
+        struct timespec t0, t1;
+        double ns;
+        long acc = 0;
+        {p}_init(&s, &seq[0], &out);
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        for (k = 1; k <= n; k++) {{
+            acc += {p}_step(&s, &seq[k], &out);
+        }}
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        sink += acc + s.state;
+        ns = (double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec);
+        if (best < 0.0 || ns < best) best = ns;
+    }}
+    printf("%.3f %ld\\n", best / (double)n, (long)sink);
+    free(seq);
+    return 0;
+}}
+"""
+
+
+def _time_python(step: object, inputs: list[dict[str, int]]) -> float:
+    call = step.__call__  # type: ignore[operator]
+    start = time.perf_counter_ns()
+    for given in inputs:
+        call(given)
+    return (time.perf_counter_ns() - start) / max(len(inputs), 1)
+
+
+def step_latency(controller: Controller, n_steps: int, *, seed: int = 0) -> dict[str, float]:
+    """Nanoseconds per step: ``executor``, ``python``, ``python_bdd``, and, with gcc,
+    ``c`` and ``c_bdd``. The Python figures come from one pass over the walk, the C ones
+    from the best of five."""
+    if n_steps < 1:
+        raise ValueError("n_steps must be at least 1")
+    walk = input_walk(controller, n_steps, seed)
+    names = [v.name for v in controller.spec.inputs]
+    dicts = [dict(zip(names, w, strict=True)) for w in walk]
+    result: dict[str, float] = {}
+    executor = Executor(controller)
+    executor.reset(dicts[0])
+    result["executor"] = _time_python(executor.step, dicts[1:])
+    with tempfile.TemporaryDirectory(prefix="playcall-bench-") as tmp:
+        root = Path(tmp)
+        for mode, key in (("table", "python"), ("bdd", "python_bdd")):
+            path = root / f"bench_{mode}.py"
+            path.write_text(render(controller, "python", mode=mode, prefix="bench")["bench.py"])  # type: ignore[arg-type]
+            machine = _load(path).Machine()
+            machine.init(dicts[0])
+            result[key] = _time_python(machine.step, dicts[1:])
+        gcc = shutil.which("gcc")
+        if gcc is None:
+            return result
+        text = f"{n_steps}\n" + "\n".join(" ".join(map(str, w)) for w in walk) + "\n"
+        for mode, key in (("table", "c"), ("bdd", "c_bdd")):
+            build = root / f"c_{mode}"
+            build.mkdir()
+            for name, source in render(controller, "c", mode=mode, prefix="bench").items():  # type: ignore[arg-type]
+                (build / name).write_text(source)
+            (build / "driver.c").write_text(_driver(controller, "bench"))
+            exe = build / "bench"
+            subprocess.run(
+                [
+                    gcc,
+                    "-std=c99",
+                    "-O2",
+                    "-Wall",
+                    "-Wextra",
+                    "-Werror",
+                    "-pedantic",
+                    "-o",
+                    str(exe),
+                    str(build / "bench.c"),
+                    str(build / "driver.c"),
+                ],
+                check=True,
+                capture_output=True,
+                text=True,
+            )
+            done = subprocess.run(
+                [str(exe), "5"], input=text, capture_output=True, text=True, check=True
+            )
+            result[key] = float(done.stdout.split()[0])
+    return result

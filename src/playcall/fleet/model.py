@@ -1,0 +1,168 @@
+"""The validated fleet file (docs/fleet.md): vehicles, teams, world, Zenoh, security."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal, TypeAlias
+
+from playcall.errors import PlaycallError, SourceLocation
+from playcall.playbook.model import Playbook
+from playcall.sim.continuous import WorldSettings
+
+Point: TypeAlias = tuple[float, float]
+Synchronous: TypeAlias = Literal["NORMAL", "FULL"]
+
+DEFAULT_KEY_ENV = "PLAYCALL_FLEET_KEY"
+MIN_KEY_BYTES = 16
+DEFAULT_PORT = 7447
+DEFAULT_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_PORT}"
+
+
+class FleetError(PlaycallError):
+    """A fleet cannot be used as asked (unknown vehicle, missing key ...). Exit code 2."""
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleSpec:
+    id: str
+    playbook: Path | None
+    controller: Path | None
+    start: Point | None
+    speed: float | None = None
+    location: SourceLocation | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class ZenohSettings:
+    """How the fleet's participants find each other (docs/fleet.md, "Zenoh").
+
+    ``listen`` are the endpoints the operator (``playcall fleet``) listens on;
+    ``connect`` the endpoints vehicles and tools connect to. Vehicles are Zenoh peers
+    (``mode``), tools (``playcall call``, ``status``) clients, which the operator's peer
+    routes for.
+    """
+
+    mode: Literal["peer", "client"] = "peer"
+    listen: tuple[str, ...] = (DEFAULT_ENDPOINT,)
+    connect: tuple[str, ...] = (DEFAULT_ENDPOINT,)
+    multicast_scouting: bool = False
+    gossip: bool = False
+    lease_ms: int = 1000
+
+
+@dataclass(frozen=True, slots=True)
+class SecuritySettings:
+    """Freshness of authenticated messages: a message is accepted only if its timestamp
+    is within ``window_s`` of the receiver's clock (and not older than the receiver's
+    start minus ``max_skew_s``); nonces are remembered for the window."""
+
+    window_s: float = 30.0
+    max_skew_s: float = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class LogSettings:
+    synchronous: Synchronous = "NORMAL"
+    states: Literal["changes", "all"] = "changes"
+
+
+@dataclass(frozen=True, slots=True)
+class ScriptCall:
+    """A scripted play call of ``playcall fleet``: at ``at`` seconds after the start."""
+
+    at: float
+    play: str | None
+    vehicle: str | None = None
+    team: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class KeySource:
+    """Where the operator key comes from: the file itself, a key file, or a variable."""
+
+    kind: Literal["inline", "file", "env"]
+    value: str = ""  # the key (inline), the file's path (file) or the variable (env)
+    location: SourceLocation | None = None
+
+
+@dataclass(frozen=True)
+class Fleet:
+    name: str
+    source: Path
+    vehicles: tuple[VehicleSpec, ...]
+    teams: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    world: WorldSettings = field(default_factory=WorldSettings)
+    zenoh: ZenohSettings = field(default_factory=ZenohSettings)
+    security: SecuritySettings = field(default_factory=SecuritySettings)
+    log: LogSettings = field(default_factory=LogSettings)
+    key_source: KeySource = field(default_factory=lambda: KeySource("env", DEFAULT_KEY_ENV))
+    state_rate: float = 2.0
+    script: tuple[ScriptCall, ...] = ()
+    description: str = ""
+    playbooks: tuple[tuple[Path, Playbook], ...] = ()
+
+    # --- lookups ------------------------------------------------------------------
+
+    @property
+    def vehicle_ids(self) -> tuple[str, ...]:
+        return tuple(v.id for v in self.vehicles)
+
+    @property
+    def team_names(self) -> tuple[str, ...]:
+        return tuple(name for name, _ in self.teams)
+
+    def vehicle(self, vehicle_id: str) -> VehicleSpec:
+        for spec in self.vehicles:
+            if spec.id == vehicle_id:
+                return spec
+        raise FleetError(
+            f"vehicle {vehicle_id!r} is not in fleet {self.name!r} ({self.source}); "
+            f"its vehicles are {', '.join(self.vehicle_ids)}"
+        )
+
+    def team(self, name: str) -> tuple[str, ...]:
+        for team, members in self.teams:
+            if team == name:
+                return members
+        known = ", ".join(self.team_names) or "none"
+        raise FleetError(f"team {name!r} is not in fleet {self.name!r}; its teams are {known}")
+
+    def teams_of(self, vehicle_id: str) -> tuple[str, ...]:
+        return tuple(name for name, members in self.teams if vehicle_id in members)
+
+    def playbook_of(self, vehicle_id: str) -> Playbook | None:
+        path = self.vehicle(vehicle_id).playbook
+        for known, playbook in self.playbooks:
+            if known == path:
+                return playbook
+        return None
+
+    def key(self) -> bytes:
+        """The operator key (HMAC-SHA256 key of every authenticated message)."""
+        source = self.key_source
+        if source.kind == "inline":
+            data = source.value.encode("utf-8")
+        elif source.kind == "file":
+            try:
+                data = Path(source.value).read_bytes().strip()
+            except OSError as error:
+                raise FleetError(
+                    f"cannot read the key file {source.value}: {error.strerror}"
+                ) from None
+        else:
+            value = os.environ.get(source.value)
+            if not value:
+                raise FleetError(
+                    f"no operator key: the environment variable {source.value} is not set "
+                    f"(fleet {self.source}); set it, or give `key_file:` in the fleet file"
+                )
+            data = value.encode("utf-8")
+        if len(data) < MIN_KEY_BYTES:
+            raise FleetError(
+                f"the operator key of fleet {self.name!r} is {len(data)} bytes; use at least "
+                f"{MIN_KEY_BYTES} (for example `python -c 'import secrets; "
+                "print(secrets.token_hex(32))'`)"
+            )
+        return data
