@@ -536,6 +536,36 @@ def _print_explanation(result: Any, playbook: str) -> None:
             click.echo(f"    fix: {suggestion.fix}")
 
 
+@main.command("codegen")
+@click.argument("controller", type=click.Path(dir_okay=False))
+@click.option("--lang", type=click.Choice(["c", "python"]), required=True)
+@click.option("-o", "--output", "outdir", required=True, type=click.Path(file_okay=False))
+@click.option(
+    "--mode",
+    type=click.Choice(["table", "bdd"]),
+    default="table",
+    show_default=True,
+    help="table: the explicit machine as const tables; bdd: the transition function as a "
+    "decision diagram walked by a bounded loop (for large controllers).",
+)
+@click.option(
+    "--prefix",
+    default="playcall",
+    show_default=True,
+    help="Prefix of every generated C identifier.",
+)
+@handle_errors
+def codegen_command(controller: str, lang: str, outdir: str, mode: str, prefix: str) -> None:
+    """Generate C99 (header + source, no heap) or dependency-free Python from a
+    CONTROLLER file (docs/codegen.md)."""
+    from playcall.codegen import generate
+    from playcall.controller.jsonio import load_controller
+
+    machine = load_controller(controller)
+    for path in generate(machine, lang, outdir, mode=mode, prefix=prefix):
+        click.echo(f"wrote {path}")
+
+
 @main.command("demo")
 @click.option(
     "-o",

@@ -123,6 +123,8 @@ def step_latency(controller: Controller, n_steps: int, *, seed: int = 0) -> dict
     result: dict[str, float] = {}
     executor = Executor(controller)
     executor.reset(dicts[0])
+    executor.step(dicts[1])  # warm up: builds the controller's successor index once
+    executor.reset(dicts[0])
     result["executor"] = _time_python(executor.step, dicts[1:])
     with tempfile.TemporaryDirectory(prefix="playcall-bench-") as tmp:
         root = Path(tmp)

@@ -39,6 +39,7 @@ their role in the world by :class:`Roles`.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 import random
 import warnings
@@ -48,7 +49,8 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, TypeAlias
 
 import shapely
-from shapely.geometry import LineString, MultiLineString, Point as ShapelyPoint, Polygon, box
+from shapely.geometry import LineString, MultiLineString, Polygon, box
+from shapely.geometry import Point as ShapelyPoint
 from shapely.ops import nearest_points, unary_union
 
 from playcall.controller.model import Controller, view_valuation
@@ -194,9 +196,7 @@ class RegionMap:
         self.neighbours = {n: tuple(neighbours.get(n, ())) for n in polygons}
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            shapes: dict[str, Any] = {
-                n: Polygon(p) for n, p in polygons.items() if p and n != hub
-            }
+            shapes: dict[str, Any] = {n: Polygon(p) for n, p in polygons.items() if p and n != hub}
             union = unary_union(list(shapes.values())) if shapes else Polygon()
             hub_points = polygons.get(hub)
             if hub_points:
@@ -298,7 +298,7 @@ class RegionMap:
             return [target]
         points: list[Point] = []
         current = position
-        for a, b in zip(chain, chain[1:], strict=False):
+        for a, b in itertools.pairwise(chain):
             heading = self.interior(b)
             cross = min(
                 self._crossing_points(a, b),
@@ -630,9 +630,7 @@ class ContinuousVehicle:
         }
         self._refuel = {b for b in behaviors if b in roles.refuel}
         self._deliver = {b for b in behaviors if b in roles.deliver}
-        self._faults = sorted(
-            (f for f in world.faults if f.vehicle == vehicle), key=lambda f: f.at
-        )
+        self._faults = sorted((f for f in world.faults if f.vehicle == vehicle), key=lambda f: f.at)
         rnd = world.random_faults
         self._random = random.Random(f"{rnd.seed if rnd else world.seed}/{vehicle}")
         self.time = 0.0
@@ -651,9 +649,7 @@ class ContinuousVehicle:
         self.body = Body(position=self.start, fuel=self.world.fuel_capacity)
         self.region = self.regions.region_at(self.start)
         defaults = self.stepper.executor.default_initial_inputs()
-        self._readings = {
-            n: bool(defaults[n]) for n in self.stepper.sensor_names if n in defaults
-        }
+        self._readings = {n: bool(defaults[n]) for n in self.stepper.sensor_names if n in defaults}
         self._readings.update(self._sense())
         record = self.stepper.reset(self._readings, time=self.time)
         self._plan()
@@ -707,9 +703,7 @@ class ContinuousVehicle:
         before = self.region
         self.region = self.regions.region_at(self.body.position)
         readings = self._sense()
-        changes = tuple(
-            (n, v) for n, v in sorted(readings.items()) if self._readings.get(n) != v
-        )
+        changes = tuple((n, v) for n, v in sorted(readings.items()) if self._readings.get(n) != v)
         self._readings.update(readings)
         steps: list[StepRecord] = []
         if changes:
@@ -862,8 +856,10 @@ class ContinuousVehicle:
         seeing = all(out.get(n, True) for n in self._sensor_health)
         here = self.region
         for name in self._target:
-            out[name] = seeing and here is not None and any(
-                self.regions.contains(here, t.position) for t in self.world.targets
+            out[name] = (
+                seeing
+                and here is not None
+                and any(self.regions.contains(here, t.position) for t in self.world.targets)
             )
         for name, value in body.overrides.items():
             out[name] = value
@@ -893,7 +889,7 @@ def run_fleet(
     if not vehicles:
         return out
     dt = vehicles[0].world.dt
-    ticks = int(round(duration / dt))
+    ticks = round(duration / dt)
     index = 0
     for tick in range(ticks + 1):
         now = round(tick * dt, 9)

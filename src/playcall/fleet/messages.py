@@ -1,0 +1,403 @@
+"""Key expressions, message schemas and their authentication (docs/fleet.md).
+
+Every message is one JSON object (UTF-8). Authenticated messages carry ``mac``: the
+HMAC-SHA256, in lowercase hex, of the *canonical JSON* of the object without ``mac``
+(keys sorted, no spaces, UTF-8, no NaN), under the fleet's operator key. Each sender
+numbers its messages (``seq``, from 0 for every sender ID); play calls and sensor
+injections also carry a timestamp (``ts_ms``, milliseconds since the Unix epoch), a
+random ``nonce``, and calls a ``call_id``, so that a receiver can drop duplicates,
+reordered and replayed messages (:class:`Freshness`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import json
+import secrets
+from collections import OrderedDict
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from playcall.errors import PlaycallError
+
+MAX_MESSAGE_BYTES = 65536
+MAX_NAME = 128
+PREFIX = "playcall"
+
+
+# --- key expressions ------------------------------------------------------------------
+
+
+class Keys:
+    """The key expressions of one fleet."""
+
+    def __init__(self, fleet: str) -> None:
+        self.fleet = fleet
+        self.root = f"{PREFIX}/{fleet}"
+
+    def call(self, vehicle: str) -> str:
+        return f"{self.root}/{vehicle}/call"
+
+    def team_call(self, team: str) -> str:
+        return f"{self.root}/team/{team}/call"
+
+    def sensors(self, vehicle: str) -> str:
+        return f"{self.root}/{vehicle}/sensors"
+
+    def state(self, vehicle: str) -> str:
+        return f"{self.root}/{vehicle}/state"
+
+    def tasks(self, vehicle: str) -> str:
+        return f"{self.root}/{vehicle}/tasks"
+
+    def alive(self, vehicle: str) -> str:
+        return f"{self.root}/{vehicle}/alive"
+
+    @property
+    def log(self) -> str:
+        return f"{self.root}/log"
+
+    @property
+    def all_states(self) -> str:
+        return f"{self.root}/*/state"
+
+    @property
+    def all_alive(self) -> str:
+        return f"{self.root}/*/alive"
+
+    @property
+    def all_tasks(self) -> str:
+        return f"{self.root}/*/tasks"
+
+    def vehicle_of(self, key: str) -> str | None:
+        """The vehicle of a per-vehicle key (``playcall/<fleet>/<vehicle>/...``)."""
+        parts = key.split("/")
+        if len(parts) == 4 and parts[0] == PREFIX and parts[1] == self.fleet:
+            return parts[2]
+        return None
+
+
+# --- canonical JSON and HMAC --------------------------------------------------------------
+
+
+def canonical(obj: Mapping[str, Any]) -> bytes:
+    """The canonical JSON of ``obj``: sorted keys, no spaces, UTF-8, no NaN."""
+    return json.dumps(
+        obj, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
+    ).encode("utf-8")
+
+
+def mac_of(key: bytes, body: Mapping[str, Any]) -> str:
+    return hmac.new(key, canonical(body), hashlib.sha256).hexdigest()
+
+
+def sign(key: bytes, body: Mapping[str, Any]) -> dict[str, Any]:
+    """``body`` with its ``mac``."""
+    unsigned = {k: v for k, v in body.items() if k != "mac"}
+    return {**unsigned, "mac": mac_of(key, unsigned)}
+
+
+def encode(obj: Mapping[str, Any]) -> bytes:
+    return canonical(obj)
+
+
+def new_nonce() -> str:
+    return secrets.token_hex(12)
+
+
+def new_id(prefix: str = "") -> str:
+    return prefix + secrets.token_hex(8)
+
+
+class Rejected(PlaycallError):
+    """A message that is not accepted; ``reason`` is a stable word (docs/fleet.md)."""
+
+    def __init__(self, reason: str, detail: str = "") -> None:
+        self.reason = reason
+        self.detail = detail
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+
+
+def decode(payload: bytes) -> dict[str, Any]:
+    """Parse a message; :class:`Rejected` ("malformed") if it is not a JSON object."""
+    if len(payload) > MAX_MESSAGE_BYTES:
+        raise Rejected("malformed", f"message of {len(payload)} bytes (at most {MAX_MESSAGE_BYTES})")
+    try:
+        data = json.loads(payload.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
+        raise Rejected("malformed", f"not JSON: {error}") from None
+    if not isinstance(data, dict):
+        raise Rejected("malformed", "not a JSON object")
+    return data
+
+
+def verify(key: bytes, data: Mapping[str, Any]) -> None:
+    """Check the message's ``mac``: :class:`Rejected` ("unauthenticated", "forged")."""
+    mac = data.get("mac")
+    if mac is None:
+        raise Rejected("unauthenticated", "no mac")
+    if not isinstance(mac, str) or len(mac) != 64:
+        raise Rejected("malformed", "mac must be 64 hex digits")
+    body = {k: v for k, v in data.items() if k != "mac"}
+    try:
+        expected = mac_of(key, body)
+    except (TypeError, ValueError) as error:
+        raise Rejected("malformed", f"cannot canonicalise: {error}") from None
+    if not hmac.compare_digest(expected, mac.lower()):
+        raise Rejected("forged", "the mac does not match the fleet key")
+
+
+# --- schemas ----------------------------------------------------------------------------
+
+
+def _require(data: Mapping[str, Any], name: str, kind: type) -> Any:
+    if name not in data:
+        raise Rejected("malformed", f"missing field {name!r}")
+    value = data[name]
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        raise Rejected("malformed", f"field {name!r} has the wrong type")
+    if isinstance(value, str) and len(value) > MAX_NAME:
+        raise Rejected("malformed", f"field {name!r} is too long")
+    return value
+
+
+@dataclass(frozen=True, slots=True)
+class Call:
+    """An operator's play call (``play`` None cancels the play)."""
+
+    fleet: str
+    call_id: str
+    sender: str
+    seq: int
+    ts_ms: int
+    nonce: str
+    play: str | None
+    vehicle: str | None = None
+    team: str | None = None
+
+    @property
+    def target(self) -> dict[str, str]:
+        return {"vehicle": self.vehicle} if self.vehicle is not None else {"team": self.team or ""}
+
+    def body(self) -> dict[str, Any]:
+        return {
+            "type": "call",
+            "fleet": self.fleet,
+            "call_id": self.call_id,
+            "sender": self.sender,
+            "seq": self.seq,
+            "ts_ms": self.ts_ms,
+            "nonce": self.nonce,
+            "target": self.target,
+            "play": self.play,
+        }
+
+    def signed(self, key: bytes) -> dict[str, Any]:
+        return sign(key, self.body())
+
+
+def parse_call(data: Mapping[str, Any]) -> Call:
+    if data.get("type") != "call":
+        raise Rejected("malformed", "type is not 'call'")
+    target = _require(data, "target", dict)
+    vehicle = target.get("vehicle")
+    team = target.get("team")
+    if (vehicle is None) == (team is None) or len(target) != 1:
+        raise Rejected("malformed", "target must be {'vehicle': ID} or {'team': NAME}")
+    for value in (vehicle, team):
+        if value is not None and (not isinstance(value, str) or len(value) > MAX_NAME):
+            raise Rejected("malformed", "target names must be strings")
+    play = data.get("play", ...)
+    if play is ... or (play is not None and (not isinstance(play, str) or len(play) > MAX_NAME)):
+        raise Rejected("malformed", "play must be a play name or null")
+    seq = _require(data, "seq", int)
+    ts = _require(data, "ts_ms", int)
+    if seq < 0 or ts < 0:
+        raise Rejected("malformed", "seq and ts_ms must be >= 0")
+    return Call(
+        fleet=_require(data, "fleet", str),
+        call_id=_require(data, "call_id", str),
+        sender=_require(data, "sender", str),
+        seq=seq,
+        ts_ms=ts,
+        nonce=_require(data, "nonce", str),
+        play=play,
+        vehicle=vehicle,
+        team=team,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class SensorUpdate:
+    """Sensor readings (or a fault injection) for one vehicle; ``region`` optionally
+    reports the region a real vehicle is in."""
+
+    fleet: str
+    vehicle: str
+    sender: str
+    seq: int
+    ts_ms: int
+    nonce: str
+    values: tuple[tuple[str, bool | None], ...]
+    region: str | None = None
+
+    def body(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "type": "sensors",
+            "fleet": self.fleet,
+            "vehicle": self.vehicle,
+            "sender": self.sender,
+            "seq": self.seq,
+            "ts_ms": self.ts_ms,
+            "nonce": self.nonce,
+            "values": dict(self.values),
+        }
+        if self.region is not None:
+            out["region"] = self.region
+        return out
+
+    def signed(self, key: bytes) -> dict[str, Any]:
+        return sign(key, self.body())
+
+
+def parse_sensors(data: Mapping[str, Any]) -> SensorUpdate:
+    if data.get("type") != "sensors":
+        raise Rejected("malformed", "type is not 'sensors'")
+    values = _require(data, "values", dict)
+    if len(values) > 256:
+        raise Rejected("malformed", "too many sensor values")
+    checked: list[tuple[str, bool | None]] = []
+    for name, value in values.items():
+        if not isinstance(name, str) or len(name) > MAX_NAME:
+            raise Rejected("malformed", "sensor names must be strings")
+        if value is not None and not isinstance(value, bool):
+            raise Rejected("malformed", f"sensor {name} must be true, false or null")
+        checked.append((name, value))
+    region = data.get("region")
+    if region is not None and (not isinstance(region, str) or len(region) > MAX_NAME):
+        raise Rejected("malformed", "region must be a region name")
+    seq = _require(data, "seq", int)
+    ts = _require(data, "ts_ms", int)
+    if seq < 0 or ts < 0:
+        raise Rejected("malformed", "seq and ts_ms must be >= 0")
+    return SensorUpdate(
+        fleet=_require(data, "fleet", str),
+        vehicle=_require(data, "vehicle", str),
+        sender=_require(data, "sender", str),
+        seq=seq,
+        ts_ms=ts,
+        nonce=_require(data, "nonce", str),
+        values=tuple(checked),
+        region=region,
+    )
+
+
+def parse_state(data: Mapping[str, Any]) -> dict[str, Any]:
+    """Check the fields of a state message that the operator relies on."""
+    if data.get("type") != "state":
+        raise Rejected("malformed", "type is not 'state'")
+    for name, kind in (("vehicle", str), ("boot", str), ("fleet", str)):
+        _require(data, name, kind)
+    seq = _require(data, "seq", int)
+    if seq < 0:
+        raise Rejected("malformed", "seq must be >= 0")
+    _require(data, "ts_ms", int)
+    behaviors = _require(data, "behaviors", list)
+    if not all(isinstance(b, str) for b in behaviors):
+        raise Rejected("malformed", "behaviors must be names")
+    return dict(data)
+
+
+# --- freshness: duplicates, reordering, replays ---------------------------------------
+
+
+class Freshness:
+    """Accept each authenticated message at most once, in order, and only while fresh.
+
+    A message is rejected as
+
+    * ``stale`` if its timestamp is more than ``window_ms`` from the receiver's clock, or
+      older than the receiver's start minus ``skew_ms`` (nothing sent before a restart is
+      meant for the new run);
+    * ``duplicate`` if its nonce (or call ID) was already seen within the window (a
+      redelivery, or a replay of a captured message);
+    * ``out-of-order`` if its sender already sent a later ``seq``, or, for play calls
+      (``ordered`` by time across senders), if a later call was already applied.
+    """
+
+    def __init__(self, *, window_ms: int, skew_ms: int, started_ms: int) -> None:
+        self.window_ms = window_ms
+        self.skew_ms = skew_ms
+        self.started_ms = started_ms
+        self._seen: OrderedDict[str, int] = OrderedDict()  # nonce or call id -> ts
+        self._last_seq: dict[str, int] = {}
+        self._latest_ts: int | None = None
+
+    def check(
+        self,
+        *,
+        ids: tuple[str, ...],
+        sender: str,
+        seq: int,
+        ts_ms: int,
+        now_ms: int,
+        ordered: bool = False,
+    ) -> None:
+        """Raise :class:`Rejected` or record the message as accepted."""
+        self._expire(now_ms)
+        if abs(now_ms - ts_ms) > self.window_ms:
+            raise Rejected("stale", f"timestamp {ts_ms} is {now_ms - ts_ms} ms from now")
+        if ts_ms < self.started_ms - self.skew_ms:
+            raise Rejected("stale", "sent before this vehicle started")
+        for ident in ids:
+            if ident in self._seen:
+                raise Rejected("duplicate", f"{ident} was already received")
+        last = self._last_seq.get(sender)
+        if last is not None and seq <= last:
+            for ident in ids:
+                self._remember(ident, ts_ms)
+            raise Rejected("out-of-order", f"seq {seq} from {sender} after seq {last}")
+        if ordered and self._latest_ts is not None and ts_ms < self._latest_ts:
+            for ident in ids:
+                self._remember(ident, ts_ms)
+            raise Rejected("out-of-order", "a later call was already applied")
+        for ident in ids:
+            self._remember(ident, ts_ms)
+        self._last_seq[sender] = seq
+        if ordered:
+            self._latest_ts = ts_ms if self._latest_ts is None else max(self._latest_ts, ts_ms)
+
+    def _remember(self, ident: str, ts_ms: int) -> None:
+        self._seen[ident] = ts_ms
+        self._seen.move_to_end(ident)
+
+    def _expire(self, now_ms: int) -> None:
+        horizon = now_ms - 2 * self.window_ms
+        while self._seen:
+            ident, ts = next(iter(self._seen.items()))
+            if ts >= horizon and len(self._seen) < 100_000:
+                break
+            del self._seen[ident]
+
+
+__all__ = [
+    "MAX_MESSAGE_BYTES",
+    "Call",
+    "Freshness",
+    "Keys",
+    "Rejected",
+    "SensorUpdate",
+    "canonical",
+    "decode",
+    "encode",
+    "mac_of",
+    "new_id",
+    "new_nonce",
+    "parse_call",
+    "parse_sensors",
+    "parse_state",
+    "sign",
+    "verify",
+]

@@ -1,0 +1,242 @@
+"""The :class:`~playcall.fleet.bus.Bus` over Zenoh (eclipse-zenoh >= 1.0).
+
+Configuration (:func:`zenoh_config`, docs/fleet.md "Zenoh"): multicast scouting off,
+explicit endpoints (by default ``tcp/127.0.0.1:7447``, loopback only), a short lease so
+that a vehicle that dies or freezes is reported lost within a second, and quick
+reconnection. Roles:
+
+* the operator (``playcall fleet``) is a peer listening on ``zenoh.listen``;
+* vehicles are peers (``zenoh.mode``) connecting to ``zenoh.connect``;
+* tools (``playcall call``, ``playcall status``) are clients connecting to
+  ``zenoh.connect``: a Zenoh 1.x peer routes for its clients, while peers do not
+  forward between other peers, so a tool reaches every vehicle connected to the
+  operator even when the vehicles know only the operator's endpoint.
+
+With ``zenoh.mode: client`` everybody is a client of the Zenoh router(s) at
+``zenoh.connect`` (``zenohd``), for deployments over several networks.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections.abc import Callable, Sequence
+from typing import Any, Literal
+
+from playcall.errors import PlaycallError
+from playcall.fleet.bus import Callback, Handle, QueryHandler, TokenCallback
+from playcall.fleet.model import ZenohSettings
+
+Role = Literal["operator", "vehicle", "tool"]
+
+
+class ZenohUnavailable(PlaycallError):
+    """eclipse-zenoh is not installed, or a session cannot be opened."""
+
+
+def _zenoh() -> Any:
+    try:
+        import zenoh
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise ZenohUnavailable(
+            "Zenoh is not installed: `pip install eclipse-zenoh` (or run the fleet with "
+            "--embedded, which needs no Zenoh)"
+        ) from None
+    return zenoh
+
+
+def config_json(
+    settings: ZenohSettings,
+    role: Role,
+    *,
+    listen: Sequence[str] | None = None,
+    connect: Sequence[str] | None = None,
+) -> dict[str, Any]:
+    """The Zenoh configuration of a participant, as the JSON values to insert."""
+    if settings.mode == "client":
+        mode = "client"
+        default_listen: Sequence[str] = ()
+        default_connect: Sequence[str] = settings.connect
+    elif role == "operator":
+        mode, default_listen, default_connect = "peer", settings.listen, ()
+    elif role == "vehicle":
+        mode, default_listen, default_connect = "peer", (), settings.connect
+    else:
+        mode, default_listen, default_connect = "client", (), settings.connect
+    return {
+        "mode": mode,
+        "listen/endpoints": list(listen if listen is not None else default_listen),
+        "connect/endpoints": list(connect if connect is not None else default_connect),
+        "scouting/multicast/enabled": settings.multicast_scouting,
+        "scouting/gossip/enabled": settings.gossip,
+        "transport/link/tx/lease": settings.lease_ms,
+        "transport/link/tx/keep_alive": 4,
+        "connect/retry": {
+            "period_init_ms": 200,
+            "period_max_ms": 1000,
+            "period_increase_factor": 2,
+        },
+    }
+
+
+def zenoh_config(
+    settings: ZenohSettings,
+    role: Role,
+    *,
+    listen: Sequence[str] | None = None,
+    connect: Sequence[str] | None = None,
+) -> Any:
+    """A ``zenoh.Config`` for ``role`` (see the module docstring)."""
+    zenoh = _zenoh()
+    config = zenoh.Config()
+    for key, value in config_json(settings, role, listen=listen, connect=connect).items():
+        config.insert_json5(key, json.dumps(value))
+    return config
+
+
+class _ZenohHandle:
+    def __init__(self, bus: ZenohBus, obj: Any) -> None:
+        self._bus = bus
+        self._obj = obj
+
+    def close(self) -> None:
+        self._bus._forget(self)
+        obj, self._obj = self._obj, None
+        if obj is not None:
+            try:
+                obj.undeclare()
+            except Exception:  # noqa: BLE001 - closing twice or after the session
+                pass
+
+
+class ZenohBus:
+    """A :class:`~playcall.fleet.bus.Bus` on a Zenoh session."""
+
+    def __init__(self, config: Any) -> None:
+        zenoh = _zenoh()
+        self._zenoh = zenoh
+        try:
+            self._session = zenoh.open(config)
+        except zenoh.ZError as error:
+            raise ZenohUnavailable(f"cannot open a Zenoh session: {error}") from None
+        self._lock = threading.Lock()
+        self._handles: list[_ZenohHandle] = []
+        self._publishers: dict[str, Any] = {}
+        self.closed = False
+        self.callback_errors = 0
+        self.last_error = ""
+
+    @classmethod
+    def open(
+        cls,
+        settings: ZenohSettings,
+        role: Role,
+        *,
+        listen: Sequence[str] | None = None,
+        connect: Sequence[str] | None = None,
+    ) -> ZenohBus:
+        return cls(zenoh_config(settings, role, listen=listen, connect=connect))
+
+    # --- Bus ----------------------------------------------------------------------
+
+    def publish(self, key: str, payload: bytes) -> None:
+        with self._lock:
+            publisher = self._publishers.get(key)
+            if publisher is None:
+                publisher = self._session.declare_publisher(key)
+                self._publishers[key] = publisher
+        publisher.put(payload)
+
+    def subscribe(self, key_expr: str, callback: Callback) -> Handle:
+        def on_sample(sample: Any) -> None:
+            self._guard(callback, str(sample.key_expr), sample.payload.to_bytes())
+
+        return self._keep(self._session.declare_subscriber(key_expr, on_sample))
+
+    def declare_token(self, key: str) -> Handle:
+        return self._keep(self._session.liveliness().declare_token(key))
+
+    def watch_tokens(self, key_expr: str, callback: TokenCallback) -> Handle:
+        put = self._zenoh.SampleKind.PUT
+
+        def on_sample(sample: Any) -> None:
+            self._guard(callback, str(sample.key_expr), sample.kind == put)
+
+        subscriber = self._session.liveliness().declare_subscriber(
+            key_expr, on_sample, history=True
+        )
+        return self._keep(subscriber)
+
+    def declare_queryable(self, key: str, handler: QueryHandler) -> Handle:
+        def on_query(query: Any) -> None:
+            try:
+                answer = handler(key)
+                if answer is not None:
+                    query.reply(key, answer)
+            except Exception as error:  # noqa: BLE001 - never kill Zenoh's thread
+                self._note(error)
+            finally:
+                query.drop()
+
+        return self._keep(self._session.declare_queryable(key, on_query))
+
+    def query(self, key_expr: str, timeout: float = 1.0) -> list[tuple[str, bytes]]:
+        out: list[tuple[str, bytes]] = []
+        for reply in self._session.get(key_expr, timeout=timeout):
+            sample = reply.ok
+            if sample is not None:
+                out.append((str(sample.key_expr), sample.payload.to_bytes()))
+        return out
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self.closed = True
+        with self._lock:
+            handles = list(self._handles)
+            publishers = list(self._publishers.values())
+            self._publishers.clear()
+        for handle in handles:
+            handle.close()
+        for publisher in publishers:
+            try:
+                publisher.undeclare()
+            except Exception:  # noqa: BLE001
+                pass
+        try:
+            self._session.close()
+        except Exception:  # noqa: BLE001
+            pass
+
+    # --- extras -------------------------------------------------------------------
+
+    def peers(self) -> int:
+        """How many peers and routers this session is connected to."""
+        info = self._session.info
+        return len(info.peers_zid()) + len(info.routers_zid())
+
+    # --- internals ----------------------------------------------------------------
+
+    def _keep(self, obj: Any) -> Handle:
+        handle = _ZenohHandle(self, obj)
+        with self._lock:
+            self._handles.append(handle)
+        return handle
+
+    def _forget(self, handle: _ZenohHandle) -> None:
+        with self._lock:
+            if handle in self._handles:
+                self._handles.remove(handle)
+
+    def _guard(self, callback: Callable[..., None], *args: Any) -> None:
+        try:
+            callback(*args)
+        except Exception as error:  # noqa: BLE001 - never kill Zenoh's thread
+            self._note(error)
+
+    def _note(self, error: Exception) -> None:
+        self.callback_errors += 1
+        self.last_error = f"{type(error).__name__}: {error}"
+
+
+__all__ = ["ZenohBus", "ZenohUnavailable", "config_json", "zenoh_config"]
