@@ -1,5 +1,6 @@
-"""The benchmark table: ``./run bench [--quick] [--only FAMILY] [--repeat N] [--timeout S]
-[--json [PATH]] [--source generated|reference]``.
+"""The benchmark table: ``./run bench [--quick] [--only FAMILY|FAMILY:SIZE,...]
+[--repeat N] [--timeout S] [--json [PATH]] [--source generated|reference]
+[--engines playcall,omega] [--explicit-states N] [--explicit-budget S]``.
 
 For every row (arbiter n = 4, 8, 16, 32; GenBuf n = 4, 8, 12, 16; AMBA n = 2, 3, 4; the
 ISR demo playbook; scaled grid playbooks) and every engine (playcall and omega, on the
@@ -333,17 +334,32 @@ def _environment() -> dict[str, Any]:
 
 
 def select_rows(quick: bool, only: str | None) -> list[Row]:
+    """The rows to run. ``only``: comma-separated families (``arbiter,isr``) or single rows
+    (``arbiter:4``, ``grid:8x8/8``); a single row is taken from the full list."""
     rows = list(QUICK_ROWS if quick else FULL_ROWS)
-    if only:
-        wanted = {name.strip() for name in only.split(",") if name.strip()}
-        unknown = wanted - set(FAMILIES)
-        if unknown:
-            raise SystemExit(
-                f"run.py: unknown family {', '.join(sorted(unknown))}; "
-                f"choose from {', '.join(FAMILIES)}"
-            )
-        rows = [r for r in rows if r.family in wanted]
-    return rows
+    if not only:
+        return rows
+    wanted = [name.strip() for name in only.split(",") if name.strip()]
+    families = {w for w in wanted if ":" not in w}
+    singles = {tuple(w.split(":", 1)) for w in wanted if ":" in w}
+    unknown = {w.split(":", 1)[0] for w in wanted} - set(FAMILIES)
+    if unknown:
+        raise SystemExit(
+            f"run.py: unknown family {', '.join(sorted(unknown))}; "
+            f"choose from {', '.join(FAMILIES)}"
+        )
+    chosen = [r for r in rows if r.family in families]
+    for family, size in sorted(singles):
+        found = [r for r in (*rows, *FULL_ROWS) if (r.family, r.size) == (family, size)]
+        if not found:
+            sizes = ", ".join(r.size for r in FULL_ROWS if r.family == family)
+            raise SystemExit(f"run.py: no row {family}:{size}; sizes: {sizes}")
+        if found[0] not in chosen:
+            chosen.append(found[0])
+    order: dict[tuple[str, str], int] = {}
+    for i, row in enumerate((*rows, *FULL_ROWS)):
+        order.setdefault((row.family, row.size), i)
+    return sorted(chosen, key=lambda r: order[(r.family, r.size)])
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -351,7 +367,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         prog="./run bench", description=__doc__.split("\n\n")[1] if __doc__ else None
     )
     parser.add_argument("--quick", action="store_true", help="small rows only (a minute)")
-    parser.add_argument("--only", metavar="FAMILY", help=f"comma-separated: {', '.join(FAMILIES)}")
+    parser.add_argument(
+        "--only",
+        metavar="FAMILY",
+        help=f"comma-separated families ({', '.join(FAMILIES)}) or rows (arbiter:4)",
+    )
     parser.add_argument("--repeat", type=int, default=1, metavar="N", help="median of N runs")
     parser.add_argument(
         "--timeout", type=float, default=None, metavar="S", help="seconds per cell (600)"

@@ -260,7 +260,7 @@ def test_runner_quick_end_to_end(tmp_path: Path) -> None:
             str(ROOT / "benchmarks" / "run.py"),
             "--quick",
             "--only",
-            "arbiter,isr",
+            "arbiter:4,isr",
             "--timeout",
             "60",
             "--explicit-states",
@@ -278,10 +278,9 @@ def test_runner_quick_end_to_end(tmp_path: Path) -> None:
     table = done.stdout
     assert "| family | size | in/out | realizable |" in table
     assert "| arbiter | 4 | 4/4 | yes |" in table
-    assert "| arbiter | 8 | 8/8 | yes |" in table
     report = json.loads(out.read_text())
     rows = {(r["family"], r["size"]): r for r in report["rows"]}
-    assert set(rows) >= {("arbiter", "4"), ("arbiter", "8")}
+    assert set(rows) == {("arbiter", "4"), ("isr", "demo")}
     cell = rows[("arbiter", "4")]["cells"]["omega"]
     assert cell["status"] == "ok" and cell["realizable"] is True
     assert cell["realizability_s"] > 0 and cell["strategy_s"] > 0 and cell["peak_mb"] > 10
@@ -289,7 +288,8 @@ def test_runner_quick_end_to_end(tmp_path: Path) -> None:
     assert playcall["status"] in ("ok", "skipped")
     if playcall["status"] == "ok":
         assert playcall["realizable"] is True and playcall["explicit_states"] == 168
-        assert rows[("arbiter", "8")]["cells"]["playcall"]["explicit_states"] == "> 200"
+        isr = rows[("isr", "demo")]["cells"]["playcall"]
+        assert isr["status"] != "ok" or isr["explicit_states"] == "> 200"
         assert "MISMATCH" not in table
     if ("isr", "demo") in rows:
         assert rows[("isr", "demo")]["cells"]["omega"]["status"] in ("ok", "skipped")
@@ -300,6 +300,10 @@ def test_runner_timeout_and_options() -> None:
     from benchmarks import run
 
     assert [r.label for r in run.select_rows(True, "genbuf")] == ["genbuf 4"]
+    picked = run.select_rows(True, "isr,arbiter:32,arbiter:4")
+    assert [r.label for r in picked] == ["arbiter 4", "isr demo", "arbiter 32"]
+    with pytest.raises(SystemExit):
+        run.select_rows(True, "arbiter:5")
     assert len(run.select_rows(False, None)) == 16
     with pytest.raises(SystemExit):
         run.select_rows(True, "nope")

@@ -83,12 +83,18 @@ def _agree(variables: tuple[Variable, ...], formulas: list[Formula], pairs: int 
 
 
 def test_layout_interleaves_current_and_next_bits_msb_first() -> None:
-    ctx = SymbolicContext(VARS, ContextOptions(reordering="off"))
+    ctx = SymbolicContext(VARS, ContextOptions(reordering="off", variable_order="spec"))
     assert ctx.encoding("a").bits == ("a",)
     assert ctx.encoding("x").bits == ("x@2", "x@1", "x@0")  # 6 values: 3 bits
     assert ctx.encoding("region").bits == ("region@1", "region@0")  # ONE integer
     assert ctx.encoding("one").bits == ()  # a single value needs no bit
     assert ctx.level_order()[:8] == ["a", "a'", "x@2", "x@2'", "x@1", "x@1'", "x@0", "x@0'"]
+    # default: booleans, then integer bits interleaved by weight
+    inter = SymbolicContext(VARS, ContextOptions(reordering="off"))
+    assert [b for b in inter.level_order() if not b.endswith("'")] == [
+        "a", "x@2", "y@2", "x@1", "region@1", "y@1", "x@0", "region@0", "y@0"
+    ]
+    assert inter.level_order()[1] == "a'"
     assert ctx.env_bits == ("a", "x@2", "x@1", "x@0")
     assert ctx.sys_next_bits == ("region@1'", "region@0'", "y@2'", "y@1'", "y@0'")
 

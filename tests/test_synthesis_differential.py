@@ -68,9 +68,10 @@ def test_liveness_over_next_values_agrees_with_brute_force() -> None:
         SolverOptions(context=ContextOptions(reordering="sift", group_primed=False)),
         SolverOptions(context=ContextOptions(reordering="dynamic")),
         SolverOptions(context=ContextOptions(variable_order="outputs_first")),
+        SolverOptions(context=ContextOptions(variable_order="spec", reordering="compile")),
     ],
     ids=["combined", "no-recycle", "no-clusters", "tiny-clusters", "no-reorder", "sift",
-         "dynamic", "outputs-first"],
+         "dynamic", "outputs-first", "spec-compile"],
 )
 def test_options_do_not_change_the_winning_region(options: SolverOptions) -> None:
     for seed in range(2000, 2080):

@@ -334,3 +334,25 @@ def test_integer_counter_jumps_to_the_lowest_ring() -> None:
         state = machine.successors[state][0]  # inputs in order: push = 0 first
         seen.append(machine.states[state].values()["n"])
     assert seen == [4, -3, -3, -3]
+
+
+def test_specs_without_inputs_or_outputs_and_single_value_domains() -> None:
+    only_sys = spec("only-sys", (Variable("y", "sys"), Variable("k", "sys", "int", 3, 3)),
+                    sys_liveness=(Y, Not(Y)))
+    machine = explicit_machine(solve(only_sys))
+    assert [s.valuation for s in machine.states] == [(("y", 0), ("k", 3)), (("y", 1), ("k", 3))]
+    assert machine.initial == (0,) and machine.successors == ((1,), (0,))
+    assert [s.goal for s in machine.states] == [0, 1]
+    only_env = spec("only-env", (Variable("a", "env"),), sys_liveness=(A,))
+    sol = solve(only_env)
+    assert not sol.realizable
+    run = play_counterstrategy(counter(sol))
+    assert run.reason == "liveness" and run.states == ((("a", 0),),)
+    fair = spec("fair", (Variable("a", "env"),), sys_liveness=(A,), env_liveness=(A,))
+    assert explicit_machine(solve(fair)).successors == ((0, 1), (0, 1))
+    single = spec("single", (Variable("k", "env", "int", 3, 3),
+                             Variable("j", "sys", "enum", 0, 0, ("ONLY",))),
+                  sys_liveness=(Var("ONLY"),))
+    machine = explicit_machine(solve(single))
+    assert machine.states[0].valuation == (("k", 3), ("j", 0))
+    assert machine.successors == ((0,),)

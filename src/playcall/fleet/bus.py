@@ -21,7 +21,7 @@ import itertools
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 from typing import Protocol
 
 Callback = Callable[[str, bytes], None]
@@ -66,7 +66,7 @@ def matches(expr: str, key: str) -> bool:
     pattern = expr.split("/")
     chunks = key.split("/")
 
-    @lru_cache(maxsize=None)
+    @cache
     def match(i: int, j: int) -> bool:
         if i == len(pattern):
             return j == len(chunks)
@@ -148,9 +148,7 @@ class EmbeddedNetwork:
 
     def query(self, expr: str) -> list[tuple[str, bytes]]:
         with self._lock:
-            handlers = [
-                (e.expr, h) for e, h in self._queryables.values() if matches(expr, e.expr)
-            ]
+            handlers = [(e.expr, h) for e, h in self._queryables.values() if matches(expr, e.expr)]
         out: list[tuple[str, bytes]] = []
         for key, handler in handlers:
             answer = handler(key)
@@ -226,7 +224,9 @@ class EmbeddedBus:
 
     def subscribe(self, key_expr: str, callback: Callback) -> Handle:
         self._check()
-        return _EmbeddedHandle(self.network, self.network.subscribe(self._owner, key_expr, callback))
+        return _EmbeddedHandle(
+            self.network, self.network.subscribe(self._owner, key_expr, callback)
+        )
 
     def declare_token(self, key: str) -> Handle:
         self._check()

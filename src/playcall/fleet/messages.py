@@ -123,7 +123,9 @@ class Rejected(PlaycallError):
 def decode(payload: bytes) -> dict[str, Any]:
     """Parse a message; :class:`Rejected` ("malformed") if it is not a JSON object."""
     if len(payload) > MAX_MESSAGE_BYTES:
-        raise Rejected("malformed", f"message of {len(payload)} bytes (at most {MAX_MESSAGE_BYTES})")
+        raise Rejected(
+            "malformed", f"message of {len(payload)} bytes (at most {MAX_MESSAGE_BYTES})"
+        )
     try:
         data = json.loads(payload.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:

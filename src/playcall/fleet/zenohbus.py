@@ -18,6 +18,7 @@ With ``zenoh.mode: client`` everybody is a client of the Zenoh router(s) at
 
 from __future__ import annotations
 
+import contextlib
 import json
 import threading
 from collections.abc import Callable, Sequence
@@ -103,10 +104,8 @@ class _ZenohHandle:
         self._bus._forget(self)
         obj, self._obj = self._obj, None
         if obj is not None:
-            try:
+            with contextlib.suppress(Exception):  # closing twice, or after the session
                 obj.undeclare()
-            except Exception:  # noqa: BLE001 - closing twice or after the session
-                pass
 
 
 class ZenohBus:
@@ -173,7 +172,7 @@ class ZenohBus:
                 answer = handler(key)
                 if answer is not None:
                     query.reply(key, answer)
-            except Exception as error:  # noqa: BLE001 - never kill Zenoh's thread
+            except Exception as error:
                 self._note(error)
             finally:
                 query.drop()
@@ -199,14 +198,10 @@ class ZenohBus:
         for handle in handles:
             handle.close()
         for publisher in publishers:
-            try:
+            with contextlib.suppress(Exception):
                 publisher.undeclare()
-            except Exception:  # noqa: BLE001
-                pass
-        try:
+        with contextlib.suppress(Exception):
             self._session.close()
-        except Exception:  # noqa: BLE001
-            pass
 
     # --- extras -------------------------------------------------------------------
 
@@ -231,7 +226,7 @@ class ZenohBus:
     def _guard(self, callback: Callable[..., None], *args: Any) -> None:
         try:
             callback(*args)
-        except Exception as error:  # noqa: BLE001 - never kill Zenoh's thread
+        except Exception as error:
             self._note(error)
 
     def _note(self, error: Exception) -> None:

@@ -294,15 +294,46 @@ class SymbolicContext:
             self._cubes[key] = node
         return node
 
+    @property
+    def env_cube(self) -> Node:
+        """The cube of the current environment bits (for quantification)."""
+        return self.cube(self.env_bits)
+
+    @property
+    def sys_cube(self) -> Node:
+        return self.cube(self.sys_bits)
+
+    @property
+    def env_next_cube(self) -> Node:
+        return self.cube(self.env_next_bits)
+
+    @property
+    def sys_next_cube(self) -> Node:
+        return self.cube(self.sys_next_bits)
+
+    def exist_cube(self, cube: Node, u: Node) -> Node:
+        """∃ (the variables of the positive cube ``cube``) . u"""
+        result: Node = self.bdd.apply("\\E", cube, u)
+        return result
+
+    def forall_cube(self, cube: Node, u: Node) -> Node:
+        """∀ (the variables of the positive cube ``cube``) . u"""
+        result: Node = self.bdd.apply("\\A", cube, u)
+        return result
+
     def prime(self, u: Node) -> Node:
         """Rename every current bit of ``u`` to its next copy (``u`` must not mention next
         bits)."""
+        if not self._prime_map:
+            return u
         result: Node = self.bdd.let(self._prime_map, u)
         return result
 
     def unprime(self, u: Node) -> Node:
         """Rename every next bit of ``u`` to its current copy (``u`` must not mention
         current bits)."""
+        if not self._unprime_map:
+            return u
         result: Node = self.bdd.let(self._unprime_map, u)
         return result
 

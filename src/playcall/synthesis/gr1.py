@@ -34,7 +34,7 @@ Implementation notes (the fixpoint variables keep the paper's names Z, Y, X only
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
 
 from playcall.spec.model import GR1Spec
@@ -140,16 +140,20 @@ class Solution:
     game: SymbolicGame
     transition: TransitionRelation
     options: SolverOptions
+    _strategy: list[SymbolicStrategy] = field(default_factory=list, repr=False)
 
     @property
     def context(self) -> SymbolicContext:
         return self.game.context
 
     def strategy(self) -> SymbolicStrategy:
-        """The symbolic strategy (requires a realizable solution with rings)."""
-        from playcall.synthesis.strategy import SymbolicStrategy
+        """The symbolic strategy (made once, then shared; requires a realizable solution
+        with rings)."""
+        if not self._strategy:
+            from playcall.synthesis.strategy import SymbolicStrategy
 
-        return SymbolicStrategy(self)
+            self._strategy.append(SymbolicStrategy(self))
+        return self._strategy[0]
 
 
 class GR1Engine(Protocol):

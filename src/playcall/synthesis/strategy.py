@@ -25,11 +25,17 @@ X_{r,i} (Y^r = ⋃_i X_{r,i}). The *rank* of a state s is the lexicographically 
    ``Y^1', …, Y^R'`` in order. The rank never increases, and it stays the same only in
    steps that violate J_i^e, so every goal is reached again and again unless the
    environment violates its liveness.
-3. **Tie-break** (deterministic, independent of the BDD variable order): among the moves
-   into the chosen target, every output keeps its current value if some move allows it
-   (vehicles do not change behavior or region needlessly); outputs are fixed one after
-   the other in the spec's order, and an output that cannot keep its value takes its
-   smallest allowed value. Initial outputs take their smallest values.
+3. **Look-ahead.** When some of these moves reach the goal J_j (so the counter will move
+   on in the next state), only those are kept, and then, for the goals j+1, j+2, … in
+   counter order: the moves that reach that goal too are kept while there are any; for the
+   first goal no kept move reaches, the moves into its lowest ring are kept. So when the
+   environment's inputs make the current goal trivially true (a play's precondition
+   fails), the vehicle already heads for the next goal in the same step.
+4. **Tie-break** (deterministic, independent of the BDD variable order): among the kept
+   moves, every output keeps its current value if some move allows it (vehicles do not
+   change behavior or region needlessly); outputs are fixed one after the other in the
+   spec's order, and an output that cannot keep its value takes its smallest allowed
+   value. Initial outputs take their smallest values.
 
 States are :class:`StrategyState`: the valuation of every spec variable (bools 0/1, enums
 the value's index, integers their value) in the spec's order, and the goal counter *after*
@@ -110,6 +116,7 @@ class SymbolicStrategy:
             ctx.exist(ctx.sys_bits, game.env_init_node) if ctx.sys_bits else game.env_init_node
         )
         self._rings_next: dict[int, tuple[Node, ...]] = {}
+        self._goals_next: dict[int, Node] = {}
         self._layers_next: dict[tuple[int, int, int], Node] = {}
         self._info_cache: dict[Valuation, _StateInfo] = {}
         self._target_cache: dict[tuple[Valuation, int], tuple[Node, ...]] = {}
@@ -296,6 +303,7 @@ class SymbolicStrategy:
             preferred = candidates & env
             if preferred != ctx.false:
                 candidates = preferred
+            candidates = self._look_ahead(candidates, j, x_cube)
             y = ctx.pick(candidates, self.outputs, next=True, keep=keep)
             if y is None:  # pragma: no cover - candidates are in range by ρs
                 continue
@@ -303,6 +311,40 @@ class SymbolicStrategy:
         raise StrategyError(
             "internal error: no system move in the rings (is the state winning?)"
         )
+
+    def _goal_next(self, g: int) -> Node:
+        node = self._goals_next.get(g)
+        if node is None:
+            node = self.ctx.prime(self.goals[g])
+            self._goals_next[g] = node
+        return node
+
+    def _look_ahead(self, candidates: Node, j: int, x_cube: Node) -> Node:
+        """Rule 3: among moves (over next outputs) that reach goal j, prefer those that
+        reach the following goals, then the lowest ring of the first goal not reached."""
+        ctx = self.ctx
+        if self.goal_has_next[j]:
+            return candidates
+        reached = candidates & ctx.restrict(self._goal_next(j), x_cube)
+        if reached == ctx.false:
+            return candidates
+        candidates = reached
+        n = len(self.goals)
+        g = j
+        for _ in range(n - 1):
+            g = (g + 1) % n
+            if self.goal_has_next[g]:
+                break
+            both = candidates & ctx.restrict(self._goal_next(g), x_cube)
+            if both != ctx.false:
+                candidates = both
+                continue
+            for ring in self._ring_next(g):
+                lower = candidates & ctx.restrict(ring, x_cube)
+                if lower != ctx.false:
+                    return lower
+            break
+        return candidates
 
     def _after(
         self, state: StrategyState, info: _StateInfo, x: dict[str, int], y: dict[str, int]

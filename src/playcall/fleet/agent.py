@@ -1,0 +1,597 @@
+"""The vehicle agent: one vehicle's controller on the fleet's bus (docs/fleet.md).
+
+An agent loads its controller (and refuses one that is not for its vehicle ID),
+declares a liveliness token, subscribes to its play calls (its own and its teams') and
+to its sensor inputs, and answers a query for its current state. It steps the
+controller with the discrete abstraction of :mod:`playcall.sim.continuous` — with
+``simulate`` its body is simulated there; without, sensor messages give its inputs and
+(optionally) the region it is in. It publishes its state on every change and at a
+steady rate, a task message for every behavior that starts or stops, and writes every
+call, rejected message, sensor change, transition, task, fallback and connection event
+to the mission log.
+
+Every incoming message must be authenticated (HMAC-SHA256 under the fleet key), fresh,
+new (its nonce and call ID unseen) and in order; anything else is ignored and logged
+with the reason (:mod:`playcall.fleet.messages`). A restarted agent starts again from
+the controller's initial state (and, simulated, from the vehicle's start position).
+
+Run as a process: ``python -m playcall.fleet.agent --id ID --fleet FLEET [--simulate]``
+(the same as ``playcall vehicle``).
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import socket
+import threading
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from playcall.controller.model import Controller
+from playcall.fleet.bus import Bus, Handle
+from playcall.fleet.messages import (
+    Freshness,
+    Keys,
+    Rejected,
+    decode,
+    encode,
+    new_id,
+    parse_call,
+    parse_sensors,
+    sign,
+    verify,
+)
+from playcall.fleet.missionlog import MissionLog, Record, controller_json
+from playcall.fleet.model import Fleet, FleetError
+from playcall.playbook.model import Playbook
+from playcall.sim.continuous import (
+    ContinuousVehicle,
+    RegionMap,
+    Stepper,
+    StepRecord,
+)
+
+MAX_RAW = 512
+FALLBACK_KINDS = ("assumption-violation", "fallback", "unsafe-fallback", "resynchronized")
+
+
+def check_controller(controller: Controller, vehicle: str, source: str) -> None:
+    """Refuse a controller that is not for ``vehicle``."""
+    if vehicle not in controller.vehicles:
+        listed = ", ".join(controller.vehicles) or "no vehicle at all"
+        raise FleetError(
+            f"the controller {source} ({controller.name}) is not for vehicle {vehicle}: it "
+            f"lists {listed}. Synthesize one from a playbook whose `vehicles:` include "
+            f"{vehicle}"
+        )
+
+
+def load_vehicle_controller(
+    fleet: Fleet, vehicle: str, override: str | Path | None = None
+) -> Controller:
+    """The vehicle's controller: ``override``, else the fleet's ``controller:`` file, else
+    synthesized from its playbook. Checked against the vehicle ID."""
+    from playcall.controller.jsonio import load_controller
+
+    spec = fleet.vehicle(vehicle)
+    path = Path(override) if override is not None else spec.controller
+    if path is not None:
+        controller = load_controller(path)
+        check_controller(controller, vehicle, str(path))
+        return controller
+    playbook = fleet.playbook_of(vehicle)
+    if playbook is None:  # pragma: no cover - the loader requires one of the two
+        raise FleetError(f"vehicle {vehicle} has neither a controller nor a playbook")
+    controller = synthesize_playbook(playbook)
+    check_controller(controller, vehicle, str(spec.playbook))
+    return controller
+
+
+def synthesize_playbook(playbook: Playbook) -> Controller:
+    from playcall.errors import UnrealizableError
+    from playcall.pipeline import synthesize
+    from playcall.spec.compiler import compile_playbook
+
+    result = synthesize(compile_playbook(playbook), vehicles=playbook.vehicles)
+    if result.controller is None:
+        raise UnrealizableError(
+            f"playbook {playbook.name} ({playbook.source}) is unrealizable; "
+            f"run `playcall explain {playbook.source}`"
+        )
+    return result.controller
+
+
+class _SimpleTasks:
+    """Task messages without a playbook: ``{"type": "start"|"cancel", behavior, region}``."""
+
+    def __init__(self, vehicle: str) -> None:
+        self.vehicle = vehicle
+        self._active: dict[str, str | None] = {}
+
+    def update(self, behaviors: tuple[str, ...], region: str | None) -> list[dict[str, Any]]:
+        out: list[dict[str, Any]] = []
+        for name, where in list(self._active.items()):
+            if name not in behaviors or where != region:
+                out.append({"type": "cancel", "behavior": name, "region": where})
+                del self._active[name]
+        for name in behaviors:
+            if name not in self._active:
+                self._active[name] = region
+                out.append({"type": "start", "behavior": name, "region": region})
+        return out
+
+    def cancel_all(self) -> list[dict[str, Any]]:
+        return self.update((), None)
+
+
+def _task_emitter(playbook: Playbook | None, vehicle: str) -> Any:
+    if playbook is not None:
+        try:
+            from playcall.runtime.tasks import TaskEmitter
+        except ImportError:  # pragma: no cover - the CMASI module is optional
+            return _SimpleTasks(vehicle)
+        return TaskEmitter(playbook, vehicle=vehicle)
+    return _SimpleTasks(vehicle)
+
+
+class VehicleAgent:
+    """One vehicle on the bus. Call :meth:`start`, then :meth:`run` (in a thread of its
+    own if need be), then :meth:`stop`."""
+
+    def __init__(
+        self,
+        fleet: Fleet,
+        vehicle: str,
+        controller: Controller,
+        bus: Bus,
+        *,
+        key: bytes,
+        log: MissionLog | None = None,
+        simulate: bool = True,
+        state_rate: float | None = None,
+        publish_log: bool = True,
+        log_states: bool | None = None,
+        clock: Callable[[], float] = time.time,
+        close_bus: bool = False,
+    ) -> None:
+        self.fleet = fleet
+        self.vehicle = vehicle
+        self.spec = fleet.vehicle(vehicle)
+        check_controller(controller, vehicle, str(self.spec.controller or self.spec.playbook))
+        self.controller = controller
+        self.bus = bus
+        self.key = key
+        self.log = log
+        self.simulate = simulate
+        self.keys = Keys(fleet.name)
+        self.teams = fleet.teams_of(vehicle)
+        self.state_rate = state_rate or fleet.state_rate
+        self.publish_log = publish_log
+        self.log_states = fleet.log.states == "all" if log_states is None else log_states
+        self.clock = clock
+        self.close_bus = close_bus
+        self.boot = new_id(f"{vehicle}-")
+        self.playbook = fleet.playbook_of(vehicle)
+        self.world = fleet.world
+        self._inbox: queue.Queue[tuple[str, str, bytes]] = queue.Queue(maxsize=10_000)
+        self._handles: list[Handle] = []
+        self._stop = threading.Event()
+        self._seq = 0
+        self._started_ms = 0
+        self._calls: Freshness | None = None
+        self._sensors: Freshness | None = None
+        self._last_call: str | None = None
+        self._physical: str | None = None
+        self._dirty = True
+        self._state_bytes: bytes | None = None
+        self._emitter = _task_emitter(self.playbook, vehicle)
+        self.sim: ContinuousVehicle | None = None
+        self.stepper: Stepper
+        if simulate:
+            if self.playbook is None or self.spec.start is None:
+                raise FleetError(
+                    f"vehicle {vehicle} cannot be simulated without a playbook and a start "
+                    "position in the fleet file"
+                )
+            tasks = {b.name: b.task for b in self.playbook.behaviors}
+            self.sim = ContinuousVehicle(
+                vehicle,
+                controller,
+                RegionMap.from_playbook(self.playbook),
+                self.world,
+                self.spec.start,
+                behaviors_tasks=tasks,
+                speed=self.spec.speed,
+            )
+            self.stepper = self.sim.stepper
+        else:
+            self.stepper = Stepper(controller)
+        self.counters: dict[str, int] = {}
+        self.last: StepRecord | None = None
+        self._lock = threading.Lock()
+        self._controller_digest = ""
+        self._controller_text = ""
+        self._feed_seq = 0
+
+    # --- life cycle ---------------------------------------------------------------
+
+    def now_ms(self) -> int:
+        return int(self.clock() * 1000)
+
+    def start(self) -> None:
+        security = self.fleet.security
+        self._started_ms = self.now_ms()
+        window = int(security.window_s * 1000)
+        skew = int(security.max_skew_s * 1000)
+        self._calls = Freshness(window_ms=window, skew_ms=skew, started_ms=self._started_ms)
+        self._sensors = Freshness(window_ms=window, skew_ms=skew, started_ms=self._started_ms)
+        text, digest = controller_json(self.controller)
+        self._controller_text, self._controller_digest = text, digest
+        if self.log is not None:
+            self.log.add_controller_json(text, digest)
+        self._record(
+            "boot",
+            {
+                "vehicle": self.vehicle,
+                "fleet": self.fleet.name,
+                "controller": digest,
+                "controller_name": self.controller.name,
+                "simulate": self.simulate,
+                "start": list(self.spec.start) if self.spec.start else None,
+                "teams": list(self.teams),
+                "pid": os.getpid(),
+                "host": socket.gethostname(),
+            },
+        )
+        record = self.sim.reset() if self.sim is not None else self.stepper.reset()
+        self._physical = self.sim.region if self.sim is not None else None
+        self._on_step(record)
+        keys = self.keys
+        self._handles.append(self.bus.subscribe(keys.call(self.vehicle), self._queue("call")))
+        for team in self.teams:
+            self._handles.append(self.bus.subscribe(keys.team_call(team), self._queue("call")))
+        self._handles.append(self.bus.subscribe(keys.sensors(self.vehicle), self._queue("sensors")))
+        self._handles.append(self.bus.declare_queryable(keys.state(self.vehicle), self._answer))
+        self._publish_state("start")
+        self._handles.append(self.bus.declare_token(keys.alive(self.vehicle)))
+        self._record("connection", {"event": "open", "boot": self.boot})
+
+    def run(self, duration: float | None = None, stop: threading.Event | None = None) -> None:
+        """Process messages and tick until ``duration`` seconds have passed or ``stop`` (or
+        :meth:`request_stop`) is set."""
+        dt = self.world.dt
+        period = 1.0 / self.state_rate
+        begin = time.monotonic()
+        next_tick = begin + dt
+        next_state = begin + period
+        while not self._stop.is_set() and not (stop is not None and stop.is_set()):
+            now = time.monotonic()
+            if duration is not None and now - begin >= duration:
+                break
+            wait = max(0.0, min(next_tick, next_state) - now)
+            if duration is not None:
+                wait = min(wait, max(0.0, begin + duration - now))
+            try:
+                item = self._inbox.get(timeout=min(wait, 0.25))
+            except queue.Empty:
+                item = None
+            while item is not None:
+                self.handle(*item)
+                try:
+                    item = self._inbox.get_nowait()
+                except queue.Empty:
+                    item = None
+            now = time.monotonic()
+            if now >= next_tick:
+                self.tick()
+                next_tick += dt
+                if now - next_tick > 5 * dt:  # far behind: skip ticks, count the overrun
+                    self._count("overrun")
+                    next_tick = now + dt
+            if self._dirty:
+                self._publish_state("change")
+            if now >= next_state:
+                self._publish_state("periodic")
+                next_state += period
+                if now - next_state > period:
+                    next_state = now + period
+
+    def request_stop(self) -> None:
+        self._stop.set()
+
+    def stop(self) -> None:
+        """Leave cleanly: cancel the running tasks, drop the token, close the log."""
+        for message in self._emitter.cancel_all():
+            self._emit_task(message, None)
+        self._record("stop", {"boot": self.boot, "counters": dict(self.counters)})
+        for handle in reversed(self._handles):
+            handle.close()
+        self._handles.clear()
+        if self.close_bus:
+            self.bus.close()
+
+    # --- incoming -----------------------------------------------------------------
+
+    def _queue(self, kind: str) -> Callable[[str, bytes], None]:
+        def put(key: str, payload: bytes) -> None:
+            try:
+                self._inbox.put_nowait((kind, key, payload))
+            except queue.Full:
+                self._count("inbox-full")
+
+        return put
+
+    def handle(self, kind: str, key: str, payload: bytes) -> None:
+        """Process one received message (called by :meth:`run`; tests call it too)."""
+        try:
+            data = decode(payload)
+            verify(self.key, data)
+            if kind == "call":
+                self._on_call(key, data)
+            else:
+                self._on_sensors(key, data)
+        except Rejected as rejected:
+            self._count(f"rejected-{rejected.reason}")
+            raw = payload[:MAX_RAW].decode("utf-8", errors="replace")
+            self._record(
+                "rejected",
+                {
+                    "channel": kind,
+                    "key": key,
+                    "reason": rejected.reason,
+                    "detail": rejected.detail,
+                    "message": raw,
+                },
+            )
+
+    def _on_call(self, key: str, data: Mapping[str, Any]) -> None:
+        call = parse_call(data)
+        if call.fleet != self.fleet.name:
+            raise Rejected("wrong-fleet", f"call for fleet {call.fleet!r}")
+        if call.vehicle is not None:
+            if call.vehicle != self.vehicle or key != self.keys.call(self.vehicle):
+                raise Rejected("wrong-target", f"call for vehicle {call.vehicle} on {key}")
+        elif call.team not in self.teams or key != self.keys.team_call(call.team or ""):
+            raise Rejected("wrong-target", f"call for team {call.team} on {key}")
+        if call.play is not None and call.play not in self.stepper.commands:
+            raise Rejected("unknown-play", f"no play {call.play!r} in {self.controller.name}")
+        assert self._calls is not None
+        self._calls.check(
+            ids=(f"call:{call.call_id}", f"nonce:{call.nonce}"),
+            sender=call.sender,
+            seq=call.seq,
+            ts_ms=call.ts_ms,
+            now_ms=self.now_ms(),
+            ordered=True,
+        )
+        self._count("calls")
+        self._record("call", call.body())
+        self._last_call = call.call_id
+        if self.sim is not None:
+            record = self.sim.call(call.play)
+        else:
+            record = self._step_if_due("call") if self.stepper.set_play(call.play) else None
+        if record is not None:
+            self._on_step(record)
+        self._dirty = True
+
+    def _on_sensors(self, key: str, data: Mapping[str, Any]) -> None:
+        update = parse_sensors(data)
+        if update.fleet != self.fleet.name:
+            raise Rejected("wrong-fleet", f"sensors for fleet {update.fleet!r}")
+        if update.vehicle != self.vehicle or key != self.keys.sensors(self.vehicle):
+            raise Rejected("wrong-target", f"sensors for {update.vehicle} on {key}")
+        assert self._sensors is not None
+        self._sensors.check(
+            ids=(f"nonce:{update.nonce}",),
+            sender=update.sender,
+            seq=update.seq,
+            ts_ms=update.ts_ms,
+            now_ms=self.now_ms(),
+        )
+        values = dict(update.values)
+        self._record(
+            "sensors",
+            {
+                "source": "message",
+                "sender": update.sender,
+                "values": values,
+                "region": update.region,
+            },
+        )
+        if self.sim is not None:
+            record = self.sim.inject(values)
+        else:
+            if update.region is not None:
+                self._physical = update.region
+            self.stepper.set_sensors({k: bool(v) for k, v in values.items() if v is not None})
+            record = self._step_if_due("sensors")
+        if record is not None:
+            self._on_step(record)
+        self._dirty = True
+
+    def _step_if_due(self, reason: str) -> StepRecord | None:
+        due = self.stepper.due(self._physical)
+        if due is None:
+            return None
+        return self.stepper.step(reason if due == "inputs" else due, physical=self._physical)
+
+    def _answer(self, key: str) -> bytes | None:
+        del key
+        return self._state_bytes
+
+    # --- time ---------------------------------------------------------------------
+
+    def tick(self) -> None:
+        """One time step: the simulated world moves, the controller steps if due."""
+        if self.sim is None:
+            record = self._step_if_due("arrival")
+            if record is not None:
+                self._on_step(record)
+            return
+        result = self.sim.tick()
+        for fault in result.faults:
+            self._record("fault", {"fault": fault}, sim_time=result.time)
+        if result.sensor_changes:
+            self._record(
+                "sensors",
+                {"source": "simulation", "values": dict(result.sensor_changes)},
+                sim_time=result.time,
+            )
+        for record in result.steps:
+            self._on_step(record)
+        if result.region_changed or result.sensor_changes:
+            self._physical = result.region
+            self._dirty = True
+
+    # --- outgoing -----------------------------------------------------------------
+
+    def _on_step(self, record: StepRecord) -> None:
+        with self._lock:
+            self.last = record
+        self._count("steps")
+        kind = "reset" if record.reason == "reset" else "transition"
+        self._record(kind, record.to_json(), step=record.step, sim_time=record.time)
+        for event_kind, description in record.events:
+            if event_kind in FALLBACK_KINDS:
+                self._record(
+                    "fallback",
+                    {"event": event_kind, "description": description},
+                    step=record.step,
+                    sim_time=record.time,
+                )
+        for message in self._emitter.update(record.behaviors, record.region):
+            self._emit_task(message, record)
+        self._dirty = True
+
+    def _emit_task(self, message: Mapping[str, Any], record: StepRecord | None) -> None:
+        body = {
+            "type": "task",
+            "fleet": self.fleet.name,
+            "vehicle": self.vehicle,
+            "boot": self.boot,
+            "seq": self._next_seq(),
+            "ts_ms": self.now_ms(),
+            "step": record.step if record is not None else None,
+            "action": message.get("type"),
+            "behavior": message.get("behavior"),
+            "region": message.get("region"),
+            "message": dict(message),
+        }
+        self.bus.publish(self.keys.tasks(self.vehicle), encode(sign(self.key, body)))
+        self._count("tasks")
+        step = record.step if record is not None else None
+        self._record(
+            "task",
+            {
+                "action": body["action"],
+                "behavior": body["behavior"],
+                "region": body["region"],
+                "task_id": message.get("TaskID"),
+            },
+            step=step,
+        )
+
+    def state(self, reason: str = "query") -> dict[str, Any]:
+        record = self.last
+        assert record is not None
+        sensors = {k: bool(v) for k, v in record.inputs if k not in self.stepper.commands}
+        return {
+            "type": "state",
+            "fleet": self.fleet.name,
+            "vehicle": self.vehicle,
+            "boot": self.boot,
+            "seq": 0,
+            "ts_ms": self.now_ms(),
+            "reason": reason,
+            "step": record.step,
+            "fsa_state": record.state,
+            "play": self.stepper.play,
+            "region": record.region,
+            "behaviors": list(record.behaviors),
+            "sensors": sensors,
+            "fallback": record.fallback,
+            "events": [e[0] for e in record.events],
+            "last_call": self._last_call,
+            "physical_region": self._physical,
+            "sim": self.sim.snapshot() if self.sim is not None else None,
+        }
+
+    def _publish_state(self, reason: str) -> None:
+        body = self.state(reason)
+        body["seq"] = self._next_seq()
+        payload = encode(sign(self.key, body))
+        self._state_bytes = payload
+        self.bus.publish(self.keys.state(self.vehicle), payload)
+        self._dirty = False
+        self._count("states")
+        if self.log_states:
+            self._record("state", body, step=body["step"])
+
+    def _next_seq(self) -> int:
+        with self._lock:
+            seq = self._seq
+            self._seq += 1
+        return seq
+
+    def _count(self, name: str) -> None:
+        self.counters[name] = self.counters.get(name, 0) + 1
+
+    def _record(
+        self,
+        kind: str,
+        data: Mapping[str, Any],
+        *,
+        step: int | None = None,
+        sim_time: float | None = None,
+    ) -> Record | None:
+        record: Record | None = None
+        if self.log is not None:
+            record = self.log.write(
+                self.vehicle,
+                self.boot,
+                kind,
+                data,
+                vehicle=self.vehicle,
+                step=step,
+                sim_time=sim_time,
+            )
+        if self.publish_log:
+            if record is None:
+                record = Record(
+                    self.now_ms(),
+                    self.vehicle,
+                    self.boot,
+                    self._log_seq(),
+                    kind,
+                    dict(data),
+                    self.vehicle,
+                    step,
+                    sim_time,
+                )
+            feed = {"type": "log", "fleet": self.fleet.name, "record": record.to_json()}
+            if kind == "boot":
+                feed["controller"] = self._controller_text
+            self.bus.publish(self.keys.log, encode(sign(self.key, feed)))
+        return record
+
+    def _log_seq(self) -> int:
+        seq = self._feed_seq
+        self._feed_seq += 1
+        return seq
+
+
+def main() -> None:  # pragma: no cover - exercised through subprocesses
+    from playcall.fleet.commands import vehicle_command
+
+    vehicle_command(prog_name="python -m playcall.fleet.agent")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
+
+
+__all__ = ["VehicleAgent", "check_controller", "load_vehicle_controller", "synthesize_playbook"]

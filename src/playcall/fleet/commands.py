@@ -1,0 +1,472 @@
+"""The fleet's ``playcall`` subcommands (register them with ``main.add_command``).
+
+* ``playcall vehicle --id ID --fleet FLEET [--simulate]``: run one vehicle agent;
+* ``playcall call PLAY (--vehicle ID | --team NAME) --fleet FLEET``: call a play;
+* ``playcall status --fleet FLEET [--watch]``: the fleet's live table;
+* ``playcall fleet FLEET [--embedded|--zenoh] [--duration S]``: run a simulated fleet;
+* ``playcall replay LOG...``: re-run a mission log and check it reproduces exactly.
+
+Exit codes as everywhere: 0 ok, 1 the thing asked did not happen (a call not
+acknowledged, a vehicle not up, a replay that diverges), 2 invalid input or usage,
+3 internal error. Only these commands print.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import signal
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _handled(func: F) -> F:
+    """:func:`playcall.cli.handle_errors`, looked up when the command runs (so that
+    ``playcall.cli`` may import this module at any point)."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from playcall.cli import handle_errors
+
+        return handle_errors(func)(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _endpoints(values: tuple[str, ...]) -> tuple[str, ...] | None:
+    return tuple(values) if values else None
+
+
+FLEET_OPTION = click.option(
+    "--fleet",
+    "fleet_file",
+    required=True,
+    type=click.Path(dir_okay=False),
+    help="The fleet file (YAML, docs/fleet.md).",
+)
+CONNECT_OPTION = click.option(
+    "--connect",
+    multiple=True,
+    metavar="ENDPOINT",
+    help="Zenoh endpoint to connect to (repeatable; default: the fleet's zenoh.connect).",
+)
+
+
+@click.command("vehicle")
+@click.option("--id", "vehicle_id", required=True, help="The vehicle's ID in the fleet file.")
+@FLEET_OPTION
+@click.option(
+    "--simulate/--no-simulate",
+    default=False,
+    show_default=True,
+    help="Simulate the vehicle's body (continuous simulator) instead of reading its "
+    "sensors from its sensors key.",
+)
+@click.option(
+    "--controller",
+    type=click.Path(dir_okay=False),
+    help="The controller file (default: the fleet's, else synthesized from the playbook).",
+)
+@CONNECT_OPTION
+@click.option("--listen", multiple=True, metavar="ENDPOINT", help="Also listen on ENDPOINT.")
+@click.option("--log", "log_file", type=click.Path(dir_okay=False), help="Mission log (SQLite).")
+@click.option("--duration", type=float, help="Stop after this many seconds.")
+@click.option("--rate", type=float, help="State messages per second (default: the fleet's).")
+@click.option(
+    "--no-log-feed", is_flag=True, help="Do not publish log records on playcall/<fleet>/log."
+)
+@_handled
+def vehicle_command(
+    vehicle_id: str,
+    fleet_file: str,
+    simulate: bool,
+    controller: str | None,
+    connect: tuple[str, ...],
+    listen: tuple[str, ...],
+    log_file: str | None,
+    duration: float | None,
+    rate: float | None,
+    no_log_feed: bool,
+) -> None:
+    """Run the agent of vehicle ID: its controller on the fleet's Zenoh bus.
+
+    It refuses a controller whose `vehicles` do not list ID. Stop it with Ctrl-C or
+    SIGTERM (it cancels its tasks and leaves); a killed agent is reported lost, and
+    started again it resumes from the controller's initial state.
+    """
+    from playcall.fleet.agent import VehicleAgent, load_vehicle_controller
+    from playcall.fleet.loader import load_fleet
+    from playcall.fleet.missionlog import MissionLog
+    from playcall.fleet.zenohbus import ZenohBus
+
+    fleet = load_fleet(fleet_file)
+    key = fleet.key()
+    machine = load_vehicle_controller(fleet, vehicle_id, controller)
+    log = MissionLog(log_file, synchronous=fleet.log.synchronous) if log_file else None
+    bus = ZenohBus.open(
+        fleet.zenoh, "vehicle", connect=_endpoints(connect), listen=_endpoints(listen)
+    )
+    try:
+        agent = VehicleAgent(
+            fleet,
+            vehicle_id,
+            machine,
+            bus,
+            key=key,
+            log=log,
+            simulate=simulate,
+            state_rate=rate,
+            publish_log=not no_log_feed,
+        )
+
+        def stop(signum: int, frame: Any) -> None:
+            del signum, frame
+            agent.request_stop()
+
+        signal.signal(signal.SIGTERM, stop)
+        signal.signal(signal.SIGINT, stop)
+        agent.start()
+        click.echo(
+            f"vehicle {vehicle_id} of fleet {fleet.name}: up (boot {agent.boot}, "
+            f"controller {machine.name}, {len(machine.states)} states"
+            f"{', simulated' if simulate else ''})",
+            err=True,
+        )
+        try:
+            agent.run(duration)
+        finally:
+            agent.stop()
+    finally:
+        bus.close()
+        if log is not None:
+            log.close()
+    click.echo(f"vehicle {vehicle_id}: stopped", err=True)
+
+
+@click.command("call")
+@click.argument("play", required=False)
+@FLEET_OPTION
+@click.option("--vehicle", help="Call the play on this vehicle.")
+@click.option("--team", help="Call the play on every vehicle of this team.")
+@click.option("--cancel", is_flag=True, help="Cancel the current play (no PLAY).")
+@click.option(
+    "--wait",
+    type=float,
+    default=3.0,
+    show_default=True,
+    help="Seconds to wait for every vehicle to acknowledge (0: do not wait).",
+)
+@CONNECT_OPTION
+@_handled
+def call_command(
+    play: str | None,
+    fleet_file: str,
+    vehicle: str | None,
+    team: str | None,
+    cancel: bool,
+    wait: float,
+    connect: tuple[str, ...],
+) -> None:
+    """Call PLAY on a vehicle or a team (authenticated with the fleet's operator key).
+
+    The call is sent again until every vehicle acknowledges it (vehicles apply a call
+    once) or --wait seconds pass. Exit code 0 when every vehicle acknowledged, 1 when
+    some did not.
+    """
+    from playcall.fleet.loader import load_fleet
+    from playcall.fleet.model import FleetError
+    from playcall.fleet.operator import FleetMonitor, Operator
+    from playcall.fleet.zenohbus import ZenohBus
+
+    if (vehicle is None) == (team is None):
+        raise click.UsageError("give exactly one of --vehicle and --team")
+    if cancel == (play is not None):
+        raise click.UsageError("give a PLAY, or --cancel")
+    fleet = load_fleet(fleet_file)
+    key = fleet.key()
+    members = (vehicle,) if vehicle is not None else fleet.team(team or "")
+    if vehicle is not None:
+        fleet.vehicle(vehicle)
+    for member in members:
+        playbook = fleet.playbook_of(member)
+        if play is not None and playbook is not None and play not in playbook.commands:
+            raise FleetError(
+                f"{member}'s playbook {playbook.name} has no play {play}; its plays are "
+                f"{', '.join(playbook.commands)}"
+            )
+    bus = ZenohBus.open(fleet.zenoh, "tool", connect=_endpoints(connect))
+    try:
+        monitor = FleetMonitor(fleet, bus, key=key).start()
+        operator = Operator(fleet, bus, key=key)
+        call = operator.make_call(play, vehicle=vehicle, team=team)
+        operator.send(call)
+        acked = monitor.acknowledged(call, members)
+        deadline = time.monotonic() + wait
+        resend = time.monotonic() + 0.3
+        while wait > 0 and not all(acked.values()) and time.monotonic() < deadline:
+            monitor.wait_until(
+                lambda m: all(m.acknowledged(call, members).values()),
+                min(0.1, max(0.0, deadline - time.monotonic())),
+            )
+            acked = monitor.acknowledged(call, members)
+            if time.monotonic() >= resend and not all(acked.values()):
+                operator.send(call)
+                resend = time.monotonic() + 0.3
+        what = play if play is not None else "(cancel)"
+        click.echo(f"call {call.call_id}: {what} -> {vehicle or 'team ' + str(team)}")
+        if wait <= 0:
+            return
+        missing = []
+        for member in members:
+            status = monitor.status(member)
+            if acked.get(member):
+                state = status.state or {}
+                click.echo(
+                    f"  {member}: accepted; play {state.get('play') or '-'}, region "
+                    f"{state.get('region') or '-'}, behaviors "
+                    f"{','.join(state.get('behaviors', [])) or '-'}"
+                )
+            else:
+                missing.append(member)
+                click.echo(f"  {member}: no acknowledgement within {wait:g} s")
+        monitor.close()
+    finally:
+        bus.close()
+    if missing:
+        sys.exit(1)
+
+
+@click.command("status")
+@FLEET_OPTION
+@click.option("--watch", is_flag=True, help="Keep the table up to date until Ctrl-C.")
+@click.option("--interval", type=float, default=0.5, show_default=True, help="Refresh period.")
+@click.option("--duration", type=float, help="With --watch: stop after this many seconds.")
+@click.option(
+    "--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True
+)
+@click.option(
+    "--timeout", type=float, default=1.5, show_default=True, help="Seconds to wait for answers."
+)
+@click.option(
+    "--record",
+    "record_file",
+    type=click.Path(dir_okay=False),
+    help="Record the vehicles' log feed and the links' events into this mission log.",
+)
+@CONNECT_OPTION
+@_handled
+def status_command(
+    fleet_file: str,
+    watch: bool,
+    interval: float,
+    duration: float | None,
+    fmt: str,
+    timeout: float,
+    record_file: str | None,
+    connect: tuple[str, ...],
+) -> None:
+    """Show the fleet: every vehicle's link, play, region, behaviors and sensors.
+
+    Exit code 0 when every vehicle is up, 1 when some is lost or was not seen.
+    """
+    from playcall.fleet.loader import load_fleet
+    from playcall.fleet.missionlog import MissionLog
+    from playcall.fleet.operator import FleetMonitor, render_table, status_json
+    from playcall.fleet.zenohbus import ZenohBus
+
+    fleet = load_fleet(fleet_file)
+    key = fleet.key()
+    log = MissionLog(record_file, synchronous=fleet.log.synchronous) if record_file else None
+    bus = ZenohBus.open(fleet.zenoh, "tool", connect=_endpoints(connect))
+    try:
+        monitor = FleetMonitor(fleet, bus, key=key, log=log, record_feed=log is not None)
+        monitor.start()
+        monitor.refresh(timeout=timeout)
+        monitor.wait_until(
+            lambda m: all(s.state is not None and s.alive for s in m.snapshot()), timeout
+        )
+
+        def show() -> None:
+            statuses = monitor.snapshot()
+            if fmt == "json":
+                click.echo(json.dumps(status_json(statuses), sort_keys=True))
+            else:
+                title = f"fleet {fleet.name} ({time.strftime('%H:%M:%S')})"
+                if watch and sys.stdout.isatty():
+                    click.echo("\x1b[2J\x1b[H", nl=False)
+                click.echo(render_table(statuses, title=title), nl=False)
+
+        show()
+        if watch:
+            end = None if duration is None else time.monotonic() + duration
+            try:
+                while end is None or time.monotonic() < end:
+                    time.sleep(interval if end is None else min(interval, end - time.monotonic()))
+                    show()
+            except KeyboardInterrupt:
+                pass
+        statuses = monitor.snapshot()
+        monitor.close()
+    finally:
+        bus.close()
+        if log is not None:
+            log.close()
+    if not all(s.alive for s in statuses):
+        sys.exit(1)
+
+
+@click.command("fleet")
+@click.argument("fleet_file", type=click.Path(dir_okay=False))
+@click.option(
+    "--embedded/--zenoh",
+    default=True,
+    show_default=True,
+    help="--embedded: every vehicle in this process on an in-process bus (no Zenoh); "
+    "--zenoh: one process per vehicle over Zenoh, this process the operator.",
+)
+@click.option("--duration", type=float, help="Stop after this many seconds (default: Ctrl-C).")
+@click.option(
+    "--log",
+    "log_file",
+    type=click.Path(dir_okay=False),
+    help="Mission log (SQLite; default: <fleet>-mission.db here).",
+)
+@click.option("--status-every", type=float, default=2.0, show_default=True)
+@click.option("--listen", multiple=True, metavar="ENDPOINT", help="--zenoh: listen here.")
+@click.option(
+    "--workdir",
+    type=click.Path(file_okay=False),
+    help="--zenoh: directory for the controllers and the agents' stderr (default: temp).",
+)
+@_handled
+def fleet_command(
+    fleet_file: str,
+    embedded: bool,
+    duration: float | None,
+    log_file: str | None,
+    status_every: float,
+    listen: tuple[str, ...],
+    workdir: str | None,
+) -> None:
+    """Run the whole simulated fleet of FLEET_FILE on this machine.
+
+    Plays the fleet file's `script` of calls; other terminals can call plays and watch
+    with `playcall call` and `playcall status` when it runs with --zenoh.
+    """
+    from playcall.fleet.loader import load_fleet
+    from playcall.fleet.operator import render_table
+    from playcall.fleet.runner import EmbeddedFleet, ProcessFleet
+
+    fleet = load_fleet(fleet_file)
+    key = fleet.key()
+    log_path = Path(log_file) if log_file else Path(f"{fleet.name}-mission.db")
+    runner: EmbeddedFleet | ProcessFleet
+    scratch: tempfile.TemporaryDirectory[str] | None = None
+    if embedded:
+        runner = EmbeddedFleet(fleet, key=key, log_path=log_path)
+    else:
+        if workdir is None:
+            scratch = tempfile.TemporaryDirectory(prefix="playcall-fleet-")
+            workdir = scratch.name
+        runner = ProcessFleet(
+            fleet, workdir=workdir, key=key, log_path=log_path, listen=_endpoints(listen)
+        )
+    mode = "embedded" if embedded else f"zenoh, listening on {', '.join(runner_listen(runner))}"
+    click.echo(f"fleet {fleet.name}: {len(fleet.vehicles)} vehicles ({mode}); log {log_path}")
+    interrupted = False
+    try:
+        runner.start()
+        begin = time.monotonic()
+        next_status = begin + status_every
+        while duration is None or time.monotonic() - begin < duration:
+            for call in runner.step_script():
+                target = call.vehicle or f"team {call.team}"
+                click.echo(f"[{time.monotonic() - begin:6.1f}s] call {call.play} -> {target}")
+            time.sleep(0.05)
+            if time.monotonic() >= next_status:
+                next_status += status_every
+                elapsed = time.monotonic() - begin
+                title = f"[{elapsed:6.1f}s]"
+                click.echo(render_table(runner.monitor.snapshot(), title=title), nl=False)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        statuses = runner.monitor.snapshot()
+        runner.close()
+        if scratch is not None:
+            scratch.cleanup()
+    click.echo(render_table(statuses, title="final"), nl=False)
+    click.echo(f"mission log: {log_path} (check it with `playcall replay {log_path}`)")
+    if interrupted:
+        click.echo("interrupted", err=True)
+
+
+def runner_listen(runner: Any) -> tuple[str, ...]:
+    return tuple(getattr(runner, "listen", ()))
+
+
+@click.command("replay")
+@click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option(
+    "--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True
+)
+@_handled
+def replay_command(logs: tuple[str, ...], fmt: str) -> None:
+    """Re-run the missions of the LOGS (feeding the logged inputs to fresh executors of
+    the logged controllers) and check that they reproduce the same transitions.
+
+    Exit code 0 when they do, 1 with the first divergence.
+    """
+    from playcall.fleet.missionlog import replay
+
+    result = replay([Path(p) for p in logs])
+    if fmt == "json":
+        divergence = result.divergence
+        click.echo(
+            json.dumps(
+                {
+                    "ok": result.ok,
+                    "boots": result.boots,
+                    "transitions": result.transitions,
+                    "vehicles": list(result.vehicles),
+                    "records": result.records,
+                    "divergence": None if divergence is None else divergence.describe(),
+                },
+                indent=1,
+            )
+        )
+    else:
+        click.echo(result.summary())
+    if not result.ok:
+        sys.exit(1)
+
+
+FLEET_COMMANDS: tuple[click.Command, ...] = (
+    vehicle_command,
+    call_command,
+    status_command,
+    fleet_command,
+    replay_command,
+)
+"""Register with ``for command in FLEET_COMMANDS: main.add_command(command)``."""
+
+
+@click.group()
+def fleet_cli() -> None:
+    """The fleet commands on their own (``python -m playcall.fleet.commands``)."""
+
+
+for _command in FLEET_COMMANDS:
+    fleet_cli.add_command(_command)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    fleet_cli()

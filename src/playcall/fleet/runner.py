@@ -1,0 +1,333 @@
+"""Run a whole simulated fleet on this machine (``playcall fleet``).
+
+* :class:`EmbeddedFleet`: every vehicle agent in a thread of this process, on an
+  :class:`~playcall.fleet.bus.EmbeddedNetwork` (no Zenoh needed);
+* :class:`ProcessFleet`: one process per vehicle (``python -m playcall.fleet.agent``)
+  connected over Zenoh to this process, the operator, which listens on the fleet's
+  ``zenoh.listen`` endpoints.
+
+Both give an :class:`~playcall.fleet.operator.Operator` and a
+:class:`~playcall.fleet.operator.FleetMonitor`, can kill and restart a vehicle, play the
+fleet file's ``script`` of calls, and write one mission log.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import IO, Any
+
+from playcall.controller.jsonio import save_controller
+from playcall.controller.model import Controller
+from playcall.fleet.agent import VehicleAgent, check_controller, load_vehicle_controller
+from playcall.fleet.bus import EmbeddedBus, EmbeddedNetwork
+from playcall.fleet.missionlog import MissionLog
+from playcall.fleet.model import Fleet, FleetError, ScriptCall
+from playcall.fleet.operator import FleetMonitor, Operator
+
+
+def fleet_controllers(
+    fleet: Fleet, overrides: Mapping[str, Controller] | None = None
+) -> dict[str, Controller]:
+    """Every vehicle's controller, synthesizing each playbook once."""
+    out: dict[str, Controller] = {}
+    by_source: dict[str, Controller] = {}
+    for spec in fleet.vehicles:
+        if overrides and spec.id in overrides:
+            controller = overrides[spec.id]
+            check_controller(controller, spec.id, "the given controller")
+            out[spec.id] = controller
+            continue
+        source = str(spec.controller or spec.playbook)
+        if source in by_source:
+            controller = by_source[source]
+            check_controller(controller, spec.id, source)
+        else:
+            controller = load_vehicle_controller(fleet, spec.id)
+            by_source[source] = controller
+        out[spec.id] = controller
+    return out
+
+
+class _Script:
+    def __init__(self, calls: Sequence[ScriptCall]) -> None:
+        self.pending = sorted(calls, key=lambda c: c.at)
+
+    def due(self, elapsed: float) -> list[ScriptCall]:
+        out: list[ScriptCall] = []
+        while self.pending and self.pending[0].at <= elapsed:
+            out.append(self.pending.pop(0))
+        return out
+
+
+class EmbeddedFleet:
+    """All agents in this process (see the module docstring)."""
+
+    def __init__(
+        self,
+        fleet: Fleet,
+        *,
+        key: bytes | None = None,
+        log_path: str | Path | None = None,
+        controllers: Mapping[str, Controller] | None = None,
+        state_rate: float | None = None,
+        log_states: bool | None = None,
+    ) -> None:
+        self.fleet = fleet
+        self.key = key if key is not None else fleet.key()
+        self.controllers = fleet_controllers(fleet, controllers)
+        self.network = EmbeddedNetwork()
+        self.log = MissionLog(log_path, synchronous=fleet.log.synchronous) if log_path else None
+        self.state_rate = state_rate
+        self.log_states = log_states
+        self.bus = self.network.bus()
+        self.monitor = FleetMonitor(fleet, self.bus, key=self.key, log=self.log)
+        self.operator = Operator(fleet, self.bus, key=self.key, log=self.log)
+        self.agents: dict[str, VehicleAgent] = {}
+        self._threads: dict[str, threading.Thread] = {}
+        self._buses: dict[str, EmbeddedBus] = {}
+        self._script = _Script(fleet.script)
+        self._started = 0.0
+
+    def start(self) -> EmbeddedFleet:
+        self.monitor.start()
+        for vehicle in self.fleet.vehicle_ids:
+            self.start_vehicle(vehicle)
+        self._started = time.monotonic()
+        return self
+
+    def start_vehicle(self, vehicle: str) -> VehicleAgent:
+        if vehicle in self._threads and self._threads[vehicle].is_alive():
+            raise FleetError(f"vehicle {vehicle} is already running")
+        bus = self.network.bus()
+        agent = VehicleAgent(
+            self.fleet,
+            vehicle,
+            self.controllers[vehicle],
+            bus,
+            key=self.key,
+            log=self.log,
+            state_rate=self.state_rate,
+            publish_log=False,
+            log_states=self.log_states,
+            close_bus=True,
+        )
+        agent.start()
+        thread = threading.Thread(target=agent.run, name=f"agent-{vehicle}", daemon=True)
+        self.agents[vehicle] = agent
+        self._buses[vehicle] = bus
+        self._threads[vehicle] = thread
+        thread.start()
+        return agent
+
+    def kill(self, vehicle: str) -> None:
+        """Stop a vehicle abruptly, as a crash would: it leaves the bus without a word."""
+        agent = self.agents[vehicle]
+        agent.request_stop()
+        self._threads[vehicle].join(timeout=5)
+        self._buses[vehicle].close()
+
+    def stop_vehicle(self, vehicle: str) -> None:
+        agent = self.agents[vehicle]
+        agent.request_stop()
+        self._threads[vehicle].join(timeout=5)
+        if not self._buses[vehicle].closed:
+            agent.stop()
+
+    def restart(self, vehicle: str) -> VehicleAgent:
+        return self.start_vehicle(vehicle)
+
+    def step_script(self) -> list[ScriptCall]:
+        """Send the scripted calls that are due; return them."""
+        due = self._script.due(time.monotonic() - self._started)
+        for call in due:
+            self.operator.call(call.play, vehicle=call.vehicle, team=call.team)
+        return due
+
+    def close(self) -> None:
+        for vehicle in list(self.agents):
+            if not self._buses[vehicle].closed:
+                self.stop_vehicle(vehicle)
+        self.monitor.close()
+        self.bus.close()
+        if self.log is not None:
+            self.log.close()
+
+    def __enter__(self) -> EmbeddedFleet:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class ProcessFleet:
+    """One process per vehicle over Zenoh; this process is the operator."""
+
+    def __init__(
+        self,
+        fleet: Fleet,
+        *,
+        workdir: str | Path,
+        key: bytes | None = None,
+        log_path: str | Path | None = None,
+        listen: Sequence[str] | None = None,
+        controllers: Mapping[str, Controller] | None = None,
+        state_rate: float | None = None,
+        python: str = sys.executable,
+        record_feed: bool = False,
+        extra_args: Sequence[str] = (),
+    ) -> None:
+        from playcall.fleet.zenohbus import ZenohBus
+
+        self.fleet = fleet
+        self.key = key if key is not None else fleet.key()
+        self.workdir = Path(workdir)
+        self.workdir.mkdir(parents=True, exist_ok=True)
+        self.controllers = fleet_controllers(fleet, controllers)
+        self.log_path = Path(log_path) if log_path else None
+        self.log = (
+            MissionLog(self.log_path, synchronous=fleet.log.synchronous) if self.log_path else None
+        )
+        self.listen = tuple(listen) if listen is not None else fleet.zenoh.listen
+        self.python = python
+        self.state_rate = state_rate
+        self.extra_args = tuple(extra_args)
+        self.bus = ZenohBus.open(fleet.zenoh, "operator", listen=self.listen)
+        self.monitor = FleetMonitor(
+            fleet, self.bus, key=self.key, log=self.log, record_feed=record_feed
+        )
+        self.operator = Operator(fleet, self.bus, key=self.key, log=self.log)
+        self.processes: dict[str, subprocess.Popen[bytes]] = {}
+        self._stderr: dict[str, IO[bytes]] = {}
+        self._controller_files: dict[str, Path] = {}
+        self._script = _Script(fleet.script)
+        self._started = 0.0
+        self._closed = False
+
+    def controller_file(self, vehicle: str) -> Path:
+        if vehicle not in self._controller_files:
+            controller = self.controllers[vehicle]
+            for known, path in self._controller_files.items():
+                if self.controllers[known] is controller:
+                    self._controller_files[vehicle] = path
+                    break
+            else:
+                path = self.workdir / f"controller-{vehicle}.json"
+                save_controller(controller, path)
+                self._controller_files[vehicle] = path
+        return self._controller_files[vehicle]
+
+    def command(self, vehicle: str) -> list[str]:
+        args = [
+            self.python,
+            "-m",
+            "playcall.fleet.agent",
+            "--id",
+            vehicle,
+            "--fleet",
+            str(self.fleet.source),
+            "--simulate",
+            "--controller",
+            str(self.controller_file(vehicle)),
+        ]
+        for endpoint in self.listen:
+            args += ["--connect", endpoint]
+        if self.log_path is not None:
+            args += ["--log", str(self.log_path)]
+        if self.state_rate is not None:
+            args += ["--rate", str(self.state_rate)]
+        return args + list(self.extra_args)
+
+    def start(self) -> ProcessFleet:
+        self.monitor.start()
+        for vehicle in self.fleet.vehicle_ids:
+            self.start_vehicle(vehicle)
+        self._started = time.monotonic()
+        return self
+
+    def start_vehicle(self, vehicle: str) -> subprocess.Popen[bytes]:
+        old = self.processes.get(vehicle)
+        if old is not None and old.poll() is None:
+            raise FleetError(f"vehicle {vehicle} is already running (pid {old.pid})")
+        if vehicle in self._stderr:
+            self._stderr.pop(vehicle).close()
+        stderr = (self.workdir / f"{vehicle}.stderr").open("ab")
+        self._stderr[vehicle] = stderr
+        env = dict(os.environ)
+        env.setdefault("PYTHONUNBUFFERED", "1")
+        process = subprocess.Popen(
+            self.command(vehicle),
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=stderr,
+            env=env,
+        )
+        self.processes[vehicle] = process
+        return process
+
+    def kill(self, vehicle: str) -> None:
+        """SIGKILL the vehicle's process (a crash: no goodbye)."""
+        process = self.processes[vehicle]
+        process.kill()
+        process.wait(timeout=10)
+
+    def stop_vehicle(self, vehicle: str, timeout: float = 5.0) -> int | None:
+        process = self.processes[vehicle]
+        if process.poll() is None:
+            process.send_signal(signal.SIGTERM)
+            try:
+                process.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait(timeout=10)
+        return process.returncode
+
+    def restart(self, vehicle: str) -> subprocess.Popen[bytes]:
+        return self.start_vehicle(vehicle)
+
+    def stderr_of(self, vehicle: str) -> str:
+        path = self.workdir / f"{vehicle}.stderr"
+        return path.read_text(encoding="utf-8", errors="replace") if path.exists() else ""
+
+    def step_script(self) -> list[ScriptCall]:
+        due = self._script.due(time.monotonic() - self._started)
+        for call in due:
+            self.operator.call(call.play, vehicle=call.vehicle, team=call.team)
+        return due
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        for process in self.processes.values():
+            if process.poll() is None:
+                process.send_signal(signal.SIGTERM)
+        deadline = time.monotonic() + 5.0
+        for process in self.processes.values():
+            try:
+                process.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait(timeout=10)
+        for stream in self._stderr.values():
+            stream.close()
+        self._stderr.clear()
+        self.monitor.close()
+        self.bus.close()
+        if self.log is not None:
+            self.log.close()
+
+    def __enter__(self) -> ProcessFleet:
+        return self.start()
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+__all__ = ["EmbeddedFleet", "ProcessFleet", "fleet_controllers"]
