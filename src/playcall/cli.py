@@ -562,7 +562,7 @@ def codegen_command(controller: str, lang: str, outdir: str, mode: str, prefix: 
     from playcall.controller.jsonio import load_controller
 
     machine = load_controller(controller)
-    for path in generate(machine, lang, outdir, mode=mode, prefix=prefix):
+    for path in generate(machine, lang, outdir, mode=mode, prefix=prefix):  # type: ignore[arg-type]
         click.echo(f"wrote {path}")
 
 
