@@ -228,6 +228,7 @@ class VehicleAgent:
         skew = int(security.max_skew_s * 1000)
         self._calls = Freshness(window_ms=window, skew_ms=skew, started_ms=self._started_ms)
         self._sensors = Freshness(window_ms=window, skew_ms=skew, started_ms=self._started_ms)
+        self._remember_calls(window)
         text, digest = controller_json(self.controller)
         self._controller_text, self._controller_digest = text, digest
         if self.log is not None:
@@ -258,6 +259,24 @@ class VehicleAgent:
         self._publish_state("start")
         self._handles.append(self.bus.declare_token(keys.alive(self.vehicle)))
         self._record("connection", {"event": "open", "boot": self.boot})
+
+    def _remember_calls(self, window_ms: int) -> None:
+        """Calls accepted by earlier runs of this vehicle (from its mission log) stay
+        spent: replaying one after a restart is a duplicate, not a new call."""
+        if self.log is None or self._calls is None:
+            return
+        for record in self.log.recent(self.vehicle, "call", self._started_ms - 2 * window_ms):
+            data = record.data
+            try:
+                self._calls.preload(
+                    ids=(f"call:{data['call_id']}", f"nonce:{data['nonce']}"),
+                    sender=str(data["sender"]),
+                    seq=int(data["seq"]),
+                    ts_ms=int(data["ts_ms"]),
+                    ordered=True,
+                )
+            except (KeyError, TypeError, ValueError):
+                continue
 
     def run(self, duration: float | None = None, stop: threading.Event | None = None) -> None:
         """Process messages and tick until ``duration`` seconds have passed or ``stop`` (or

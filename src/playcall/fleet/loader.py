@@ -91,7 +91,7 @@ WORLD_KEYS = (
     "random_faults",
     "roles",
 )
-TARGET_KEYS = ("name", "at")
+TARGET_KEYS = ("name", "at", "sensor")
 FAULT_KEYS = ("at", "vehicle", "fail", "leak", "restore", "for")
 RANDOM_KEYS = ("rate", "kinds", "leak_rate", "for", "seed")
 ROLE_KEYS = ("fuel", "storage", "target", "sensor", "refuel", "deliver", "search")
@@ -816,8 +816,12 @@ class _FleetLoader:
                 )
                 continue
             point = r.point(entries["at"].value, f"{path}.at", "the target's position")
+            sensors: tuple[str, ...] = ()
+            if "sensor" in entries:
+                sensor = r.name(entries["sensor"].value, f"{path}.sensor", "the sensor", "Target")
+                sensors = (sensor,) if sensor else ()
             if point is not None:
-                out.append(TargetSpec(name, point))
+                out.append(TargetSpec(name, point, sensors))
         return out
 
     def roles(self, fields: dict[str, _Entry]) -> Roles:

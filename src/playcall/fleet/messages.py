@@ -23,6 +23,7 @@ from typing import Any
 from playcall.errors import PlaycallError
 
 MAX_MESSAGE_BYTES = 65536
+MAX_LOG_MESSAGE_BYTES = 64 * 1024 * 1024  # a boot record carries the controller
 MAX_NAME = 128
 PREFIX = "playcall"
 
@@ -120,12 +121,11 @@ class Rejected(PlaycallError):
         super().__init__(f"{reason}: {detail}" if detail else reason)
 
 
-def decode(payload: bytes) -> dict[str, Any]:
-    """Parse a message; :class:`Rejected` ("malformed") if it is not a JSON object."""
-    if len(payload) > MAX_MESSAGE_BYTES:
-        raise Rejected(
-            "malformed", f"message of {len(payload)} bytes (at most {MAX_MESSAGE_BYTES})"
-        )
+def decode(payload: bytes, *, limit: int = MAX_MESSAGE_BYTES) -> dict[str, Any]:
+    """Parse a message; :class:`Rejected` ("malformed") if it is not a JSON object (or
+    longer than ``limit`` bytes)."""
+    if len(payload) > limit:
+        raise Rejected("malformed", f"message of {len(payload)} bytes (at most {limit})")
     try:
         data = json.loads(payload.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
@@ -368,6 +368,17 @@ class Freshness:
         for ident in ids:
             self._remember(ident, ts_ms)
         self._last_seq[sender] = seq
+        if ordered:
+            self._latest_ts = ts_ms if self._latest_ts is None else max(self._latest_ts, ts_ms)
+
+    def preload(
+        self, *, ids: tuple[str, ...], sender: str, seq: int, ts_ms: int, ordered: bool = False
+    ) -> None:
+        """Remember a message accepted before (e.g. by a previous run of this vehicle,
+        read back from its mission log) so that it cannot be replayed."""
+        for ident in ids:
+            self._remember(ident, ts_ms)
+        self._last_seq[sender] = max(seq, self._last_seq.get(sender, -1))
         if ordered:
             self._latest_ts = ts_ms if self._latest_ts is None else max(self._latest_ts, ts_ms)
 

@@ -249,6 +249,23 @@ class MissionLog:
             )
             return cursor.rowcount > 0
 
+    def recent(self, source: str, kind: str, since_ms: int) -> list[Record]:
+        """The records of ``kind`` that ``source`` wrote since ``since_ms`` (any boot)."""
+        with self._lock:
+            rows = (
+                self._connection()
+                .execute(
+                    "SELECT id, ts_ms, source, boot, seq, vehicle, kind, step, sim_time, data "
+                    "FROM events WHERE source = ? AND kind = ? AND ts_ms >= ? ORDER BY id",
+                    (source, kind, since_ms),
+                )
+                .fetchall()
+            )
+        return [
+            Record(ts, src, boot, seq, k, json.loads(data), vehicle, step, sim_time, ident)
+            for ident, ts, src, boot, seq, vehicle, k, step, sim_time, data in rows
+        ]
+
     def close(self) -> None:
         with self._lock:
             if self._conn is not None:

@@ -19,6 +19,7 @@ from typing import Any
 
 from playcall.fleet.bus import Bus, Handle
 from playcall.fleet.messages import (
+    MAX_LOG_MESSAGE_BYTES,
     Call,
     Keys,
     Rejected,
@@ -325,7 +326,7 @@ class FleetMonitor:
         if self.log is None:
             return
         try:
-            data = decode(payload)
+            data = decode(payload, limit=MAX_LOG_MESSAGE_BYTES)
             verify(self.key, data)
             record = Record.from_json(data["record"])
         except Rejected as rejected:
@@ -368,12 +369,17 @@ def _sensors(status: VehicleStatus) -> str:
     return ",".join(shown) or "-"
 
 
-def _sim(status: VehicleStatus) -> str:
-    sim = (status.state or {}).get("sim")
-    if not sim:
-        return "-"
-    x, y = sim.get("position", [0, 0])
-    return f"({x:.1f},{y:.1f}) fuel {sim.get('fuel', 0):.0f}"
+def _where(status: VehicleStatus) -> str:
+    """Where the vehicle is: its region (when it is not yet in the controller's goal
+    region), position and fuel when simulated."""
+    state = status.state or {}
+    physical = state.get("physical_region")
+    text = f"in {physical} " if physical and physical != state.get("region") else ""
+    sim = state.get("sim")
+    if sim:
+        x, y = sim.get("position", [0, 0])
+        text += f"({x:.1f},{y:.1f}) fuel {sim.get('fuel', 0):.0f}"
+    return text.strip() or "-"
 
 
 COLUMNS: tuple[Column, ...] = (
@@ -384,7 +390,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("behaviors", 22, lambda s: ",".join(s.behaviors) or "-"),
     Column("sensors on", 22, _sensors),
     Column("step", 5, lambda s: "-" if s.state is None else str(s.state.get("step", "-"))),
-    Column("where", 22, _sim),
+    Column("where", 30, _where),
 )
 
 

@@ -117,7 +117,8 @@ class ZenohBus:
         try:
             self._session = zenoh.open(config)
         except zenoh.ZError as error:
-            raise ZenohUnavailable(f"cannot open a Zenoh session: {error}") from None
+            text = str(error).split(" at /")[0]  # drop the Rust source position
+            raise ZenohUnavailable(f"cannot open a Zenoh session: {text}") from None
         self._lock = threading.Lock()
         self._handles: list[_ZenohHandle] = []
         self._publishers: dict[str, Any] = {}
@@ -134,7 +135,19 @@ class ZenohBus:
         listen: Sequence[str] | None = None,
         connect: Sequence[str] | None = None,
     ) -> ZenohBus:
-        return cls(zenoh_config(settings, role, listen=listen, connect=connect))
+        config = zenoh_config(settings, role, listen=listen, connect=connect)
+        try:
+            return cls(config)
+        except ZenohUnavailable as error:
+            values = config_json(settings, role, listen=listen, connect=connect)
+            where = ", ".join(values["connect/endpoints"] or values["listen/endpoints"]) or "-"
+            hint = (
+                "is the operator (`playcall fleet --zenoh`, or a Zenoh router) running and "
+                f"listening on {where}?"
+                if values["mode"] == "client"
+                else f"is another process already listening on {where}?"
+            )
+            raise ZenohUnavailable(f"{error} ({hint})") from None
 
     # --- Bus ----------------------------------------------------------------------
 

@@ -9,9 +9,10 @@ Executor`) when
 * its inputs change: a play call, or a sensor reading of the simulated world;
 * the vehicle *arrives*: it enters the goal region of the last step (that step is then
   complete);
-* it "settles": a step whose goal is the region the vehicle is already in and whose
-  outputs differ from the previous step's is followed by another step, at most
-  :data:`MAX_SETTLE` in a row, so that the controller can make progress in place.
+* it "settles": a step whose goal is the region the vehicle is already in is followed
+  by another step (one per time step), until a controller state repeats (with the same
+  inputs it would then only go round in place) or :data:`MAX_SETTLE` steps were made,
+  so that the controller can make progress without moving.
 
 Motion (:class:`RegionMap`). Regions are the playbook's polygons; the hub is
 "everything else": its area is its polygon minus the other regions (or, without a
@@ -60,8 +61,8 @@ from playcall.runtime.executor import Executor, StepResult
 
 Point: TypeAlias = tuple[float, float]
 
-MAX_SETTLE = 8
-"""Consecutive in-place steps (goal = current region, outputs changed) at most."""
+MAX_SETTLE = 64
+"""Consecutive in-place steps (the goal is the current region) at most."""
 
 SEARCH_TASKS = ("AreaSearchTask", "LineSearchTask", "PointSearchTask")
 
@@ -75,10 +76,12 @@ class SimulationError(PlaycallError):
 
 @dataclass(frozen=True, slots=True)
 class TargetSpec:
-    """A ground target at a fixed position."""
+    """A ground target at a fixed position, seen by the target sensors named in
+    ``sensors`` (every target sensor when empty)."""
 
     name: str
     position: Point
+    sensors: tuple[str, ...] = ()
 
 
 FaultKind: TypeAlias = Literal["fail", "leak", "restore"]
@@ -453,7 +456,7 @@ class Stepper:
         self._stepped_inputs: dict[str, int] | None = None
         self._last: StepRecord | None = None
         self._pending_arrival = False
-        self._settle = 0
+        self._visited: set[tuple[int | None, str | None, tuple[str, ...]]] = set()
         self._settle_due = False
 
     @property
@@ -484,7 +487,7 @@ class Stepper:
         self._inputs = dict(inputs)
         result = self.executor.reset(inputs)
         self._pending_arrival = False
-        self._settle = 0
+        self._visited = set()
         self._settle_due = False
         return self._record(result, "reset", time)
 
@@ -521,19 +524,22 @@ class Stepper:
         result = self.executor.step(dict(self._inputs))
         record = self._record(result, reason, time)
         here = physical if physical is not None else record.region
-        outputs_changed = previous is None or _outputs(previous) != _outputs(record)
+        if reason != "settle":
+            self._visited = {_key(previous)} if previous is not None else set()
         if record.region is not None and here != record.region:
             self._pending_arrival = True
-            self._settle = 0
             self._settle_due = False
+            self._visited = set()
         else:
+            # in place: step again until a state repeats (then, with the same inputs, the
+            # controller would only go round in place)
             self._pending_arrival = False
-            if outputs_changed and self._settle < self.max_settle:
-                self._settle += 1
-                self._settle_due = True
-            else:
-                self._settle = 0
+            key = _key(record)
+            if key in self._visited or len(self._visited) >= self.max_settle:
                 self._settle_due = False
+            else:
+                self._visited.add(key)
+                self._settle_due = True
         return record
 
     def _record(self, result: StepResult, reason: str, time: float) -> StepRecord:
@@ -556,8 +562,8 @@ class Stepper:
         return record
 
 
-def _outputs(record: StepRecord) -> tuple[str | None, tuple[str, ...]]:
-    return record.region, record.behaviors
+def _key(record: StepRecord) -> tuple[int | None, str | None, tuple[str, ...]]:
+    return record.state, record.region, record.behaviors
 
 
 # --- one simulated vehicle -----------------------------------------------------------
@@ -653,6 +659,8 @@ class ContinuousVehicle:
         self._readings.update(self._sense())
         record = self.stepper.reset(self._readings, time=self.time)
         self._plan()
+        if self.region == self.stepper.goal:
+            self.body.route = []  # at the start: hold the start position
         return record
 
     @property
@@ -859,7 +867,11 @@ class ContinuousVehicle:
             out[name] = (
                 seeing
                 and here is not None
-                and any(self.regions.contains(here, t.position) for t in self.world.targets)
+                and any(
+                    self.regions.contains(here, t.position)
+                    for t in self.world.targets
+                    if not t.sensors or name in t.sensors
+                )
             )
         for name, value in body.overrides.items():
             out[name] = value

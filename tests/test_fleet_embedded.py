@@ -1,0 +1,466 @@
+"""The fleet on the embedded bus: the same semantics as over Zenoh, fast.
+
+Calls reach exactly the named vehicle or team; a fuel fault triggers the refuel
+contingency on that vehicle only; a killed vehicle is lost at once and restarts in its
+initial state; forged, malformed, duplicated, replayed and reordered messages are
+ignored and logged; the mission log replays exactly.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterator
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from playcall.fleet.agent import VehicleAgent, check_controller
+from playcall.fleet.bus import EmbeddedNetwork, matches
+from playcall.fleet.loader import load_fleet
+from playcall.fleet.messages import Call, Keys, canonical, sign
+from playcall.fleet.missionlog import read_records, replay
+from playcall.fleet.model import Fleet, FleetError
+from playcall.fleet.operator import FleetMonitor, Operator
+from playcall.fleet.runner import EmbeddedFleet
+from tests.test_fleet_helpers import KEY, eventually, isr_controller, write_fleet
+
+WAIT = 5.0
+
+
+@pytest.fixture
+def fleet_file(tmp_path: Path) -> Path:
+    return write_fleet(tmp_path)
+
+
+@pytest.fixture
+def running(fleet_file: Path, tmp_path: Path) -> Iterator[EmbeddedFleet]:
+    fleet = load_fleet(fleet_file)
+    controller = isr_controller()
+    runner = EmbeddedFleet(
+        fleet,
+        log_path=tmp_path / "mission.db",
+        controllers={v: controller for v in fleet.vehicle_ids},
+    )
+    runner.start()
+    try:
+        assert runner.monitor.wait_until(
+            lambda m: all(s.alive and s.state is not None for s in m.snapshot()), WAIT
+        )
+        yield runner
+    finally:
+        runner.close()
+
+
+def _records(
+    runner: EmbeddedFleet, kind: str, vehicle: str | None = None
+) -> list[dict[str, object]]:
+    assert runner.log is not None
+    return [
+        dict(r.data)
+        for r in read_records([runner.log.path])
+        if r.kind == kind and (vehicle is None or r.vehicle == vehicle)
+    ]
+
+
+def test_key_expression_matching() -> None:
+    assert matches("playcall/f/*/state", "playcall/f/uav-1/state")
+    assert not matches("playcall/f/*/state", "playcall/f/team/t/state")
+    assert matches("playcall/**", "playcall/f/team/t/call")
+    assert matches("playcall/f/**/call", "playcall/f/uav-1/call")
+    assert not matches("playcall/f/uav-1/call", "playcall/f/uav-2/call")
+
+
+def test_call_reaches_exactly_the_named_vehicle(running: EmbeddedFleet) -> None:
+    call = running.operator.call("SearchForest", vehicle="uav-3")
+    monitor = running.monitor
+    assert monitor.wait_until(lambda m: m.acknowledged(call, ["uav-3"])["uav-3"], WAIT)
+    assert monitor.status("uav-3").play == "SearchForest"
+    time.sleep(0.2)
+    for other in ("uav-1", "uav-2"):
+        assert monitor.status(other).play is None
+        assert (monitor.status(other).state or {}).get("last_call") is None
+    calls = _records(running, "call")
+    assert [c["call_id"] for c in calls] == [call.call_id]
+
+
+def test_team_call_reaches_every_member(running: EmbeddedFleet) -> None:
+    call = running.operator.call("TrackTargetBC", team="bc-team")
+    monitor = running.monitor
+    assert monitor.wait_until(
+        lambda m: all(m.acknowledged(call, ["uav-1", "uav-2"]).values()), WAIT
+    )
+    time.sleep(0.1)
+    assert monitor.status("uav-3").play is None
+    # they fly to the building complex, find the truck and track it
+    assert monitor.wait_until(
+        lambda m: all(m.status(v).behaviors == ("TrackTarget",) for v in ("uav-1", "uav-2")),
+        WAIT,
+    )
+    tasks = [t for t in monitor.tasks if t["vehicle"] == "uav-1"]
+    assert [t["action"] for t in tasks][:1] == ["start"]
+    assert {t["behavior"] for t in tasks} >= {"SearchArea", "TrackTarget"}
+
+
+def test_fuel_fault_triggers_the_contingency_on_that_vehicle_only(
+    running: EmbeddedFleet,
+) -> None:
+    monitor = running.monitor
+    call = running.operator.call("TrackTargetBC", team="all")
+    assert monitor.wait_until(
+        lambda m: all(m.acknowledged(call, m.fleet.vehicle_ids).values()), WAIT
+    )
+    running.operator.inject("uav-2", {"Fuel": False})
+    assert monitor.wait_for("uav-2", lambda s: "Refuel" in s.behaviors, WAIT)
+    assert monitor.status("uav-2").region == "R_CS"
+    for other in ("uav-1", "uav-3"):
+        assert "Refuel" not in monitor.status(other).behaviors
+    # refuelled (fast in this world), uav-2 goes back to its play
+    assert monitor.wait_for(
+        "uav-2", lambda s: (s.state or {}).get("sensors", {}).get("Fuel") is True, WAIT
+    )
+    assert all(
+        "Refuel" not in (t.get("behavior") or "") for t in monitor.tasks if t["vehicle"] != "uav-2"
+    )
+
+
+def test_killed_vehicle_is_lost_at_once_and_restarts_in_its_initial_state(
+    running: EmbeddedFleet,
+) -> None:
+    monitor = running.monitor
+    call = running.operator.call("TrackTargetBC", vehicle="uav-1")
+    assert monitor.wait_until(lambda m: m.acknowledged(call, ["uav-1"])["uav-1"], WAIT)
+    assert monitor.wait_for("uav-1", lambda s: s.region == "R_BC", WAIT)
+    killed = time.monotonic()
+    running.kill("uav-1")
+    assert monitor.wait_for("uav-1", lambda s: s.alive is False, 1.0)
+    lost_at = monitor.status("uav-1").lost_at
+    assert lost_at is not None and lost_at - killed < 1.0
+    first_boot = monitor.status("uav-1").boot
+    running.restart("uav-1")
+    assert monitor.wait_for("uav-1", lambda s: bool(s.alive) and s.boot != first_boot, WAIT)
+    state = monitor.status("uav-1").state or {}
+    assert state["play"] is None
+    assert state["region"] == "R_o"
+    assert state["fsa_state"] in isr_controller().initial
+    assert state["sim"]["position"] == [5.0, 6.0]
+    kinds = [k for k in (r.kind for r in read_records([running.log.path]))]  # type: ignore[union-attr]
+    assert "vehicle-lost" in kinds and kinds.count("boot") == 4
+
+
+def _sent(running: EmbeddedFleet, body: dict[str, object], key: str, *, secret: str = KEY) -> None:
+    running.bus.publish(key, canonical(sign(secret.encode(), body)))
+
+
+def test_forged_malformed_duplicated_and_replayed_calls_are_ignored_and_logged(
+    running: EmbeddedFleet,
+) -> None:
+    keys = Keys(running.fleet.name)
+    operator = running.operator
+    monitor = running.monitor
+    target = keys.call("uav-1")
+    good = operator.make_call("TrackTargetBC", vehicle="uav-1")
+    operator.send(good)
+    assert monitor.wait_until(lambda m: m.acknowledged(good, ["uav-1"])["uav-1"], WAIT)
+    # a duplicate: the same signed call again
+    operator.send(good)
+    # forged: signed with another key
+    forged = operator.make_call("SearchForest", vehicle="uav-1")
+    running.bus.publish(target, canonical(sign(b"not-the-fleet-key-000000", forged.body())))
+    # unauthenticated: no mac
+    running.bus.publish(
+        target, canonical(operator.make_call("SearchForest", vehicle="uav-1").body())
+    )
+    # malformed: not JSON, not an object, a signed object without the fields
+    running.bus.publish(target, b"\xff\xfe not json")
+    running.bus.publish(target, b"[1, 2, 3]")
+    _sent(running, {"type": "call", "play": "SearchForest"}, target)
+    # replayed: an old call (captured a minute ago) signed with the right key
+    old = replace(
+        operator.make_call("SearchForest", vehicle="uav-1"), ts_ms=int((time.time() - 60) * 1000)
+    )
+    operator.send(old)
+    # tampered: a captured call whose target was changed after signing
+    tampered = good.signed(operator.key)
+    tampered["target"] = {"vehicle": "uav-2"}
+    running.bus.publish(keys.call("uav-2"), canonical(tampered))
+    # a call for another vehicle published on uav-1's key (correctly signed)
+    misrouted = operator.make_call("SearchForest", vehicle="uav-2")
+    running.bus.publish(target, canonical(misrouted.signed(operator.key)))
+    # an unknown play, correctly signed
+    operator.send(operator.make_call("Nope", vehicle="uav-1"))
+    # another fleet's call
+    _sent(
+        running,
+        {**operator.make_call("SearchForest", vehicle="uav-1").body(), "fleet": "x"},
+        target,
+    )
+
+    def reasons() -> list[str]:
+        return sorted(str(r["reason"]) for r in _records(running, "rejected"))
+
+    expected = sorted(
+        [
+            "duplicate",
+            "forged",
+            "unauthenticated",
+            "malformed",
+            "malformed",
+            "malformed",
+            "stale",
+            "forged",
+            "wrong-target",
+            "unknown-play",
+            "wrong-fleet",
+        ]
+    )
+    assert eventually(lambda: reasons() == expected, WAIT), reasons()
+    time.sleep(0.1)
+    for vehicle in ("uav-1", "uav-2"):
+        state = monitor.status(vehicle).state or {}
+        assert state["play"] == ("TrackTargetBC" if vehicle == "uav-1" else None)
+    assert [c["call_id"] for c in _records(running, "call")] == [good.call_id]
+    rejected = _records(running, "rejected", "uav-1")
+    assert all(r["key"] == target for r in rejected)
+    assert any("not json" in str(r["message"]) for r in rejected)
+
+
+def test_reordered_calls_keep_the_latest(running: EmbeddedFleet) -> None:
+    operator = running.operator
+    monitor = running.monitor
+    earlier = operator.make_call("SearchForest", vehicle="uav-3")
+    later = operator.make_call("TrackTargetBC", vehicle="uav-3")
+    operator.send(later)
+    operator.send(earlier)  # arrives second: older seq and timestamp
+    assert monitor.wait_until(lambda m: m.acknowledged(later, ["uav-3"])["uav-3"], WAIT)
+    assert eventually(
+        lambda: any(r["reason"] == "out-of-order" for r in _records(running, "rejected", "uav-3")),
+        WAIT,
+    )
+    assert monitor.status("uav-3").play == "TrackTargetBC"
+    # a call from another operator with a newer timestamp still applies
+    other = Operator(running.fleet, running.bus, key=operator.key, sender="second-station")
+    cancel = other.call(None, vehicle="uav-3")
+    assert monitor.wait_until(lambda m: m.acknowledged(cancel, ["uav-3"])["uav-3"], WAIT)
+    assert monitor.status("uav-3").play is None
+
+
+def test_duplicated_and_forged_states_are_dropped_by_the_monitor(running: EmbeddedFleet) -> None:
+    monitor = running.monitor
+    keys = Keys(running.fleet.name)
+    assert monitor.wait_for("uav-1", lambda s: s.state is not None, WAIT)
+    status = monitor.status("uav-1")
+    state = dict(status.state or {})
+    # an older state again, and a forged one
+    running.bus.publish(keys.state("uav-1"), canonical(sign(KEY.encode(), {**state, "seq": 0})))
+    running.bus.publish(keys.state("uav-1"), canonical(sign(b"x" * 20, {**state, "seq": 10**9})))
+    time.sleep(0.05)
+    assert monitor.status("uav-1").seq >= status.seq
+    assert monitor.status("uav-1").seq < 10**9
+    assert monitor.rejected.get("forged", 0) >= 1
+
+
+def test_sensor_injections_are_authenticated_too(running: EmbeddedFleet) -> None:
+    keys = Keys(running.fleet.name)
+    body = {
+        "type": "sensors",
+        "fleet": running.fleet.name,
+        "vehicle": "uav-1",
+        "sender": "intruder",
+        "seq": 0,
+        "ts_ms": int(time.time() * 1000),
+        "nonce": "n1",
+        "values": {"Fuel": False},
+    }
+    running.bus.publish(keys.sensors("uav-1"), canonical(sign(b"y" * 20, body)))
+    assert eventually(
+        lambda: any(r["reason"] == "forged" for r in _records(running, "rejected", "uav-1")), WAIT
+    )
+    time.sleep(0.1)
+    assert (running.monitor.status("uav-1").state or {})["sensors"]["Fuel"] is True
+
+
+def test_mission_log_replays_exactly_and_detects_tampering(
+    running: EmbeddedFleet, tmp_path: Path
+) -> None:
+    monitor = running.monitor
+    call = running.operator.call("TrackTargetBC", team="all")
+    assert monitor.wait_until(
+        lambda m: all(m.acknowledged(call, m.fleet.vehicle_ids).values()), WAIT
+    )
+    running.operator.inject("uav-2", {"Fuel": False})
+    assert monitor.wait_for("uav-2", lambda s: "Refuel" in s.behaviors, WAIT)
+    running.kill("uav-3")
+    running.restart("uav-3")
+    assert monitor.wait_for("uav-3", lambda s: s.boots == 2, WAIT)
+    running.close()
+    assert running.log is not None
+    path = running.log.path
+    result = replay([path])
+    assert result.ok, result.summary()
+    assert result.boots == 4 and result.transitions >= 4
+    assert set(result.vehicles) == {"uav-1", "uav-2", "uav-3"}
+    kinds = {r.kind for r in read_records([path])}
+    assert kinds >= {
+        "boot",
+        "reset",
+        "transition",
+        "call",
+        "call-sent",
+        "sensors",
+        "task",
+        "connection",
+        "vehicle-lost",
+        "vehicle-found",
+        "stop",
+    }
+    # tamper with one transition's state: the replay names the first divergence
+    import sqlite3
+
+    copy = tmp_path / "tampered.db"
+    with sqlite3.connect(path) as src, sqlite3.connect(copy) as dst:
+        src.backup(dst)
+    src.close()
+    dst.close()
+    with sqlite3.connect(copy) as conn:
+        row = conn.execute(
+            "SELECT id, data FROM events WHERE kind = 'transition' AND vehicle = 'uav-2' "
+            "ORDER BY id LIMIT 1 OFFSET 1"
+        ).fetchone()
+        data = json.loads(row[1])
+        data["state"] = (data["state"] or 0) + 1
+        conn.execute("UPDATE events SET data = ? WHERE id = ?", (json.dumps(data), row[0]))
+    conn.close()
+    diverged = replay([copy])
+    assert not diverged.ok
+    assert diverged.divergence is not None
+    assert diverged.divergence.vehicle == "uav-2"
+    assert "state" in diverged.divergence.what
+    # a missing record is detected too
+    with sqlite3.connect(copy) as conn:
+        conn.execute("DELETE FROM events WHERE id = ?", (row[0],))
+    conn.close()
+    incomplete = replay([copy])
+    assert incomplete.divergence is not None and "incomplete" in incomplete.divergence.what
+
+
+def test_agent_refuses_a_controller_for_other_vehicles(fleet_file: Path) -> None:
+    fleet = load_fleet(fleet_file)
+    controller = replace(isr_controller(), vehicles=("uav-7",))
+    with pytest.raises(FleetError, match="not for vehicle uav-1: it lists uav-7"):
+        check_controller(controller, "uav-1", "c.json")
+    network = EmbeddedNetwork()
+    with pytest.raises(FleetError, match="not for vehicle uav-1"):
+        VehicleAgent(fleet, "uav-1", controller, network.bus(), key=KEY.encode())
+    with pytest.raises(FleetError, match="no vehicle at all"):
+        check_controller(replace(controller, vehicles=()), "uav-1", "c.json")
+
+
+def test_unsimulated_agent_steps_on_sensor_messages_and_region_reports(fleet_file: Path) -> None:
+    fleet: Fleet = load_fleet(fleet_file)
+    network = EmbeddedNetwork()
+    key = KEY.encode()
+    agent = VehicleAgent(fleet, "uav-1", isr_controller(), network.bus(), key=key, simulate=False)
+    bus = network.bus()
+    monitor = FleetMonitor(fleet, bus, key=key).start()
+    operator = Operator(fleet, bus, key=key)
+    agent.start()
+    keys = Keys(fleet.name)
+    handle = bus.subscribe(keys.sensors("uav-1"), lambda k, p: agent.handle("sensors", k, p))
+    call_handle = bus.subscribe(keys.call("uav-1"), lambda k, p: agent.handle("call", k, p))
+    try:
+        operator.inject("uav-1", {}, region="R_o")  # the vehicle reports where it is
+        call = operator.call("TrackTargetBC", vehicle="uav-1")
+        assert agent.last is not None and agent.last.region == "R_BC"
+        assert agent.last.step == 1
+        agent.tick()  # still in the hub: the step to R_BC is not complete
+        assert agent.last.step == 1
+        operator.inject("uav-1", {}, region="R_BC")  # arrived
+        assert agent.last.step == 2 and agent.last.reason == "arrival"
+        assert agent.last.behaviors == ("SearchArea",)
+        operator.inject("uav-1", {"Target": True})
+        assert agent.last.behaviors == ("TrackTarget",)
+        assert agent.state()["last_call"] == call.call_id
+        assert monitor.refresh() == 1
+    finally:
+        handle.close()
+        call_handle.close()
+        agent.stop()
+        monitor.close()
+
+
+def test_scripted_calls(tmp_path: Path) -> None:
+    extra = (
+        "script:\n"
+        "  - {at: 0, call: SearchForest, vehicle: uav-3}\n"
+        "  - {at: 0, call: TrackTargetBC, team: bc-team}\n"
+    )
+    fleet = load_fleet(write_fleet(tmp_path, extra=extra))
+    controller = isr_controller()
+    with EmbeddedFleet(fleet, controllers={v: controller for v in fleet.vehicle_ids}) as runner:
+        sent = runner.step_script()
+        assert [(c.play, c.vehicle, c.team) for c in sent] == [
+            ("SearchForest", "uav-3", None),
+            ("TrackTargetBC", None, "bc-team"),
+        ]
+        assert runner.monitor.wait_until(
+            lambda m: (
+                [s.play for s in m.snapshot()] == ["TrackTargetBC", "TrackTargetBC", "SearchForest"]
+            ),
+            WAIT,
+        )
+        assert runner.step_script() == []
+
+
+def test_call_message_schema() -> None:
+    call = Call("f", "call-1", "op", 3, 1000, "n", "P", team="t")
+    body = call.body()
+    assert body == {
+        "type": "call",
+        "fleet": "f",
+        "call_id": "call-1",
+        "sender": "op",
+        "seq": 3,
+        "ts_ms": 1000,
+        "nonce": "n",
+        "target": {"team": "t"},
+        "play": "P",
+    }
+    signed = call.signed(b"k" * 16)
+    assert len(signed["mac"]) == 64
+    assert canonical(signed).startswith(b'{"call_id":"call-1","fleet":"f"')
+
+
+def test_the_log_feed_lets_a_remote_operator_record_a_replayable_log(
+    fleet_file: Path, tmp_path: Path
+) -> None:
+    """Vehicles that log nothing locally publish every record on playcall/<fleet>/log; a
+    monitor recording the feed gets a complete, replayable mission log."""
+    from playcall.fleet.missionlog import MissionLog
+
+    fleet = load_fleet(fleet_file)
+    network = EmbeddedNetwork()
+    key = KEY.encode()
+    recorded = MissionLog(tmp_path / "remote.db")
+    monitor = FleetMonitor(fleet, network.bus(), key=key, log=recorded, record_feed=True).start()
+    operator = Operator(fleet, network.bus(), key=key, log=recorded)
+    agent = VehicleAgent(fleet, "uav-1", isr_controller(), network.bus(), key=key)
+    agent.start()
+    try:
+        call = operator.call("TrackTargetBC", vehicle="uav-1")
+        agent.handle("call", Keys(fleet.name).call("uav-1"), canonical(call.signed(key)))
+        for _ in range(40):
+            agent.tick()
+        # a forged feed record is refused
+        network.bus().publish(
+            Keys(fleet.name).log, canonical(sign(b"z" * 20, {"type": "log", "record": {}}))
+        )
+    finally:
+        agent.stop()
+        monitor.close()
+        recorded.close()
+    result = replay([recorded.path])
+    assert result.ok and result.boots == 1 and result.transitions >= 2, result.summary()
+    kinds = [r.kind for r in read_records([recorded.path])]
+    assert kinds.count("boot") == 1 and "call-sent" in kinds and "rejected" in kinds

@@ -1,0 +1,161 @@
+"""The fleet file: the shipped examples load; errors come all at once, located, with fixes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from playcall.errors import InputError
+from playcall.fleet.loader import load_fleet, parse_fleet
+from playcall.fleet.model import FleetError
+from tests.test_fleet_helpers import ISR_PLAYBOOK, KEY, ROOT, fleet_yaml
+
+
+def test_isr_example_loads() -> None:
+    fleet = load_fleet(ROOT / "examples" / "isr" / "fleet.yaml")
+    assert fleet.name == "isr"
+    assert fleet.vehicle_ids == ("uav-1", "uav-2", "uav-3")
+    assert fleet.team("bc-team") == ("uav-1", "uav-2")
+    assert fleet.teams_of("uav-3") == ("all",)
+    assert fleet.zenoh.listen == ("tcp/127.0.0.1:7447",)
+    assert not fleet.zenoh.multicast_scouting
+    assert fleet.world.faults[0].vehicle == "uav-2"
+    assert fleet.world.faults[0].sensor == "Fuel"
+    assert fleet.script[0].team == "bc-team"
+    assert len(fleet.key()) >= 16
+    playbook = fleet.playbook_of("uav-1")
+    assert playbook is not None and playbook.name == "isr-demo"
+
+
+def test_mixed_example_loads(monkeypatch: pytest.MonkeyPatch) -> None:
+    fleet = load_fleet(ROOT / "examples" / "mixed" / "fleet.yaml")
+    assert {p.name for _, p in fleet.playbooks} == {"isr-demo", "ugv-patrol"}
+    assert fleet.team("ground") == ("ugv-1", "ugv-2")
+    assert fleet.vehicle("ugv-1").speed == 0.8
+    assert fleet.world.random_faults is not None
+    assert fleet.world.targets[1].sensors == ("Intruder",)
+    monkeypatch.delenv("PLAYCALL_FLEET_KEY", raising=False)
+    with pytest.raises(FleetError, match="PLAYCALL_FLEET_KEY"):
+        fleet.key()
+    monkeypatch.setenv("PLAYCALL_FLEET_KEY", "short")
+    with pytest.raises(FleetError, match="at least 16"):
+        fleet.key()
+    monkeypatch.setenv("PLAYCALL_FLEET_KEY", "x" * 32)
+    assert fleet.key() == b"x" * 32
+
+
+def test_key_file(tmp_path: Path) -> None:
+    (tmp_path / "fleet.key").write_text("k" * 40 + "\n", encoding="utf-8")
+    text = fleet_yaml().replace(f'key: "{KEY}"', "key_file: fleet.key")
+    path = tmp_path / "f.yaml"
+    path.write_text(text, encoding="utf-8")
+    assert load_fleet(path).key() == b"k" * 40
+
+
+BAD = f"""\
+fleet: test
+key: "short"
+vehicles:
+  uav-1: {{playbook: {ISR_PLAYBOOK}, start: [15, 8]}}
+  uav-2: {{playbok: {ISR_PLAYBOOK}, start: [5, 8]}}
+  uav-9: {{playbook: {ISR_PLAYBOOK}, start: [5, 8]}}
+teams:
+  bc-team: [uav-1, uav-7]
+world:
+  speed: -1
+  faults:
+    - {{at: 3, vehicle: uav-1, fail: Fule}}
+    - {{at: 3, vehicle: uav-4, leak: 1}}
+zenoh:
+  listen: [127.0.0.1:7447]
+script:
+  - {{at: 1, call: Nope, vehicle: uav-1}}
+speed: 3
+"""
+
+
+def test_every_error_at_once() -> None:
+    with pytest.raises(InputError) as info:
+        parse_fleet(BAD, "bad.yaml")
+    by_code: dict[str, list[str]] = {}
+    for d in info.value.diagnostics:
+        by_code.setdefault(d.code, []).append(d.location.field)
+        assert d.fix, d.render()
+        assert d.location.file.endswith(("bad.yaml", "playbook.yaml"))
+    assert "weak-key" in by_code
+    assert "vehicles.uav-1.start" in by_code["start-outside-region"]  # (15, 8) is in R_F
+    assert "vehicles.uav-2.playbok" in by_code["unknown-key"]
+    assert "vehicle-not-in-playbook" in by_code  # uav-9
+    assert "unknown-vehicle" in by_code  # uav-7 in the team, uav-4 in a fault
+    assert "out-of-range" in by_code  # speed -1
+    assert "world.faults[0].fail" in by_code["unknown-sensor"]
+    assert "bad-endpoint" in by_code
+    assert "unknown-play" in by_code
+    assert "speed" in by_code["unknown-key"]
+    rendered = info.value.render()
+    assert "did you mean 'playbook'?" in rendered
+    assert "did you mean Fuel?" in rendered
+    assert "not in the playbook's start region R_o: it is in region R_F" in rendered
+    # positions are exact: the bad start is on line 4, where "[15, 8]" begins
+    start = next(d for d in info.value.diagnostics if d.code == "start-outside-region")
+    assert (start.location.line, start.location.column) == (4, BAD.splitlines()[3].index("[") + 1)
+    # sorted by position
+    lines = [d.location.line for d in info.value.diagnostics if d.location.file == "bad.yaml"]
+    assert lines == sorted(lines)
+
+
+@pytest.mark.parametrize(
+    ("text", "code"),
+    [
+        ("fleet: t\nvehicles: {}\n", "empty"),
+        ("vehicles:\n  a: {playbook: x.yaml, start: [0, 0]}\n", "missing-key"),
+        ("fleet: t\nfleet: u\nvehicles: {}\n", "duplicate-key"),
+        ("fleet: 'a/b'\nvehicles: {}\n", "bad-name"),
+        ("fleet: t\nvehicles:\n  team: {playbook: x.yaml}\n", "reserved-name"),
+        ("fleet: t\nvehicles:\n  a: {playbook: missing.yaml, start: [0, 0]}\n", "file-not-found"),
+        ("fleet: t\nvehicles: [a, b]\n", "wrong-type"),
+        ("- a\n- b\n", "fleet-shape"),
+        ("fleet: t\n  vehicles: x\n", "yaml-syntax"),
+        ("fleet: t\nkey: 'aaaaaaaaaaaaaaaaaa'\nkey_env: X\nvehicles: {}\n", "key-conflict"),
+    ],
+)
+def test_single_errors(text: str, code: str) -> None:
+    with pytest.raises(InputError) as info:
+        parse_fleet(text, "f.yaml")
+    codes = [d.code for d in info.value.diagnostics]
+    assert code in codes, info.value.render()
+
+
+def test_missing_file() -> None:
+    with pytest.raises(InputError, match="fleet file not found"):
+        load_fleet("no/such/fleet.yaml")
+
+
+def test_playbook_errors_are_reported_with_the_playbook(tmp_path: Path) -> None:
+    broken = tmp_path / "broken.yaml"
+    broken.write_text(ISR_PLAYBOOK.read_text().replace("start: R_o", "start: R_x"))
+    text = f"fleet: t\nvehicles:\n  uav-1: {{playbook: {broken}, start: [5, 6]}}\n"
+    with pytest.raises(InputError) as info:
+        parse_fleet(text, "f.yaml")
+    assert any(d.location.file == str(broken) for d in info.value.diagnostics)
+
+
+def test_fault_and_random_settings() -> None:
+    extra = (
+        "  faults:\n"
+        "    - {at: 2, vehicle: uav-1, fail: Sensor, for: 3}\n"
+        "    - {at: 4, vehicle: uav-2, leak: 2.5}\n"
+        "    - {at: 9, vehicle: uav-1, restore: Sensor}\n"
+        "  random_faults: {rate: 0.1, kinds: [leak, Fuel], seed: 3}\n"
+    )
+    fleet = parse_fleet(fleet_yaml(extra_world=extra), "f.yaml")
+    kinds = [(f.kind, f.sensor, f.rate, f.duration) for f in fleet.world.faults]
+    assert kinds == [
+        ("fail", "Sensor", 0.0, 3.0),
+        ("leak", None, 2.5, None),
+        ("restore", "Sensor", 0.0, None),
+    ]
+    assert fleet.world.random_faults is not None
+    assert fleet.world.random_faults.kinds == ("leak", "Fuel")
+    assert fleet.world.random_faults.seed == 3
