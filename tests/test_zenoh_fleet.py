@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -264,3 +265,89 @@ def test_the_mission_log_of_the_run_replays_exactly(field: ProcessFleet) -> None
         "stop",
     }
     assert all(p.returncode == 0 for p in field.processes.values())
+    # the frozen uav-1 saw its link to the operator go down and come back
+    events = [str(d["event"]) for d in _log(field, "connection", "uav-1")]
+    assert events[0] == "open" and "link-up" in events and "link-down" in events
+
+
+def test_standalone_vehicle_with_status_serving_as_the_hub(tmp_path: Path) -> None:
+    """Without `playcall fleet`: `playcall status --serve --watch` is the hub, a
+    `playcall vehicle` process connects to it, and `playcall call` reaches it."""
+    port = free_port()
+    fleet_file = str(write_fleet(tmp_path, port=port))
+    command = [sys.executable, "-m", "playcall.fleet.commands"]
+    hub = subprocess.Popen(
+        [
+            *command,
+            "status",
+            "--fleet",
+            fleet_file,
+            "--serve",
+            "--watch",
+            "--duration",
+            "4",
+            "--interval",
+            "0.5",
+            "--timeout",
+            "0.2",
+            "--record",
+            str(tmp_path / "hub.db"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    vehicle = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "playcall.fleet.agent",
+            "--id",
+            "uav-2",
+            "--fleet",
+            fleet_file,
+            "--simulate",
+            "--duration",
+            "3",
+            "--log",
+            str(tmp_path / "uav-2.db"),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    def listening() -> bool:
+        with socket.socket() as probe:
+            return probe.connect_ex(("127.0.0.1", port)) == 0
+
+    try:
+        assert eventually(listening, 15.0), "the hub did not start listening"
+        call = subprocess.run(
+            [
+                *command,
+                "call",
+                "TrackTargetBC",
+                "--vehicle",
+                "uav-2",
+                "--fleet",
+                fleet_file,
+                "--wait",
+                "4",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=30,
+            check=False,
+        )
+        assert call.returncode == 0, call.stdout + call.stderr
+        assert "uav-2: accepted; play TrackTargetBC" in call.stdout
+    finally:
+        _, vehicle_err = vehicle.communicate(timeout=30)
+        out, _ = hub.communicate(timeout=30)
+    assert vehicle.returncode == 0, vehicle_err
+    assert "vehicle uav-2 of fleet test: up" in vehicle_err
+    assert hub.returncode == 1  # uav-1 and uav-3 never came
+    assert "TrackTargetBC" in out
+    assert replay([tmp_path / "uav-2.db"]).ok
+    recorded = replay([tmp_path / "hub.db"])  # the hub recorded the vehicle's log feed
+    assert recorded.ok and recorded.boots == 1, recorded.summary()

@@ -259,6 +259,9 @@ class VehicleAgent:
         self._publish_state("start")
         self._handles.append(self.bus.declare_token(keys.alive(self.vehicle)))
         self._record("connection", {"event": "open", "boot": self.boot})
+        watch_links = getattr(self.bus, "watch_links", None)
+        if callable(watch_links):  # Zenoh: log every connection that opens or closes
+            self._handles.append(watch_links(self._queue_link))
 
     def _remember_calls(self, window_ms: int) -> None:
         """Calls accepted by earlier runs of this vehicle (from its mission log) stay
@@ -343,8 +346,19 @@ class VehicleAgent:
 
         return put
 
+    def _queue_link(self, peer: str, up: bool) -> None:
+        try:
+            self._inbox.put_nowait(("link", peer, b"1" if up else b"0"))
+        except queue.Full:
+            self._count("inbox-full")
+
     def handle(self, kind: str, key: str, payload: bytes) -> None:
         """Process one received message (called by :meth:`run`; tests call it too)."""
+        if kind == "link":
+            whatami, _, zid = key.partition("/")
+            event = "link-up" if payload == b"1" else "link-down"
+            self._record("connection", {"event": event, "peer": zid, "whatami": whatami})
+            return
         try:
             data = decode(payload)
             verify(self.key, data)

@@ -98,6 +98,9 @@ class EmbeddedNetwork:
         self._lock = threading.RLock()
         self._ids = itertools.count(1)
         self._subs: dict[int, tuple[_Entry, Callback]] = {}
+        # subscriptions by key for those without wildcards (most), the others in a list
+        self._exact: dict[str, dict[int, Callback]] = {}
+        self._wild: dict[int, tuple[_Entry, Callback]] = {}
         self._watchers: dict[int, tuple[_Entry, TokenCallback]] = {}
         self._queryables: dict[int, tuple[_Entry, QueryHandler]] = {}
         self._tokens: dict[int, _Entry] = {}
@@ -112,15 +115,32 @@ class EmbeddedNetwork:
 
     def publish(self, key: str, payload: bytes) -> None:
         with self._lock:
-            targets = [cb for entry, cb in self._subs.values() if matches(entry.expr, key)]
+            targets = list(self._exact.get(key, {}).values())
+            targets += [cb for entry, cb in self._wild.values() if matches(entry.expr, key)]
         for callback in targets:
             callback(key, payload)
 
     def subscribe(self, owner: int, expr: str, callback: Callback) -> int:
         ident = self._next()
+        entry = _Entry(ident, owner, expr)
         with self._lock:
-            self._subs[ident] = (_Entry(ident, owner, expr), callback)
+            self._subs[ident] = (entry, callback)
+            if "*" in expr:
+                self._wild[ident] = (entry, callback)
+            else:
+                self._exact.setdefault(expr, {})[ident] = callback
         return ident
+
+    def _drop_subscription(self, ident: int) -> None:
+        found = self._subs.pop(ident, None)
+        if found is None:
+            return
+        self._wild.pop(ident, None)
+        exact = self._exact.get(found[0].expr)
+        if exact is not None:
+            exact.pop(ident, None)
+            if not exact:
+                del self._exact[found[0].expr]
 
     def declare_token(self, owner: int, key: str) -> int:
         ident = self._next()
@@ -159,7 +179,7 @@ class EmbeddedNetwork:
     def undeclare(self, ident: int) -> None:
         gone: _Entry | None = None
         with self._lock:
-            self._subs.pop(ident, None)
+            self._drop_subscription(ident)
             self._watchers.pop(ident, None)
             self._queryables.pop(ident, None)
             gone = self._tokens.pop(ident, None)
@@ -184,7 +204,7 @@ class EmbeddedNetwork:
                 if e.owner == owner
             ]
             for ident in mine:
-                self._subs.pop(ident, None)
+                self._drop_subscription(ident)
                 self._watchers.pop(ident, None)
                 self._queryables.pop(ident, None)
             tokens = [i for i, e in self._tokens.items() if e.owner == owner]

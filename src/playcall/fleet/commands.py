@@ -261,6 +261,12 @@ def call_command(
     type=click.Path(dir_okay=False),
     help="Record the vehicles' log feed and the links' events into this mission log.",
 )
+@click.option(
+    "--serve",
+    is_flag=True,
+    help="Be the fleet's hub: a Zenoh peer listening on zenoh.listen, which vehicles "
+    "connect to and routes for `playcall call` (when no `playcall fleet --zenoh` runs).",
+)
 @CONNECT_OPTION
 @_handled
 def status_command(
@@ -271,6 +277,7 @@ def status_command(
     fmt: str,
     timeout: float,
     record_file: str | None,
+    serve: bool,
     connect: tuple[str, ...],
 ) -> None:
     """Show the fleet: every vehicle's link, play, region, behaviors and sensors.
@@ -285,7 +292,10 @@ def status_command(
     fleet = load_fleet(fleet_file)
     key = fleet.key()
     log = MissionLog(record_file, synchronous=fleet.log.synchronous) if record_file else None
-    bus = ZenohBus.open(fleet.zenoh, "tool", connect=_endpoints(connect))
+    if serve:
+        bus = ZenohBus.open(fleet.zenoh, "operator", connect=_endpoints(connect))
+    else:
+        bus = ZenohBus.open(fleet.zenoh, "tool", connect=_endpoints(connect))
     try:
         monitor = FleetMonitor(fleet, bus, key=key, log=log, record_feed=log is not None)
         monitor.start()

@@ -78,7 +78,7 @@ KINDS = (
     "task",  # a task message was emitted
     "fallback",  # an executor event: assumption-violation, fallback, resynchronized ...
     "state",  # a state message (only with log.states: all)
-    "connection",  # a session opened or closed
+    "connection",  # the agent's session opened; a Zenoh connection went up or down
     "vehicle-lost",  # the operator saw a vehicle's liveliness token disappear
     "vehicle-found",  # ... appear
     "call-sent",  # the operator sent a call

@@ -218,6 +218,18 @@ class ZenohBus:
 
     # --- extras -------------------------------------------------------------------
 
+    def watch_links(self, callback: Callable[[str, bool], None]) -> Handle:
+        """Call ``callback("<whatami>/<zid>", up)`` when a connection to another Zenoh
+        node opens or closes (and for those open now)."""
+        put = self._zenoh.SampleKind.PUT
+
+        def on_event(event: Any) -> None:
+            transport = event.transport
+            self._guard(callback, f"{transport.whatami}/{transport.zid}", event.kind == put)
+
+        listener = self._session.info.declare_transport_events_listener(on_event, history=True)
+        return self._keep(listener)
+
     def peers(self) -> int:
         """How many peers and routers this session is connected to."""
         info = self._session.info

@@ -53,21 +53,32 @@ __all__ = [
 Reordering: TypeAlias = Literal["off", "adaptive", "compile", "sift", "dynamic"]
 """When CUDD may reorder variables (dynamic reordering is CUDD's group sifting).
 
+* ``"dynamic"`` (default): dynamic reordering always on, while formulas are translated and
+  during the fixpoints.
 * ``"off"``: never; the declared order is kept.
-* ``"adaptive"`` (default): no reordering while formulas are translated and while the
-  fixpoint runs, until the manager holds more than ``ContextOptions.adaptive_nodes`` live
-  nodes; then dynamic reordering is switched on for the rest of the solve. A good
-  declared order (see :data:`VariableOrder`) is kept where it works, and a bad one is
-  repaired where BDDs blow up.
+* ``"adaptive"``: no reordering until the manager's peak of live nodes exceeds
+  ``ContextOptions.adaptive_nodes``; then dynamic reordering is switched on.
 * ``"compile"``: dynamic reordering while formulas are translated, off in the fixpoint.
 * ``"sift"``: like ``"compile"``, plus one explicit sifting pass before the fixpoint.
-* ``"dynamic"``: dynamic reordering always on.
 
-Measured on grid patrol specs (2–4 vehicles, 16–64 cells, threat sensors): with the
-interleaved order, ``"off"``/``"adaptive"`` solve 2–3 times faster than ``"dynamic"`` and
-2 times faster than ``"compile"`` (sifting during translation optimizes the transition
-relation, not the fixpoint's sets); with the per-variable ``"spec"`` order the fixpoint
-blows up without reordering and ``"dynamic"`` is 2 times faster than ``"off"``.
+Measured (2 CPUs, dd 0.6.0; seconds for realizability with the interleaved order):
+
+=================  =======  ========  =======  =====
+spec               dynamic  compile   sift     off
+=================  =======  ========  =======  =====
+arbiter 32         1.2      0.65      0.74     > 60
+genbuf 12          0.9      0.7       0.7      –
+amba 3             1.3      15        23       –
+amba 4             1.1      26        22       –
+grid 4 vehicles    6.1      3.8       4.0      1.8
+grid 3 vehicles    1.3      1.4       1.2      0.4
+=================  =======  ========  =======  =====
+
+No static policy is safe: a declared order that separates related variables (the
+arbiter's requests from their grants) makes the relations exponentially larger, and
+sifting during translation finds orders good for the relations but bad for the
+fixpoint's sets (AMBA). Dynamic reordering is never far from the best, so it is the
+default; ``"off"`` with a good declared order is fastest where it works.
 """
 
 VariableOrder: TypeAlias = Literal["spec", "inputs_first", "outputs_first", "interleaved"]
@@ -86,7 +97,7 @@ VariableOrder: TypeAlias = Literal["spec", "inputs_first", "outputs_first", "int
 class ContextOptions:
     """How the context lays out and manages its BDD variables."""
 
-    reordering: Reordering = "adaptive"
+    reordering: Reordering = "dynamic"
     group_primed: bool = True
     variable_order: VariableOrder = "interleaved"
     adaptive_nodes: int = 500_000  # peak live nodes that switch "adaptive" reordering on

@@ -1,0 +1,279 @@
+"""The fleet behind the console: simulated in this process, or reached over Zenoh.
+
+* :class:`EmbeddedBackend` starts the fleet's vehicles in this process (every vehicle's
+  body in the continuous simulator, on an in-process bus), optionally faster than real
+  time (``time_scale``: simulated seconds per wall-clock second);
+* :class:`ZenohBackend` joins a fleet whose vehicles run elsewhere: as the operator (a
+  Zenoh peer listening on the fleet's ``zenoh.listen``, where ``playcall vehicle``
+  processes connect), or as a client of another operator's peer (``connect``), e.g. a
+  ``playcall fleet --zenoh``.
+
+Both give the console a :class:`~playcall.fleet.operator.FleetMonitor` to watch, an
+:class:`~playcall.fleet.operator.Operator` to call plays and inject sensor readings
+with, and the mission log that calls are attributed in.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from playcall.controller.model import Controller
+from playcall.fleet.agent import VehicleAgent
+from playcall.fleet.bus import Bus
+from playcall.fleet.messages import new_id
+from playcall.fleet.missionlog import MissionLog
+from playcall.fleet.model import Fleet, FleetError
+from playcall.fleet.operator import FleetMonitor, Operator
+from playcall.fleet.runner import EmbeddedFleet
+
+MIN_STATE_RATE = 5.0
+"""State messages per second at least, in the embedded fleet (for smooth motion)."""
+
+MAX_TIME_SCALE = 50.0
+
+
+class ScaledAgent(VehicleAgent):
+    """A vehicle agent whose world runs ``time_scale`` times faster than the wall clock.
+
+    The simulation itself is unchanged (same fixed step ``world.dt``, same results): only
+    the wall-clock period between two ticks is ``world.dt / time_scale``. State messages
+    keep their wall-clock rate. Message freshness is judged on the wall clock as usual.
+    """
+
+    time_scale: float = 1.0
+
+    def run(self, duration: float | None = None, stop: threading.Event | None = None) -> None:
+        dt = self.world.dt / self.time_scale
+        period = 1.0 / self.state_rate
+        begin = time.monotonic()
+        next_tick = begin + dt
+        next_state = begin + period
+        while not self._stop.is_set() and not (stop is not None and stop.is_set()):
+            now = time.monotonic()
+            if duration is not None and now - begin >= duration:
+                break
+            wait = max(0.0, min(next_tick, next_state) - now)
+            if duration is not None:
+                wait = min(wait, max(0.0, begin + duration - now))
+            try:
+                item: tuple[str, str, bytes] | None = self._inbox.get(timeout=min(wait, 0.25))
+            except queue.Empty:
+                item = None
+            while item is not None:
+                self.handle(*item)
+                try:
+                    item = self._inbox.get_nowait()
+                except queue.Empty:
+                    item = None
+            now = time.monotonic()
+            ticks = 0
+            while now >= next_tick and ticks < 20:  # catch up a little, then skip
+                self.tick()
+                ticks += 1
+                next_tick += dt
+            if now - next_tick > 5 * dt:
+                self._count("overrun")
+                next_tick = now + dt
+            if self._dirty:
+                self._publish_state("change")
+            if now >= next_state:
+                self._publish_state("periodic")
+                next_state += period
+                if now - next_state > period:
+                    next_state = now + period
+
+
+class ScaledEmbeddedFleet(EmbeddedFleet):
+    """:class:`~playcall.fleet.runner.EmbeddedFleet` with :class:`ScaledAgent` vehicles."""
+
+    def __init__(self, fleet: Fleet, *, time_scale: float = 1.0, **kwargs: Any) -> None:
+        super().__init__(fleet, **kwargs)
+        self.time_scale = time_scale
+
+    def start_vehicle(self, vehicle: str) -> VehicleAgent:
+        if vehicle in self._threads and self._threads[vehicle].is_alive():
+            raise FleetError(f"vehicle {vehicle} is already running")
+        bus = self.network.bus()
+        agent = ScaledAgent(
+            self.fleet,
+            vehicle,
+            self.controllers[vehicle],
+            bus,
+            key=self.key,
+            log=self.log,
+            state_rate=self.state_rate,
+            publish_log=False,
+            log_states=self.log_states,
+            close_bus=True,
+        )
+        agent.time_scale = self.time_scale
+        agent.start()
+        thread = threading.Thread(target=agent.run, name=f"agent-{vehicle}", daemon=True)
+        self.agents[vehicle] = agent
+        self._buses[vehicle] = bus
+        self._threads[vehicle] = thread
+        thread.start()
+        return agent
+
+
+class ConsoleBackend:
+    """What the console needs of a fleet (see the module docstring)."""
+
+    mode: str = "embedded"
+    fleet: Fleet
+    key: bytes
+    monitor: FleetMonitor
+    operator: Operator
+    log: MissionLog | None
+    time_scale: float = 1.0
+
+    def __init__(self, fleet: Fleet, key: bytes) -> None:
+        self.fleet = fleet
+        self.key = key
+        self.sender = new_id("console-")
+        self.started = time.monotonic()
+        self._send_lock = threading.Lock()
+
+    def _make_operator(self, bus: Bus) -> Operator:
+        # No log: the console writes its own, attributed, call-sent records.
+        return Operator(self.fleet, bus, key=self.key, sender=self.sender, log=None)
+
+    @property
+    def send_lock(self) -> threading.Lock:
+        """Held while a call or an injection is made and sent: a vehicle accepts one
+        sender's messages in order only."""
+        return self._send_lock
+
+    def mission_time(self) -> float:
+        """Seconds of mission (simulated) time since the console started."""
+        return (time.monotonic() - self.started) * self.time_scale
+
+    def start(self) -> ConsoleBackend:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        raise NotImplementedError
+
+    def wait_ready(self, timeout: float) -> bool:
+        """Wait until every vehicle has been seen (up and with a state)."""
+        return self.monitor.wait_until(
+            lambda m: all(s.alive and s.state is not None for s in m.snapshot()), timeout
+        )
+
+
+class EmbeddedBackend(ConsoleBackend):
+    """The fleet's vehicles simulated in this process (see the module docstring)."""
+
+    mode = "embedded"
+
+    def __init__(
+        self,
+        fleet: Fleet,
+        *,
+        key: bytes | None = None,
+        log_path: str | Path | None = None,
+        controllers: Mapping[str, Controller] | None = None,
+        time_scale: float = 1.0,
+        state_rate: float | None = None,
+    ) -> None:
+        if not 0 < time_scale <= MAX_TIME_SCALE:
+            raise FleetError(f"the time scale must be in (0, {MAX_TIME_SCALE:g}]; got {time_scale}")
+        for spec in fleet.vehicles:
+            if spec.start is None or fleet.playbook_of(spec.id) is None:
+                raise FleetError(
+                    f"vehicle {spec.id} cannot be simulated: the fleet file must give its "
+                    "playbook and a start position (or use --zenoh for real vehicles)"
+                )
+        super().__init__(fleet, key if key is not None else fleet.key())
+        self.time_scale = time_scale
+        rate = state_rate if state_rate is not None else max(fleet.state_rate, MIN_STATE_RATE)
+        self.runner = ScaledEmbeddedFleet(
+            fleet,
+            key=self.key,
+            log_path=log_path,
+            controllers=controllers,
+            state_rate=rate,
+            time_scale=time_scale,
+        )
+        self.log = self.runner.log
+        self.monitor = self.runner.monitor
+        self.operator = self._make_operator(self.runner.bus)
+
+    def start(self) -> EmbeddedBackend:
+        self.started = time.monotonic()
+        self.runner.start()
+        return self
+
+    def close(self) -> None:
+        self.runner.close()
+
+    def describe(self) -> str:
+        scale = f", time x{self.time_scale:g}" if self.time_scale != 1 else ""
+        return f"embedded: {len(self.fleet.vehicles)} simulated vehicles in this process{scale}"
+
+
+class ZenohBackend(ConsoleBackend):
+    """Vehicles elsewhere, over Zenoh (see the module docstring)."""
+
+    mode = "zenoh"
+
+    def __init__(
+        self,
+        fleet: Fleet,
+        *,
+        key: bytes | None = None,
+        log_path: str | Path | None = None,
+        connect: Sequence[str] | None = None,
+        listen: Sequence[str] | None = None,
+    ) -> None:
+        from playcall.fleet.zenohbus import ZenohBus
+
+        super().__init__(fleet, key if key is not None else fleet.key())
+        self.connect = tuple(connect) if connect else ()
+        if self.connect:
+            self.role = "tool"
+            self.endpoints = self.connect
+            bus = ZenohBus.open(fleet.zenoh, "tool", connect=self.connect)
+        else:
+            self.role = "operator"
+            self.endpoints = tuple(listen) if listen else fleet.zenoh.listen
+            bus = ZenohBus.open(fleet.zenoh, "operator", listen=self.endpoints)
+        self.bus = bus
+        self.log = MissionLog(log_path, synchronous=fleet.log.synchronous) if log_path else None
+        self.monitor = FleetMonitor(
+            fleet, bus, key=self.key, log=self.log, record_feed=self.log is not None
+        )
+        self.operator = self._make_operator(bus)
+
+    def start(self) -> ZenohBackend:
+        self.started = time.monotonic()
+        self.monitor.start()
+        self.monitor.refresh(timeout=1.0)
+        return self
+
+    def close(self) -> None:
+        self.monitor.close()
+        self.bus.close()
+        if self.log is not None:
+            self.log.close()
+
+    def describe(self) -> str:
+        how = "connected to" if self.role == "tool" else "listening on"
+        return f"zenoh: {how} {', '.join(self.endpoints)}"
+
+
+__all__ = [
+    "ConsoleBackend",
+    "EmbeddedBackend",
+    "ScaledAgent",
+    "ScaledEmbeddedFleet",
+    "ZenohBackend",
+]

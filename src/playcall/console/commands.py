@@ -1,0 +1,150 @@
+"""``playcall console FLEET``: the operator console in a browser (docs/console.md).
+
+Register with ``main.add_command(console_command)``. Exit codes as everywhere: 0 ok,
+2 invalid input or usage (a bad fleet file, a port in use), 3 internal error.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import click
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+DEFAULT_PORT = 7480
+
+
+def _handled(func: F) -> F:
+    """:func:`playcall.cli.handle_errors`, looked up when the command runs (so that
+    ``playcall.cli`` may import this module at any point)."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from playcall.cli import handle_errors
+
+        return handle_errors(func)(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
+
+
+@click.command("console")
+@click.argument("fleet_file", type=click.Path(dir_okay=False))
+@click.option(
+    "--port",
+    type=click.IntRange(0, 65535),
+    default=DEFAULT_PORT,
+    show_default=True,
+    help="TCP port of the console (0: any free port).",
+)
+@click.option(
+    "--host",
+    default="127.0.0.1",
+    show_default=True,
+    help="Address to listen on. Anything but loopback exposes the console (and the "
+    "operator key, over plain HTTP) to the network.",
+)
+@click.option(
+    "--embedded/--zenoh",
+    default=True,
+    show_default=True,
+    help="--embedded: simulate the fleet's vehicles in this process; --zenoh: join "
+    "vehicles running elsewhere over Zenoh.",
+)
+@click.option(
+    "--connect",
+    multiple=True,
+    metavar="ENDPOINT",
+    help="--zenoh: connect as a client to this endpoint (e.g. a `playcall fleet --zenoh`) "
+    "instead of listening on the fleet's zenoh.listen for vehicles (repeatable).",
+)
+@click.option(
+    "--listen", multiple=True, metavar="ENDPOINT", help="--zenoh: listen here for vehicles."
+)
+@click.option(
+    "--time-scale",
+    type=click.FloatRange(0.01, 50.0),
+    default=1.0,
+    show_default=True,
+    help="--embedded: simulated seconds per second (e.g. 5: five times faster).",
+)
+@click.option(
+    "--log",
+    "log_file",
+    type=click.Path(dir_okay=False),
+    help="Mission log (SQLite; default: <fleet>-console.db here).",
+)
+@click.option(
+    "--design",
+    multiple=True,
+    type=click.Path(dir_okay=False),
+    help="Also show this playbook in the design view (repeatable; e.g. a draft).",
+)
+@click.option("--script", is_flag=True, help="Play the fleet file's script of calls.")
+@_handled
+def console_command(
+    fleet_file: str,
+    port: int,
+    host: str,
+    embedded: bool,
+    connect: tuple[str, ...],
+    listen: tuple[str, ...],
+    time_scale: float,
+    log_file: str | None,
+    design: tuple[str, ...],
+    script: bool,
+) -> None:
+    """Serve the operator console of FLEET_FILE: call plays in a browser and watch the
+    team react (map, vehicle cards, alerts, timelines), and read the playbooks'
+    tables, specifications and realizability.
+
+    Operators sign in with the fleet's operator key; observers see everything and
+    can call nothing. Every call is logged with who made it. Stop with Ctrl-C.
+    """
+    from pathlib import Path
+
+    from playcall.console.app import Console
+    from playcall.console.backend import ConsoleBackend, EmbeddedBackend, ZenohBackend
+    from playcall.console.server import ConsoleServer, allowed_hosts, is_loopback
+    from playcall.fleet.loader import load_fleet
+    from playcall.playbook import load_playbook
+
+    fleet = load_fleet(fleet_file)
+    key = fleet.key()
+    extra = [load_playbook(path) for path in design]
+    log_path = Path(log_file) if log_file else Path(f"{fleet.name}-console.db")
+    if not is_loopback(host):
+        click.echo(
+            f"warning: the console listens on {host}, reachable from other machines; the "
+            "operator key and the session cookie travel unencrypted over HTTP",
+            err=True,
+        )
+    backend: ConsoleBackend
+    if embedded:
+        if connect or listen:
+            raise click.UsageError("--connect and --listen go with --zenoh")
+        click.echo(f"fleet {fleet.name}: preparing {len(fleet.vehicles)} vehicles ...", err=True)
+        backend = EmbeddedBackend(fleet, key=key, log_path=log_path, time_scale=time_scale)
+    else:
+        if time_scale != 1.0:
+            raise click.UsageError("--time-scale goes with --embedded (simulated vehicles)")
+        backend = ZenohBackend(
+            fleet, key=key, log_path=log_path, connect=connect or None, listen=listen or None
+        )
+    try:
+        backend.start()
+        console = Console(
+            backend, design=extra, allowed_hosts=allowed_hosts(host), play_script=script
+        )
+        server = ConsoleServer(console.app, host, port)
+        click.echo(f"fleet {fleet.name}: {backend.describe()}; mission log {log_path}")
+        click.echo(f"console: {server.url}/  (Ctrl-C to stop)")
+        server.run()
+    finally:
+        backend.close()
+    click.echo("console: stopped", err=True)
+
+
+__all__ = ["console_command"]

@@ -1,0 +1,227 @@
+"""The design view's data: a playbook as the paper's tables, its GR(1) specification with
+provenance, its realizability and, when unrealizable, why (:func:`~playcall.verify.
+explain.explain`: a minimal core, a counter-play and suggestions).
+
+The plays table has the columns of the paper's Tables 5-7 (Command, Behavior 1,
+Region 1, Mission Sensor, Behavior 2, Region 2, Health Sensors), the contingency table
+those of Table 4 (Health False, Health True, Contingency Behavior, Region).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from playcall.errors import Diagnostic, InputError, SourceLocation
+from playcall.playbook.model import Playbook
+
+MAX_DRAFT_BYTES = 256 * 1024
+
+PLAY_COLUMNS = (
+    "Command",
+    "Behavior 1",
+    "Region 1",
+    "Mission Sensor",
+    "Behavior 2",
+    "Region 2",
+    "Health Sensors",
+)
+CONTINGENCY_COLUMNS = ("Name", "Health False", "Health True", "Contingency Behavior", "Region")
+
+
+def _location(location: SourceLocation | None) -> dict[str, Any] | None:
+    if location is None:
+        return None
+    return {
+        "file": location.file,
+        "line": location.line,
+        "column": location.column,
+        "field": location.field,
+    }
+
+
+def diagnostic_json(diagnostic: Diagnostic) -> dict[str, Any]:
+    return {
+        "code": diagnostic.code,
+        "message": diagnostic.message,
+        "fix": diagnostic.fix,
+        "location": _location(diagnostic.location),
+        "text": diagnostic.render(),
+    }
+
+
+def playbook_tables(playbook: Playbook) -> dict[str, Any]:
+    """The playbook as tables (lists of rows; ``None`` cells print as "-")."""
+    plays = [
+        {
+            "Command": p.command,
+            "Behavior 1": p.behavior_1,
+            "Region 1": p.region_1,
+            "Mission Sensor": str(p.mission_sensor) if p.mission_sensor else None,
+            "Behavior 2": p.behavior_2,
+            "Region 2": p.region_2,
+            "Health Sensors": ", ".join(p.health) or None,
+            "description": p.description,
+            "line": p.where().line,
+        }
+        for p in playbook.plays
+    ]
+    contingencies = [
+        {
+            "Name": c.label,
+            "Health False": ", ".join(c.health_false) or None,
+            "Health True": ", ".join(c.health_true) or None,
+            "Contingency Behavior": c.behavior,
+            "Region": c.region,
+            "line": c.where().line,
+        }
+        for c in playbook.contingencies
+    ]
+    return {
+        "play_columns": list(PLAY_COLUMNS),
+        "plays": plays,
+        "contingency_columns": list(CONTINGENCY_COLUMNS),
+        "contingencies": contingencies,
+        "behaviors": [
+            {"name": b.name, "task": b.task, "description": b.description}
+            for b in playbook.behaviors
+        ],
+        "sensors": [
+            {"name": s.name, "kind": s.kind, "description": s.description} for s in playbook.sensors
+        ],
+        "regions": [
+            {
+                "name": r.name,
+                "description": r.description,
+                "neighbours": list(playbook.neighbours(r.name)),
+                "hub": r.name == playbook.hub,
+                "polygon": [list(p) for p in r.polygon] if r.polygon else None,
+            }
+            for r in playbook.regions
+        ],
+        "hub": playbook.hub,
+        "start": playbook.start,
+        "adjacency": playbook.adjacency_mode,
+        "assumptions": [f.text for f in playbook.assumptions],
+        "guarantees": [f.text for f in playbook.guarantees],
+    }
+
+
+def analyse(playbook: Playbook) -> dict[str, Any]:
+    """Tables, specification, realizability and (unrealizable) explanation."""
+    from playcall.spec.compiler import compile_playbook
+    from playcall.spec.render import spec_to_json
+    from playcall.synthesis import SolverOptions, solve
+    from playcall.verify.explain import explain
+
+    t0 = time.perf_counter()
+    spec = compile_playbook(playbook)
+    realizable = solve(spec, options=SolverOptions(realizability_only=True)).realizable
+    t1 = time.perf_counter()
+    explanation = None if realizable else explain(spec, playbook).to_json()
+    t2 = time.perf_counter()
+    return {
+        "name": playbook.name,
+        "source": playbook.source,
+        "description": playbook.description,
+        "vehicles": list(playbook.vehicles),
+        "tables": playbook_tables(playbook),
+        "spec": spec_to_json(spec),
+        "realizable": realizable,
+        "explanation": explanation,
+        "warnings": [diagnostic_json(d) for d in playbook.warnings],
+        "timings": {"realizability_s": round(t1 - t0, 4), "explain_s": round(t2 - t1, 4)},
+    }
+
+
+class DraftError(Exception):
+    """A draft playbook that cannot be analysed (too big, or invalid)."""
+
+    def __init__(self, message: str, diagnostics: tuple[Diagnostic, ...] = ()) -> None:
+        super().__init__(message)
+        self.message = message
+        self.diagnostics = diagnostics
+
+
+def analyse_text(text: str, source: str = "<draft>") -> dict[str, Any]:
+    """:func:`analyse` a playbook given as YAML text (a draft pasted in the browser)."""
+    from playcall.playbook.loader import parse_playbook
+
+    if len(text.encode("utf-8")) > MAX_DRAFT_BYTES:
+        raise DraftError(f"the playbook is larger than {MAX_DRAFT_BYTES // 1024} KiB")
+    try:
+        playbook = parse_playbook(text, source)
+    except InputError as error:
+        count = len(error.diagnostics)
+        raise DraftError(
+            f"the playbook has {count} error{'s' if count != 1 else ''}", error.diagnostics
+        ) from None
+    return analyse(playbook)
+
+
+@dataclass(frozen=True, slots=True)
+class DesignEntry:
+    ident: str
+    playbook: Playbook
+    vehicles: tuple[str, ...]  # the fleet's vehicles that fly it (none: a design file)
+
+
+class DesignLibrary:
+    """The playbooks the design view shows: the fleet's, and extra design files.
+    Analyses are computed once, on first request, one at a time."""
+
+    def __init__(self) -> None:
+        self.entries: dict[str, DesignEntry] = {}
+        self._cache: dict[str, dict[str, Any]] = {}
+        self._lock = threading.Lock()
+        self.busy = threading.Lock()  # drafts: one analysis at a time
+
+    def add(self, playbook: Playbook, vehicles: tuple[str, ...] = ()) -> str:
+        for entry in self.entries.values():
+            if entry.playbook.source == playbook.source and entry.playbook.name == playbook.name:
+                merged = tuple(dict.fromkeys(entry.vehicles + vehicles))
+                self.entries[entry.ident] = DesignEntry(entry.ident, entry.playbook, merged)
+                return entry.ident
+        base = "".join(ch if ch.isalnum() or ch in "-_." else "-" for ch in playbook.name)
+        ident, n = base or "playbook", 2
+        while ident in self.entries:
+            ident, n = f"{base}-{n}", n + 1
+        self.entries[ident] = DesignEntry(ident, playbook, vehicles)
+        return ident
+
+    def listing(self) -> list[dict[str, Any]]:
+        return [
+            {
+                "id": e.ident,
+                "name": e.playbook.name,
+                "source": e.playbook.source,
+                "vehicles": list(e.vehicles),
+                "plays": list(e.playbook.commands),
+                "in_fleet": bool(e.vehicles),
+            }
+            for e in self.entries.values()
+        ]
+
+    def analysis(self, ident: str) -> dict[str, Any]:
+        entry = self.entries[ident]
+        with self._lock:
+            if ident not in self._cache:
+                result = analyse(entry.playbook)
+                result["id"] = ident
+                result["fleet_vehicles"] = list(entry.vehicles)
+                self._cache[ident] = result
+            return self._cache[ident]
+
+
+__all__ = [
+    "CONTINGENCY_COLUMNS",
+    "PLAY_COLUMNS",
+    "DesignLibrary",
+    "DraftError",
+    "analyse",
+    "analyse_text",
+    "diagnostic_json",
+    "playbook_tables",
+]

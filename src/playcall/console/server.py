@@ -1,0 +1,121 @@
+"""Serving the console with uvicorn: in the foreground (``playcall console``) or in a
+background thread (tests, embedding).
+
+The listening socket is bound before uvicorn starts, so that port 0 (any free port)
+works and a port in use is a clear error. Binding to anything but a loopback address
+must be asked for; the Host header is then not restricted.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import socket
+import threading
+import time
+from typing import Any
+
+from playcall.errors import PlaycallError
+
+LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
+
+
+class ConsoleError(PlaycallError):
+    """The console cannot be served as asked (e.g. the port is in use). Exit code 2."""
+
+
+def is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
+def allowed_hosts(host: str) -> list[str] | None:
+    """The Host headers the console answers (against DNS rebinding): loopback names when
+    it listens on loopback, anything otherwise (None)."""
+    if is_loopback(host):
+        return ["127.0.0.1", "localhost", "[::1]"]
+    return None
+
+
+def bind(host: str, port: int) -> socket.socket:
+    try:
+        infos = socket.getaddrinfo(host.strip("[]"), port, type=socket.SOCK_STREAM)
+    except socket.gaierror as error:
+        raise ConsoleError(f"cannot listen on {host}: {error.strerror}") from None
+    family, kind, proto, _, address = infos[0]
+    sock = socket.socket(family, kind, proto)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(address)
+        sock.listen(128)
+    except OSError as error:
+        sock.close()
+        raise ConsoleError(
+            f"cannot listen on {host}:{port}: {error.strerror} (is another console or "
+            "program using the port? choose another with --port)"
+        ) from None
+    sock.set_inheritable(True)
+    return sock
+
+
+class ConsoleServer:
+    """uvicorn serving an ASGI app on ``host:port`` (port 0: a free port)."""
+
+    def __init__(self, app: Any, host: str = "127.0.0.1", port: int = 0) -> None:
+        import uvicorn
+
+        self.host = host
+        self.sock = bind(host, port)
+        self.port = int(self.sock.getsockname()[1])
+        self.config = uvicorn.Config(
+            app,
+            log_level="warning",
+            access_log=False,
+            ws="websockets-sansio",
+            lifespan="on",
+            timeout_graceful_shutdown=2,
+            server_header=False,
+        )
+        self.server = uvicorn.Server(self.config)
+        self._thread: threading.Thread | None = None
+
+    @property
+    def url(self) -> str:
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{host}:{self.port}"
+
+    def run(self) -> None:
+        """Serve in this thread until interrupted (Ctrl-C, SIGTERM)."""
+        self.server.run(sockets=[self.sock])
+
+    def start(self, timeout: float = 10.0) -> ConsoleServer:
+        """Serve in a background thread; return once it accepts connections."""
+        self._thread = threading.Thread(
+            target=self.server.run, kwargs={"sockets": [self.sock]}, daemon=True, name="console"
+        )
+        self._thread.start()
+        deadline = time.monotonic() + timeout
+        while not self.server.started:
+            if not self._thread.is_alive() or time.monotonic() > deadline:
+                raise ConsoleError("the console's server did not start")
+            time.sleep(0.01)
+        return self
+
+    def stop(self, timeout: float = 10.0) -> None:
+        self.server.should_exit = True
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+        self.sock.close()
+
+    def __enter__(self) -> ConsoleServer:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+__all__ = ["ConsoleError", "ConsoleServer", "allowed_hosts", "bind", "is_loopback"]
