@@ -6,6 +6,7 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from playcall.controller.jsonio import save_controller
@@ -93,6 +94,7 @@ def test_call_usage_errors(tmp_path: Path) -> None:
 
 
 def test_tools_without_an_operator_fail_clearly(tmp_path: Path) -> None:
+    pytest.importorskip("zenoh")
     fleet = str(write_fleet(tmp_path, port=free_port()))
     result = CliRunner().invoke(status_command, ["--fleet", fleet, "--format", "json"])
     assert result.exit_code == 2

@@ -656,5 +656,14 @@ class _progress:
             self._timer.cancel()
 
 
+def _register_fleet_commands() -> None:
+    from playcall.fleet.commands import FLEET_COMMANDS
+
+    for command in FLEET_COMMANDS:  # vehicle, call, status, fleet, replay
+        main.add_command(command)
+
+
+_register_fleet_commands()
+
 if __name__ == "__main__":  # pragma: no cover
     main()

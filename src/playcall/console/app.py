@@ -359,12 +359,14 @@ class Console:
                 shapes.append(poly)
                 hub = region.name == playbook.hub
                 area = poly.difference(union) if hub and union is not None else poly
+                # the name in the region's top-left corner when that is in its area
+                # (vehicles fly to the middle), else in the middle
                 label, anchor = area.representative_point(), "middle"
-                if hub:  # the hub's name in its top-left corner, when that is in its area
-                    minx, miny, maxx, maxy = poly.bounds
-                    corner = Point(minx + 0.02 * (maxx - minx), maxy - 0.06 * (maxy - miny))
-                    if area.covers(corner):
-                        label, anchor = corner, "start"
+                minx, miny, maxx, maxy = poly.bounds
+                inset = min(0.2, 0.05 * (maxx - minx), 0.05 * (maxy - miny))
+                corner = Point(minx + inset, maxy - inset)
+                if area.covers(corner):
+                    label, anchor = corner, "start"
                 regions.append(
                     {
                         "name": region.name,

@@ -28,6 +28,7 @@ import json
 import sqlite3
 import threading
 import time
+import weakref
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -134,10 +135,24 @@ class Record:
             raise MissionLogError(f"malformed log record: {error}") from None
 
 
+_JSON_CACHE: dict[int, tuple[weakref.ref[Controller], str, str]] = {}
+_JSON_LOCK = threading.Lock()
+
+
 def controller_json(controller: Controller) -> tuple[str, str]:
-    """The compact JSON of a controller and its SHA-256."""
+    """The compact JSON of a controller and its SHA-256 (computed once per controller
+    object: a fleet's agents usually share one)."""
+    with _JSON_LOCK:
+        cached = _JSON_CACHE.get(id(controller))
+        if cached is not None and cached[0]() is controller:
+            return cached[1], cached[2]
     text = json.dumps(controller_to_json(controller), separators=(",", ":"), sort_keys=True)
-    return text, hashlib.sha256(text.encode("utf-8")).hexdigest()
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    with _JSON_LOCK:
+        _JSON_CACHE[id(controller)] = (weakref.ref(controller), text, digest)
+        for key in [k for k, (ref, _, _) in _JSON_CACHE.items() if ref() is None]:
+            del _JSON_CACHE[key]
+    return text, digest
 
 
 class MissionLog:

@@ -227,8 +227,10 @@ class ZenohBus:
             transport = event.transport
             self._guard(callback, f"{transport.whatami}/{transport.zid}", event.kind == put)
 
-        listener = self._session.info.declare_transport_events_listener(on_event, history=True)
-        return self._keep(listener)
+        declare = getattr(self._session.info, "declare_transport_events_listener", None)
+        if declare is None:  # an older Zenoh without transport events: nothing to watch
+            return _ZenohHandle(self, None)
+        return self._keep(declare(on_event, history=True))
 
     def peers(self) -> int:
         """How many peers and routers this session is connected to."""
