@@ -10,6 +10,7 @@ cross-origin requests and foreign Host headers.
 from __future__ import annotations
 
 import json
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -20,12 +21,19 @@ from starlette.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
 from playcall.console.app import Console
-from playcall.console.backend import EmbeddedBackend
+from playcall.console.backend import ConsoleBackend, EmbeddedBackend
+from playcall.fleet.agent import VehicleAgent
+from playcall.fleet.bus import EmbeddedNetwork
+from playcall.fleet.loader import load_fleet
 from playcall.fleet.missionlog import read_records
+from playcall.fleet.model import Fleet
+from playcall.fleet.operator import FleetMonitor
 from playcall.playbook import load_playbook
-from tests.test_console_helpers import KEY, UNREALIZABLE, WAIT, eventually, start
+from tests.test_console_helpers import KEY, UNREALIZABLE, console_fleet, eventually, start
+from tests.test_fleet_helpers import isr_controller
 
 BASE = "http://127.0.0.1"
+WS = "ws://127.0.0.1/api/ws"
 
 
 @pytest.fixture
@@ -148,11 +156,17 @@ def test_unauthenticated_calls_are_refused(
 ) -> None:
     message = error_of(client.post("/api/vehicles/uav-1/call", json={"play": "SearchForest"}), 401)
     assert "sign in" in message
-    error_of(client.post("/api/vehicles/uav-1/sensors", json={"sensor": "Fuel", "value": False}), 401)
+    error_of(
+        client.post("/api/vehicles/uav-1/sensors", json={"sensor": "Fuel", "value": False}), 401
+    )
     error_of(client.post("/api/teams/all/call", json={"play": None}), 401)
     bogus = {"Authorization": "Bearer not-a-token"}
     error_of(client.post("/api/vehicles/uav-1/call", json={"play": None}, headers=bogus), 401)
-    assert client.get("/api/session").json() == {"signed_in": False, "role": "observer", "name": None}
+    assert client.get("/api/session").json() == {
+        "signed_in": False,
+        "role": "observer",
+        "name": None,
+    }
     assert records(console[0], "call-sent") == []
     assert vehicle(client, "uav-1")["play"] is None
 
@@ -196,7 +210,9 @@ def test_observers_see_everything_and_can_call_nothing(
     message = error_of(client.post("/api/vehicles/uav-1/call", json={"play": "SearchForest"}), 403)
     assert "observer" in message
     error_of(client.post("/api/teams/bc-team/call", json={"play": "TrackTargetBC"}), 403)
-    error_of(client.post("/api/vehicles/uav-1/sensors", json={"sensor": "Fuel", "value": False}), 403)
+    error_of(
+        client.post("/api/vehicles/uav-1/sensors", json={"sensor": "Fuel", "value": False}), 403
+    )
     assert client.get("/api/state").status_code == 200
     assert client.get("/api/vehicles").status_code == 200
     assert client.get("/api/playbooks/isr-demo").status_code == 200
@@ -230,7 +246,9 @@ def test_operator_call_reaches_the_vehicle_and_is_attributed(
     assert result["acknowledged"] == {"uav-1": True}
     assert result["by"] == {"user": "alice", "role": "operator", "remote": "testclient"}
     assert eventually(
-        lambda: (v := vehicle(client, "uav-1"))["region"] == "R_BC" and "SearchArea" in v["behaviors"]
+        lambda: (
+            (v := vehicle(client, "uav-1"))["region"] == "R_BC" and "SearchArea" in v["behaviors"]
+        )
     ), vehicle(client, "uav-1")
     status = vehicle(client, "uav-1")
     assert status["play"] == "TrackTargetBC" and status["last_call"] == result["call_id"]
@@ -265,7 +283,9 @@ def test_team_call_and_cancel(client: TestClient) -> None:
 def test_call_validation(client: TestClient) -> None:
     sign_in(client)
     post = client.post
-    assert "uav-1, uav-2, uav-3" in error_of(post("/api/vehicles/uav-9/call", json={"play": None}), 404)
+    assert "uav-1, uav-2, uav-3" in error_of(
+        post("/api/vehicles/uav-9/call", json={"play": None}), 404
+    )
     assert "bc-team, all" in error_of(post("/api/teams/nobody/call", json={"play": None}), 404)
     message = error_of(post("/api/vehicles/uav-1/call", json={"play": "Dance"}), 400)
     assert "no play 'Dance'" in message and "TrackTargetBC" in message
@@ -293,11 +313,12 @@ def test_cross_origin_and_foreign_hosts_are_refused(client: TestClient) -> None:
     error_of(client.post("/api/vehicles/uav-1/call", json={"play": None}, headers=evil), 403)
     response = client.get("/api/state", headers={"Host": "evil.example"})
     assert response.status_code == 400  # DNS rebinding: the Host header is checked
-    with pytest.raises(WebSocketDisconnect) as closed, client.websocket_connect(
-        "/api/ws", headers=evil
-    ) as ws:
+    with (
+        pytest.raises(WebSocketDisconnect) as closed,
+        client.websocket_connect(WS, headers=evil) as ws,
+    ):
         ws.receive_json()
-    assert closed.value.code == 1008
+    assert closed.value.code == 1008  # policy violation (uvicorn answers HTTP 403)
 
 
 # --- fault injection and alerts ----------------------------------------------------------
@@ -313,8 +334,10 @@ def test_fuel_failure_triggers_the_refuel_contingency_and_alerts(
     response = client.post("/api/vehicles/uav-1/sensors", json={"sensor": "Fuel", "value": False})
     assert response.status_code == 200, response.text
     assert eventually(
-        lambda: "Refuel" in (v := vehicle(client, "uav-1"))["behaviors"]
-        and v["contingency"] == "refuel"
+        lambda: (
+            "Refuel" in (v := vehicle(client, "uav-1"))["behaviors"]
+            and v["contingency"] == "refuel"
+        )
     ), vehicle(client, "uav-1")
     assert vehicle(client, "uav-1")["failed"] == ["Fuel"]
     kinds = [a["kind"] for a in client.get("/api/alerts").json()]
@@ -334,7 +357,9 @@ def test_fuel_failure_triggers_the_refuel_contingency_and_alerts(
 def test_sensor_injection_validation_and_mission_sensors(client: TestClient) -> None:
     sign_in(client)
     post = client.post
-    message = error_of(post("/api/vehicles/uav-1/sensors", json={"sensor": "Rain", "value": True}), 400)
+    message = error_of(
+        post("/api/vehicles/uav-1/sensors", json={"sensor": "Rain", "value": True}), 400
+    )
     assert "no sensor 'Rain'" in message and "Fuel" in message
     error_of(post("/api/vehicles/uav-1/sensors", json={"sensor": "Fuel", "value": "no"}), 400)
     error_of(post("/api/vehicles/uav-1/sensors", json={"sensor": "Fuel", "value": 0}), 400)
@@ -377,20 +402,74 @@ def test_a_lost_vehicle_is_alerted_and_found_again(
     assert any(a["kind"] == "found" for a in client.get("/api/alerts").json())
 
 
-def test_injection_needs_a_simulated_vehicle(client: TestClient) -> None:
-    sign_in(client)
-    console_app = client.app
-    assert console_app is not None
-    # a vehicle whose state says it is not simulated (a real one, over Zenoh)
-    response = client.post("/api/vehicles/uav-1/sensors", json={"sensor": "Fuel", "value": True})
-    assert response.status_code == 200
+class FieldBackend(ConsoleBackend):
+    """A fleet whose uav-1 is a real (not simulated) vehicle and whose other vehicles
+    have not been seen: what the console meets over Zenoh."""
+
+    mode = "zenoh"
+
+    def __init__(self, fleet: Fleet) -> None:
+        super().__init__(fleet, fleet.key())
+        network = EmbeddedNetwork()
+        self.bus = network.bus()
+        self.log = None
+        self.monitor = FleetMonitor(fleet, self.bus, key=self.key)
+        self.operator = self._make_operator(self.bus)
+        self.agent = VehicleAgent(
+            fleet, "uav-1", isr_controller(), network.bus(), key=self.key, simulate=False
+        )
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self.agent.run, kwargs={"stop": self.stop})
+
+    def start(self) -> FieldBackend:
+        self.monitor.start()
+        self.agent.start()
+        self.thread.start()
+        return self
+
+    def close(self) -> None:
+        self.stop.set()
+        self.thread.join(timeout=5)
+        self.agent.stop()
+        self.monitor.close()
+        self.bus.close()
+
+    def describe(self) -> str:
+        return "a field test"
+
+
+def test_real_and_unseen_vehicles(tmp_path: Path) -> None:
+    backend = FieldBackend(load_fleet(console_fleet(tmp_path))).start()
+    try:
+        console = Console(backend, ack_timeout=0.5)
+        with TestClient(console.app, base_url=BASE) as client:
+            assert eventually(lambda: vehicle(client, "uav-1")["link"] == "up")
+            sign_in(client)
+            status = vehicle(client, "uav-1")
+            assert status["simulated"] is False and status["position"] is None
+            url = "/api/vehicles/uav-1/sensors"
+            body = {"sensor": "Fuel", "value": False}
+            assert "not simulated" in error_of(client.post(url, json=body), 409)
+            url = "/api/vehicles/uav-2/sensors"
+            assert "not been seen" in error_of(client.post(url, json=body), 409)
+            assert vehicle(client, "uav-2")["link"] == "unseen"
+            # a call that nobody acknowledges: 202
+            response = client.post("/api/vehicles/uav-2/call", json={"play": "SearchForest"})
+            assert response.status_code == 202
+            assert response.json()["acknowledged"] == {"uav-2": False}
+            response = client.post("/api/vehicles/uav-1/call", json={"play": "SearchForest"})
+            assert response.status_code == 200
+            assert eventually(lambda: vehicle(client, "uav-1")["play"] == "SearchForest")
+            assert client.get("/api/fleet").json()["mode"] == "zenoh"
+    finally:
+        backend.close()
 
 
 # --- the WebSocket -------------------------------------------------------------------------
 
 
 def test_websocket_feed(client: TestClient) -> None:
-    with client.websocket_connect("/api/ws") as ws:
+    with client.websocket_connect(WS) as ws:
         hello = ws.receive_json()
         assert hello["type"] == "hello" and hello["session"]["role"] == "observer"
         snapshot = ws.receive_json()
@@ -507,4 +586,3 @@ def test_state_snapshot(client: TestClient, console: tuple[EmbeddedBackend, Cons
     assert uav["sensors"] == {"DataOut": False, "Fuel": True, "Sensor": True, "Target": False}
     assert client.get("/api/vehicles").json()[2]["vehicle"] == "uav-3"
     assert console[0].mission_time() > 0
-    del WAIT

@@ -28,9 +28,8 @@ EXAMPLE = Path("examples") / "isr" / "playbook.yaml"
 def find_example() -> Path:
     """The shipped ISR playbook: in the working directory's checkout, else beside the
     installed package's source tree."""
-    here = Path.cwd() / EXAMPLE
-    if here.exists():
-        return here
+    if (Path.cwd() / EXAMPLE).exists():
+        return EXAMPLE
     return Path(__file__).resolve().parents[2] / EXAMPLE
 
 

@@ -63,16 +63,17 @@ Reordering: TypeAlias = Literal["off", "adaptive", "compile", "sift", "dynamic"]
 
 Measured (2 CPUs, dd 0.6.0; seconds for realizability with the interleaved order):
 
-=================  =======  ========  =======  =====
-spec               dynamic  compile   sift     off
-=================  =======  ========  =======  =====
-arbiter 32         1.2      0.65      0.74     > 60
-genbuf 12          0.9      0.7       0.7      –
-amba 3             1.3      15        23       –
-amba 4             1.1      26        22       –
-grid 4 vehicles    6.1      3.8       4.0      1.8
-grid 3 vehicles    1.3      1.4       1.2      0.4
-=================  =======  ========  =======  =====
+=================  =======  ========  =======  =========  =====
+spec               dynamic  compile   sift     adaptive   off
+=================  =======  ========  =======  =========  =====
+arbiter 8          0.03     0.12      0.03     12         11
+arbiter 32         1.2      0.65      0.74     > 60       > 60
+genbuf 12          0.9      0.7       0.7      > 60       > 60
+amba 3             1.3      15        23       39         39
+amba 4             1.1      26        22       10         > 60
+grid 4 vehicles    6.1      3.8       4.0      1.8        1.8
+grid 3 vehicles    1.3      1.4       1.2      0.4        0.4
+=================  =======  ========  =======  =========  =====
 
 No static policy is safe: a declared order that separates related variables (the
 arbiter's requests from their grants) makes the relations exponentially larger, and

@@ -553,7 +553,14 @@ def explain(
         ).realizable
         if realizable:
             return Explanation(True, spec, elements, checks=checks)
-    core_spec = restrict(spec, {e.key for e in core}) if core else spec
-    play = counter_play(core_spec, semantics)
+    core_keys = {e.key for e in core}
+    core_spec = restrict(spec, core_keys) if core else spec
+    # Tell the counter-play from the vehicle's real start when that still loses.
+    story = restrict(spec, core_keys | {("initial", "env"), ("initial", "sys")})
+    oracle = _Oracle(spec, semantics)
+    if core and not oracle.realizable(core_keys | {("initial", "env"), ("initial", "sys")}):
+        play = counter_play(story, semantics)
+    else:
+        play = counter_play(core_spec, semantics)
     suggestions = suggest(playbook, spec, core) if playbook is not None else ()
     return Explanation(False, spec, elements, core, minimal, play, suggestions, checks, core_spec)

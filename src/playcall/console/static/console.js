@@ -463,18 +463,43 @@
 
   function chip(text, cls, title) { return el("span", { class: `chip ${cls || ""}`, text, title }); }
 
+  // A card has three parts, each rebuilt only when what it shows changes (so that a
+  // button is never replaced under the pointer while it is being clicked).
   function fillCard(card, id) {
     const kit = kitOf(id);
     const v = state.vehicles[id] || { link: "unseen", sensors: {}, behaviors: [], failed: [] };
     const color = state.colors[id];
     card.style.borderTopColor = color;
     card.classList.toggle("alarm", v.link === "lost" || (v.failed || []).length > 0 || v.fallback);
-    clear(card);
-    const head = el("div", { class: "card-head" },
+    if (!card.firstChild) {
+      card.append(el("div", { class: "card-head" }), el("div", { class: "kv" }), el("div", { class: "card-actions" }));
+    }
+    const [head, body, actions] = card.children;
+    update(head, [v.link, kit.playbook], () => cardHead(id, kit, v, color));
+    update(body, [v.play, v.contingency, v.fallback, v.region, v.goal, v.behaviors, v.sensors,
+      v.fsa_state, v.step, v.simulated, v.fuel && v.fuel.toFixed(3), v.storage && v.storage.toFixed(3)],
+    () => cardBody(id, kit, v));
+    update(actions, [mayAct(), v.play, v.sensors, v.simulated], () => cardActions(id, kit, v));
+  }
+
+  function update(node, inputs, build) {
+    const signature = JSON.stringify(inputs);
+    if (node.dataset.signature === signature) return;
+    node.dataset.signature = signature;
+    clear(node);
+    append(node, [build()]);
+  }
+
+  function cardHead(id, kit, v, color) {
+    return [
       el("span", { class: "swatch", style: `background:${color}` }),
       el("h3", { text: id }),
       el("span", { class: `link ${v.link}`, "data-testid": `link-${id}`, text: v.link }),
-      el("span", { class: "playbook", text: kit.playbook || "" }));
+      el("span", { class: "playbook", text: kit.playbook || "" }),
+    ];
+  }
+
+  function cardBody(id, kit, v) {
     const playCell = el("div", { class: "v", "data-testid": `play-${id}` },
       v.play ? el("span", { class: "play-name", text: v.play }) : el("span", { class: "play-none", text: "no play" }));
     if (v.contingency) {
@@ -490,27 +515,29 @@
     const health = el("div", { class: "v chips", "data-testid": `health-${id}` },
       kit.health_sensors.map((s) => chip(v.sensors[s] === false ? `${s} FAILED` : s,
         v.sensors[s] === false ? "failed" : "ok")));
-    const fsa = el("div", { class: "v small" },
+    const fsa = el("div", { class: "v small", "data-testid": `fsa-${id}` },
       `state ${v.fsa_state ?? "-"} · step ${v.step ?? "-"}`);
-    const body = el("div", { class: "kv" },
+    const out = [
       el("div", { class: "k", text: "Play" }), playCell,
       el("div", { class: "k", text: "Region" }), where,
       el("div", { class: "k", text: "Behaviors" }), behaviors,
       el("div", { class: "k", text: "Mission" }), mission,
       el("div", { class: "k", text: "Health" }), health,
-      el("div", { class: "k", text: "Controller" }), fsa);
+      el("div", { class: "k", text: "Controller" }), fsa,
+    ];
     if (v.simulated) {
       const fuel = v.fuel ?? 0;
+      const storage = v.storage ?? 0;
       const reserve = state.fleet.world.fuel_reserve ?? 0.2;
-      body.append(el("div", { class: "k", text: "Fuel / data" }), el("div", { class: "v small" },
+      out.push(el("div", { class: "k", text: "Fuel / data" }), el("div", { class: "v small" },
         el("span", { class: `meter${fuel <= reserve ? " low" : ""}`, title: `fuel ${(100 * fuel).toFixed(0)} %` },
           el("span", { style: `width:${(100 * fuel).toFixed(1)}%` })),
         `${(100 * fuel).toFixed(0)} %  `,
-        el("span", { class: "meter storage", title: `storage ${(100 * (v.storage ?? 0)).toFixed(0)} %` },
-          el("span", { style: `width:${(100 * (v.storage ?? 0)).toFixed(1)}%` })),
-        `${(100 * (v.storage ?? 0)).toFixed(0)} %`));
+        el("span", { class: "meter storage", title: `storage ${(100 * storage).toFixed(0)} %` },
+          el("span", { style: `width:${(100 * storage).toFixed(1)}%` })),
+        `${(100 * storage).toFixed(0)} %`));
     }
-    card.append(head, body, cardActions(id, kit, v));
+    return out;
   }
 
   function cardActions(id, kit, v) {
@@ -528,7 +555,7 @@
       type: "button", class: "play-button", "data-testid": `call-${id}-cancel`, disabled: !can || !v.play,
       title: why || "cancel the play", text: "Cancel", onclick: () => callPlay({ vehicle: id }, null),
     }));
-    const actions = el("div", { class: "card-actions" }, plays);
+    const actions = [plays];
     if (v.simulated) {
       const faults = el("div", { class: "button-row" }, el("span", { class: "label", text: "Faults" }));
       for (const s of kit.health_sensors) {
@@ -548,9 +575,9 @@
           text: on ? `Clear ${s}` : `Raise ${s}`, onclick: () => inject(id, s, !on),
         }));
       }
-      actions.appendChild(faults);
+      actions.push(faults);
     }
-    if (!can) actions.appendChild(el("div", { class: "observer-note", text: "Sign in as an operator to call plays and inject faults." }));
+    if (!can) actions.push(el("div", { class: "observer-note", text: "Sign in as an operator to call plays and inject faults." }));
     return actions;
   }
 
