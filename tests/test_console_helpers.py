@@ -25,7 +25,9 @@ WAIT = 10.0
 __all__ = ["ARTIFACTS", "KEY", "UNREALIZABLE", "WAIT", "console_fleet", "eventually", "start"]
 
 
-def console_fleet(directory: Path, *, speed: float = 4.0, refuel_rate: float = 8.0) -> Path:
+def console_fleet(
+    directory: Path, *, speed: float = 4.0, refuel_rate: float = 8.0, port: int = 7447
+) -> Path:
     controller = controller_file(directory)
     text = f"""\
 fleet: console-test
@@ -46,6 +48,9 @@ world:
   storage_fill: 0.02
 script:
   - {{at: 0.5, call: SearchForest, vehicle: uav-3}}
+zenoh:
+  listen: [tcp/127.0.0.1:{port}]
+  connect: [tcp/127.0.0.1:{port}]
 """
     path = directory / "console-fleet.yaml"
     path.write_text(text, encoding="utf-8")

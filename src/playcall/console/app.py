@@ -99,6 +99,19 @@ class SecurityHeaders:
         await self.app(scope, receive, wrapped)
 
 
+_KIND_NAMES: dict[type, str] = {str: "a string", bool: "true or false", type(None): "null"}
+
+
+def _is(value: Any, kind: type) -> bool:
+    """Whether a JSON value is of ``kind`` (``type(None)`` for null; true/false are not
+    numbers)."""
+    if kind is type(None):
+        return value is None
+    if kind is bool:
+        return isinstance(value, bool)
+    return isinstance(value, kind) and not isinstance(value, bool)
+
+
 def _remote(conn: HTTPConnection) -> str:
     return conn.client.host if conn.client is not None else "unknown"
 
@@ -281,19 +294,8 @@ class Console:
             raise ApiError(400, f"missing field {', '.join(missing)}")
         for name, value in data.items():
             kinds = fields[name]
-            ok = any(
-                value is None
-                if kind is type(None)
-                else isinstance(value, kind) and not (kind is not bool and isinstance(value, bool))
-                for kind in kinds
-            )
-            if not ok:
-                names = " or ".join(
-                    "null"
-                    if k is type(None)
-                    else {str: "a string", bool: "true/false"}.get(k, k.__name__)
-                    for k in kinds
-                )
+            if not any(_is(value, kind) for kind in kinds):
+                names = " or ".join(_KIND_NAMES.get(k, k.__name__) for k in kinds)
                 raise ApiError(400, f"field {name} must be {names}")
         return data
 

@@ -7,6 +7,7 @@ Register with ``main.add_command(console_command)``. Exit codes as everywhere: 0
 from __future__ import annotations
 
 import functools
+import sys
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -107,10 +108,14 @@ def console_command(
 
     from playcall.console.app import Console
     from playcall.console.backend import ConsoleBackend, EmbeddedBackend, ZenohBackend
-    from playcall.console.server import ConsoleServer, allowed_hosts, is_loopback
+    from playcall.console.server import ConsoleServer, allowed_hosts, bind, is_loopback
     from playcall.fleet.loader import load_fleet
     from playcall.playbook import load_playbook
 
+    if embedded and (connect or listen):
+        raise click.UsageError("--connect and --listen go with --zenoh")
+    if not embedded and time_scale != 1.0:
+        raise click.UsageError("--time-scale goes with --embedded (simulated vehicles)")
     fleet = load_fleet(fleet_file)
     key = fleet.key()
     extra = [load_playbook(path) for path in design]
@@ -121,30 +126,34 @@ def console_command(
             "operator key and the session cookie travel unencrypted over HTTP",
             err=True,
         )
-    backend: ConsoleBackend
-    if embedded:
-        if connect or listen:
-            raise click.UsageError("--connect and --listen go with --zenoh")
-        click.echo(f"fleet {fleet.name}: preparing {len(fleet.vehicles)} vehicles ...", err=True)
-        backend = EmbeddedBackend(fleet, key=key, log_path=log_path, time_scale=time_scale)
-    else:
-        if time_scale != 1.0:
-            raise click.UsageError("--time-scale goes with --embedded (simulated vehicles)")
-        backend = ZenohBackend(
-            fleet, key=key, log_path=log_path, connect=connect or None, listen=listen or None
-        )
+    sock = bind(host, port)  # first: a port in use fails before the fleet starts
+    backend: ConsoleBackend | None = None
     try:
+        if embedded:
+            click.echo(f"fleet {fleet.name}: preparing {len(fleet.vehicles)} vehicles", err=True)
+            backend = EmbeddedBackend(fleet, key=key, log_path=log_path, time_scale=time_scale)
+        else:
+            backend = ZenohBackend(
+                fleet, key=key, log_path=log_path, connect=connect or None, listen=listen or None
+            )
         backend.start()
         console = Console(
             backend, design=extra, allowed_hosts=allowed_hosts(host), play_script=script
         )
-        server = ConsoleServer(console.app, host, port)
+        server = ConsoleServer(console.app, host, sock=sock)
         click.echo(f"fleet {fleet.name}: {backend.describe()}; mission log {log_path}")
-        click.echo(f"console: {server.url}/  (Ctrl-C to stop)")
+        click.echo(f"console: {server.url}/  (Ctrl-C to stop)", nl=True)
+        sys.stdout.flush()
         server.run()
     finally:
-        backend.close()
+        sock.close()
+        if backend is not None:
+            backend.close()
     click.echo("console: stopped", err=True)
 
 
 __all__ = ["console_command"]
+
+
+if __name__ == "__main__":  # pragma: no cover - ``python -m playcall.console.commands``
+    console_command()

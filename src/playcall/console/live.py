@@ -214,10 +214,12 @@ class LiveState:
         self._activity_count = 0
         self.version = 0
         self._listeners: list[Callable[[], None]] = []
+        self._monitor: FleetMonitor | None = None
 
     # --- wiring -------------------------------------------------------------------
 
     def attach(self, monitor: FleetMonitor) -> LiveState:
+        self._monitor = monitor
         monitor.on_change(self.update)
         for status in monitor.snapshot():
             if status.alive is not None or status.state is not None:
@@ -238,12 +240,18 @@ class LiveState:
     # --- updates (bus threads) ------------------------------------------------------
 
     def update(self, status: VehicleStatus) -> None:
-        """A vehicle's status changed (a :class:`FleetMonitor` listener)."""
+        """A vehicle's status changed (a :class:`FleetMonitor` listener).
+
+        Listeners run on the bus threads and may be called out of order (a liveliness
+        change computed before a state and delivered after it): the attached monitor's
+        current status of the vehicle is used, not the one passed."""
         vehicle = status.vehicle
         if vehicle not in self._vehicles:
             return
         now = self.mission_time()
         with self._lock:
+            if self._monitor is not None:
+                status = self._monitor.status(vehicle)
             entry = self._vehicles[vehicle]
             previous = entry.status
             entry.status = status

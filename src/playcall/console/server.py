@@ -9,6 +9,7 @@ must be asked for; the Host header is then not restricted.
 from __future__ import annotations
 
 import ipaddress
+import signal
 import socket
 import threading
 import time
@@ -64,11 +65,13 @@ def bind(host: str, port: int) -> socket.socket:
 class ConsoleServer:
     """uvicorn serving an ASGI app on ``host:port`` (port 0: a free port)."""
 
-    def __init__(self, app: Any, host: str = "127.0.0.1", port: int = 0) -> None:
+    def __init__(
+        self, app: Any, host: str = "127.0.0.1", port: int = 0, *, sock: socket.socket | None = None
+    ) -> None:
         import uvicorn
 
         self.host = host
-        self.sock = bind(host, port)
+        self.sock = sock if sock is not None else bind(host, port)
         self.port = int(self.sock.getsockname()[1])
         self.config = uvicorn.Config(
             app,
@@ -87,9 +90,29 @@ class ConsoleServer:
         host = f"[{self.host}]" if ":" in self.host else self.host
         return f"http://{host}:{self.port}"
 
-    def run(self) -> None:
-        """Serve in this thread until interrupted (Ctrl-C, SIGTERM)."""
-        self.server.run(sockets=[self.sock])
+    def run(self) -> int | None:
+        """Serve until SIGINT (Ctrl-C) or SIGTERM, then shut down gracefully; return the
+        signal that stopped it (None: the server stopped by itself). Call from the main
+        thread (uvicorn itself runs in a background thread, without signal handlers)."""
+        stopped: list[int] = []
+        done = threading.Event()
+
+        def handler(signum: int, frame: Any) -> None:
+            del frame
+            stopped.append(signum)
+            done.set()
+
+        previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            self.start()
+            while not done.wait(0.25):
+                if self._thread is None or not self._thread.is_alive():
+                    break
+        finally:
+            self.stop()
+            for sig, old in previous.items():
+                signal.signal(sig, old)
+        return stopped[0] if stopped else None
 
     def start(self, timeout: float = 10.0) -> ConsoleServer:
         """Serve in a background thread; return once it accepts connections."""

@@ -456,8 +456,17 @@ class SymbolicContext:
     def minterm(self, valuation: Mapping[str, int], *, next: bool = False) -> Node:
         """The cube of a (partial) valuation over current (or next) bits."""
         node = self.true
-        for bit, value in self.assignment(valuation, next=next).items():
-            node = node & self._literals[(bit, value)]
+        for name, value in valuation.items():
+            cube = self._value_cubes.get((name, value, next))
+            if cube is None:
+                enc = self._enc[name]
+                if not 0 <= int(value) - enc.low < enc.size:
+                    raise ValueError(
+                        f"value {value} of {name} is outside its domain [{enc.low}, "
+                        f"{enc.variable.high}]"
+                    )
+                cube = self.value_cube(name, int(value), next=next)
+            node = node & cube
         return node
 
     def decode(

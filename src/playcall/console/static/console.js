@@ -271,12 +271,12 @@
     if (d.alerts) { renderAlerts(); d.alerts = false; }
     if (d.activity) { renderActivity(); d.activity = false; }
     const now = performance.now();
-    if (d.timelines && now - lastTimelineRender > 400) {
+    if (d.timelines && now - lastTimelineRender > 200) {
       renderTimelines();
       d.timelines = false;
       lastTimelineRender = now;
     } else if (d.timelines) {
-      setTimeout(scheduleRender, 420);
+      setTimeout(scheduleRender, 220);
     }
     renderStatus();
   }
