@@ -1,4 +1,23 @@
-"""playcall.synthesis: the GR(1) engine (fixpoint, strategies, explicit controllers)."""
+"""playcall.synthesis: the GR(1) engine (fixpoint, strategies, explicit controllers).
+
+Typical use::
+
+    from playcall.synthesis import solve, explicit_machine
+
+    solution = solve(spec)                      # semantics="slugs" | "robotics"
+    if solution.realizable:
+        machine = explicit_machine(solution, max_states=100_000)
+        strategy = solution.strategy()          # or step symbolically
+        state = strategy.initial({"Fuel": 1, ...})
+        state = strategy.step(state, {"Fuel": 0, ...})
+    else:
+        run = play_counterstrategy(counterstrategy(solution))
+
+Modules: :mod:`~.gr1` (the fixpoint, :class:`Solution`, :class:`GR1Engine`),
+:mod:`~.cpre` (partitioned controllable predecessors), :mod:`~.strategy` (the symbolic
+strategy and its tie-breaks), :mod:`~.explicit` (the Mealy machine),
+:mod:`~.counter` (the environment's counter-strategy and losing runs).
+"""
 
 from playcall.synthesis.counter import (
     CounterStrategy,

@@ -102,21 +102,33 @@ class TransitionRelation:
         for _, support, _ in rest:
             for bit in support:
                 counts[bit] = counts.get(bit, 0) + 1
+        # Scores are kept incrementally: freed[k] = bits of k no other remaining piece
+        # mentions, overlap[k] = bits of k already active.
+        holders: dict[str, set[int]] = {}
+        for k, (_, support, _) in enumerate(rest):
+            for bit in support:
+                holders.setdefault(bit, set()).add(k)
+        freed = [sum(1 for b in p[1] if counts[b] == 1) for p in rest]
+        overlap = [0] * len(rest)
+        size = [len(p[1]) for p in rest]
         active: set[str] = set()
-        remaining = list(range(len(rest)))
-
-        def score(k: int) -> tuple[int, int, int, int]:
-            support = rest[k][1]
-            freed = sum(1 for b in support if counts[b] == 1)
-            overlap = sum(1 for b in support if b in active)
-            return (freed, overlap, overlap - len(support), -k)
-
+        remaining = set(range(len(rest)))
         while remaining:
-            best = max(remaining, key=score)
-            remaining.remove(best)
+            best = max(
+                remaining,
+                key=lambda k: (freed[k], overlap[k], overlap[k] - size[k], -k),
+            )
+            remaining.discard(best)
             for bit in rest[best][1]:
                 counts[bit] -= 1
-            active.update(rest[best][1])
+                holders[bit].discard(best)
+                if counts[bit] == 1:
+                    for other in holders[bit]:
+                        freed[other] += 1
+                if bit not in active:
+                    active.add(bit)
+                    for other in holders[bit]:
+                        overlap[other] += 1
             ordered.append(rest[best])
         # Merge consecutive pieces while the result stays within the bound.
         merged_list: list[tuple[Node, frozenset[str], int]] = []

@@ -59,7 +59,7 @@
   }
 
   function append(node, children) {
-    for (const child of children.flat()) {
+    for (const child of children.flat(Infinity)) {
       if (child === null || child === undefined || child === false) continue;
       node.appendChild(typeof child === "string" || typeof child === "number"
         ? document.createTextNode(String(child)) : child);
@@ -323,33 +323,33 @@
     }
     const regions = sv("g", { id: "map-regions" });
     const labels = sv("g", { id: "map-labels" });
+    const several = m.layers.length > 1;
+    const points = (r) => r.polygon.map(([x, y]) => `${mapX(x)},${mapY(y)}`).join(" ");
+    // the hubs first, as the background (one polygon for hubs of the same shape), then
+    // every layer's other regions; with several layers, names only (descriptions in
+    // the tooltips) and each layer in its own style
+    const hubs = [];
+    for (const layer of m.layers) {
+      for (const r of layer.regions.filter((x) => x.hub)) {
+        const shape = JSON.stringify(r.polygon);
+        const same = hubs.find((h) => h.shape === shape);
+        if (same) same.names.push(r.name); else hubs.push({ shape, region: r, layer, names: [r.name] });
+      }
+    }
+    for (const h of hubs) {
+      regions.appendChild(sv("polygon", {
+        points: points(h.region), class: "region hub", id: `region-${h.layer.id}-${h.region.name}`,
+        "data-region": h.region.name,
+      }, sv("title", { text: `${h.names.join(" / ")}: ${h.region.description || "hub"}` })));
+      regionText(labels, h.region, h.names.join(" · "), !several);
+    }
     m.layers.forEach((layer, index) => {
-      const sorted = [...layer.regions].sort((a, b) => (b.hub ? 1 : 0) - (a.hub ? 1 : 0));
-      for (const r of sorted) {
-        const points = r.polygon.map(([x, y]) => `${mapX(x)},${mapY(y)}`).join(" ");
-        const cls = r.hub ? "region hub" : `region ${index === 0 ? "plain" : "layer-1"}`;
-        const poly = sv("polygon", {
-          points, class: cls, id: `region-${layer.id}-${r.name}`,
-          "data-region": r.name, "data-layer": layer.id,
-        }, sv("title", { text: `${r.name}: ${r.description || ""} (${layer.playbook})` }));
-        regions.appendChild(poly);
-        const [lx, ly] = r.label;
-        const anchor = r.anchor || "middle";
-        const corner = anchor === "start";
-        const x0 = mapX(lx) + (corner ? 4 : 0);
-        const y0 = mapY(ly) + (corner ? 15 : (r.description && !r.hub ? -4 : 5));
-        labels.appendChild(sv("text", {
-          x: x0, y: y0, "text-anchor": anchor, class: `region-label${r.hub ? " hub" : ""}`,
-          "data-region": r.name, text: r.name,
-        }));
-        if (r.description) {
-          const xs = r.polygon.map((p) => p[0]);
-          const room = ((Math.max(...xs) - Math.min(...xs)) * MAP_SCALE - 10) / 5.6;
-          labels.appendChild(sv("text", {
-            x: x0, y: y0 + 14, "text-anchor": anchor, class: "region-desc",
-            text: shorten(r.description, Math.max(8, Math.floor(room))),
-          }));
-        }
+      for (const r of layer.regions.filter((x) => !x.hub)) {
+        regions.appendChild(sv("polygon", {
+          points: points(r), class: `region ${index % 2 === 0 ? "plain" : "layer-1"}`,
+          id: `region-${layer.id}-${r.name}`, "data-region": r.name, "data-layer": layer.id,
+        }, sv("title", { text: `${r.name}: ${r.description || ""} (${layer.playbook})` })));
+        regionText(labels, r, r.name, !several);
       }
     });
     const targets = sv("g", { id: "map-targets" });
@@ -364,9 +364,31 @@
     }
     svg.append(grid, regions, labels, targets, sv("g", { id: "map-dynamic" }), axis);
     const empty = m.layers.every((l) => l.regions.length === 0);
-    $("map-hint").textContent = empty
-      ? "the playbooks have no region polygons to draw"
-      : "shaded: the region a vehicle is in · dashed line: to its goal region";
+    let hint = "shaded: the region a vehicle is in · dashed line: to its goal region";
+    if (several) {
+      hint += " · " + m.layers.map((l, i) => `${i % 2 === 0 ? "solid" : "dotted"}: ${l.playbook} (${l.vehicles.join(", ")})`).join(" · ");
+    }
+    $("map-hint").textContent = empty ? "the playbooks have no region polygons to draw" : hint;
+  }
+
+  function regionText(labels, r, name, describe) {
+    const [lx, ly] = r.label;
+    const anchor = r.anchor || "middle";
+    const corner = anchor === "start";
+    const x0 = mapX(lx) + (corner ? 4 : 0);
+    const y0 = mapY(ly) + (corner ? 15 : (describe && r.description && !r.hub ? -4 : 5));
+    labels.appendChild(sv("text", {
+      x: x0, y: y0, "text-anchor": anchor, class: `region-label${r.hub ? " hub" : ""}`,
+      "data-region": r.name, text: name,
+    }));
+    if (describe && r.description) {
+      const xs = r.polygon.map((p) => p[0]);
+      const room = ((Math.max(...xs) - Math.min(...xs)) * MAP_SCALE - 10) / 5.6;
+      labels.appendChild(sv("text", {
+        x: x0, y: y0 + 14, "text-anchor": anchor, class: "region-desc",
+        text: shorten(r.description, Math.max(8, Math.floor(room))),
+      }));
+    }
   }
 
   function shorten(text, n) { return text.length > n ? `${text.slice(0, n - 1)}…` : text; }
@@ -414,11 +436,27 @@
         }));
       }
     }
-    for (const id of ids) {
+    // vehicles at (nearly) the same place are fanned out around it, so that each shows
+    const placed = ids.filter((id) => state.vehicles[id] && state.vehicles[id].position);
+    const offsets = {};
+    const groups = [];
+    for (const id of placed) {
+      const [x, y] = state.vehicles[id].position;
+      const group = groups.find((g) => Math.hypot(g.x - x, g.y - y) < 0.35);
+      if (group) group.ids.push(id); else groups.push({ x, y, ids: [id] });
+    }
+    for (const g of groups) {
+      g.ids.forEach((id, i) => {
+        const angle = (2 * Math.PI * i) / g.ids.length - Math.PI / 2;
+        offsets[id] = g.ids.length > 1 ? [12 * Math.cos(angle), 12 * Math.sin(angle), i] : [0, 0, 0];
+      });
+    }
+    for (const id of placed) {
       const v = state.vehicles[id];
-      if (!v || !v.position) continue;
       const color = state.colors[id];
-      const [x, y] = v.position;
+      const [ox, oy, rank] = offsets[id];
+      const x = v.position[0] + ox / MAP_SCALE;
+      const y = v.position[1] - oy / MAP_SCALE;
       const layer = layerOf(id);
       const hub = layer && v.goal === layer.hub;
       const goal = v.goal && v.goal !== v.region && !hub ? regionCenter(layer, v.goal) : null;
@@ -437,7 +475,7 @@
         fill: color,
       }, sv("title", { text: `${id}: ${v.play || "no play"} in ${v.region}` })));
       g.appendChild(sv("text", {
-        class: "vehicle-label", x: mapX(x) + 12, y: mapY(y) - 10, fill: color,
+        class: "vehicle-label", x: mapX(x) + 12, y: mapY(y) - 10 + 15 * rank, fill: color,
         text: v.link === "lost" ? `${id} (LOST)` : id,
       }));
       dyn.appendChild(g);
@@ -508,8 +546,15 @@
     if (v.fallback) playCell.appendChild(el("span", { class: "banner fallback", text: "FALLBACK" }));
     const where = el("div", { class: "v", "data-testid": `region-${id}` }, el("strong", { text: v.region || "-" }));
     if (v.goal && v.goal !== v.region) where.appendChild(el("span", { class: "small", text: `  → heading to ${v.goal}` }));
+    // the controller's behaviors are performed in its goal region: on the way there
+    // they are shown as pending
+    const pending = v.goal && v.goal !== v.region;
     const behaviors = el("div", { class: "v chips", "data-testid": `behaviors-${id}` },
-      (v.behaviors || []).length ? v.behaviors.map((b) => chip(b, "behavior")) : el("span", { class: "small", text: "none" }));
+      (v.behaviors || []).length
+        ? [v.behaviors.map((b) => chip(b, pending ? "behavior pending" : "behavior",
+          pending ? `once in ${v.goal}` : "performing")),
+        pending ? el("span", { class: "small", text: `once in ${v.goal}` }) : null]
+        : el("span", { class: "small", text: "none" }));
     const mission = el("div", { class: "v chips", "data-testid": `mission-${id}` },
       kit.mission_sensors.map((s) => chip(s, v.sensors[s] ? "on" : "off", v.sensors[s] ? "true" : "false")));
     const health = el("div", { class: "v chips", "data-testid": `health-${id}` },
