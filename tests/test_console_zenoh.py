@@ -100,6 +100,7 @@ def test_console_as_the_operator(tmp_path: Path) -> None:
     fleet = load_fleet(fleet_file)
     backend = ZenohBackend(fleet)
     backend.start()
+    stderr = (tmp_path / "uav-1.stderr").open("wb")
     vehicle = subprocess.Popen(
         [
             sys.executable,
@@ -115,12 +116,13 @@ def test_console_as_the_operator(tmp_path: Path) -> None:
         ],
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
+        stderr=stderr,
     )
     try:
         assert backend.describe() == f"zenoh: listening on tcp/127.0.0.1:{port}"
         with TestClient(Console(backend).app, base_url=BASE) as client:
-            assert eventually(lambda: _vehicle(client, "uav-1")["link"] == "up", UP)
+            up = eventually(lambda: _vehicle(client, "uav-1")["link"] == "up", UP)
+            assert up, (tmp_path / "uav-1.stderr").read_text(errors="replace")
             assert _vehicle(client, "uav-2")["link"] == "unseen"
             _sign_in(client)
             response = client.post("/api/vehicles/uav-1/call", json={"play": "SearchForest"})
@@ -133,6 +135,5 @@ def test_console_as_the_operator(tmp_path: Path) -> None:
         except subprocess.TimeoutExpired:
             vehicle.kill()
             vehicle.wait(timeout=10)
-        if vehicle.stderr is not None:
-            vehicle.stderr.close()
+        stderr.close()
         backend.close()

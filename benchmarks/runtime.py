@@ -1,0 +1,89 @@
+"""Runtime benchmark rows: controller step latency and fleet messaging.
+
+    ./run bench --runtime          (or: python benchmarks/runtime.py [--quick])
+
+Prints two Markdown tables:
+
+* step latency (ns per step) of the executor, the generated Python and the generated C,
+  on the ISR controller and on a grid playbook (``playcall.codegen.bench.step_latency``);
+* call → first state change latency (median, p99) over the embedded bus and over Zenoh
+  on loopback, and the largest simulated fleet one machine sustains at 10 state updates
+  per second per vehicle with every message logged (``playcall.fleet.bench``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from generators import grid_playbook_yaml  # noqa: E402
+
+from playcall.codegen.bench import step_latency  # noqa: E402
+from playcall.pipeline import load_spec, synthesize  # noqa: E402
+from playcall.playbook import parse_playbook  # noqa: E402
+from playcall.spec.compiler import compile_playbook  # noqa: E402
+
+
+def _controllers(quick: bool) -> list[tuple[str, object]]:
+    out: list[tuple[str, object]] = []
+    isr = synthesize(load_spec(HERE.parent / "examples" / "isr" / "playbook.yaml").spec)
+    out.append(("ISR demo", isr.controller))
+    width, plays = (3, 3) if quick else (5, 7)
+    grid = compile_playbook(parse_playbook(grid_playbook_yaml(width, width, plays, seed=1)))
+    result = synthesize(grid, max_states=500_000)
+    out.append((f"grid {width}x{width}/{plays}", result.controller))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="small rows, short runs")
+    parser.add_argument("--no-fleet", action="store_true", help="skip the fleet rows")
+    args = parser.parse_args(argv)
+    steps = 5_000 if args.quick else 50_000
+    print(
+        "| controller | states | executor ns/step | Python ns/step | C ns/step "
+        "| C (BDD) ns/step |"
+    )
+    print("|---|---|---|---|---|---|")
+    for name, controller in _controllers(args.quick):
+        assert controller is not None
+        ns = step_latency(controller, steps)  # type: ignore[arg-type]
+        states = len(controller.states)  # type: ignore[attr-defined]
+
+        def cell(key: str, ns: dict[str, float] = ns) -> str:
+            return f"{ns[key]:,.0f}" if key in ns else "n/a (no gcc)"
+
+        print(
+            f"| {name} | {states} | {cell('executor')} | {cell('python')} | {cell('c')} | "
+            f"{cell('c_bdd')} |"
+        )
+    if args.no_fleet:
+        return 0
+    from playcall.fleet.bench import call_latency, max_fleet
+
+    print()
+    print("| fleet measure | embedded bus | Zenoh (loopback) |")
+    print("|---|---|---|")
+    samples = 30 if args.quick else 200
+    lat = {t: call_latency(samples=samples, transport=t) for t in ("embedded", "zenoh")}
+    print(
+        "| call → first state change, median / p99 (ms) | "
+        f"{lat['embedded'].median_ms:.2f} / {lat['embedded'].p99_ms:.2f} | "
+        f"{lat['zenoh'].median_ms:.2f} / {lat['zenoh'].p99_ms:.2f} |"
+    )
+    budget = 30.0 if args.quick else 120.0
+    fleets = {t: max_fleet(transport=t, budget=budget) for t in ("embedded", "zenoh")}
+    print(
+        "| largest fleet at 10 updates/s/vehicle, all logged | "
+        f"{fleets['embedded'].max_vehicles} | {fleets['zenoh'].max_vehicles} |"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
