@@ -668,9 +668,19 @@ class Console:
         for item in sorted(self.fleet.script, key=lambda c: c.at):
             while (ahead := item.at - self.backend.mission_time()) > 0:
                 await asyncio.sleep(min(0.2, ahead / self.backend.time_scale))
-            await run_in_threadpool(
-                self.send_call, robot, "fleet file", item.play, vehicle=item.vehicle, team=item.team
-            )
+            try:
+                await run_in_threadpool(
+                    self.send_call,
+                    robot,
+                    "fleet file",
+                    item.play,
+                    vehicle=item.vehicle,
+                    team=item.team,
+                )
+            except Exception as error:  # a bad scripted call must not stop the console
+                self.live.add_activity(
+                    {"kind": "call", "message": f"the scripted call {item.play} failed: {error}"}
+                )
 
     # --- design -----------------------------------------------------------------------
 
