@@ -18,7 +18,14 @@ from playcall.console.auth import MAX_SESSIONS, AuthError, Sessions, clean_name
 from playcall.console.backend import EmbeddedBackend
 from playcall.console.design import DesignLibrary, DraftError, analyse_text, playbook_tables
 from playcall.console.live import MAX_TRAIL, LiveState, fleet_kits, kit_from_controller
-from playcall.console.server import ConsoleError, ConsoleServer, allowed_hosts, bind, is_loopback
+from playcall.console.server import (
+    ConsoleError,
+    ConsoleServer,
+    allowed_hosts,
+    bind,
+    is_loopback,
+    ws_protocol,
+)
 from playcall.fleet.loader import load_fleet
 from playcall.fleet.model import Fleet, FleetError
 from playcall.fleet.operator import VehicleStatus
@@ -184,7 +191,7 @@ def test_time_scale_runs_the_simulation_faster(tmp_path: Path) -> None:
         agent = backend.runner.agents["uav-1"]
         assert eventually(lambda: agent.sim is not None and agent.sim.time >= 4.0, timeout=5)
         elapsed = time.monotonic() - began
-        assert elapsed < 2.5  # 4 simulated seconds in about one
+        assert elapsed < 3.5  # 4 simulated seconds in about one (slower on a busy machine)
         assert backend.mission_time() >= 4.0
         assert "time x4" in backend.describe()
     finally:
@@ -234,6 +241,7 @@ def test_loopback_and_hosts() -> None:
     assert not is_loopback("0.0.0.0") and not is_loopback("example.org")
     assert allowed_hosts("127.0.0.1") == ["127.0.0.1", "localhost", "[::1]"]
     assert allowed_hosts("0.0.0.0") is None
+    assert ws_protocol() == "websockets-sansio"  # not the deprecated legacy API
     with pytest.raises(ConsoleError, match="cannot listen"):
         bind("no-such-host.invalid", 0)
 

@@ -661,6 +661,9 @@ def _register_fleet_commands() -> None:
 
     for command in FLEET_COMMANDS:  # vehicle, call, status, fleet, replay
         main.add_command(command)
+    from playcall.console.commands import console_command
+
+    main.add_command(console_command)
 
 
 _register_fleet_commands()

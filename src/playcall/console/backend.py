@@ -30,6 +30,7 @@ from playcall.fleet.missionlog import MissionLog
 from playcall.fleet.model import Fleet, FleetError
 from playcall.fleet.operator import FleetMonitor, Operator
 from playcall.fleet.runner import EmbeddedFleet
+from playcall.sim.continuous import StepRecord
 
 MIN_STATE_RATE = 5.0
 """State messages per second at least, in the embedded fleet (for smooth motion)."""
@@ -42,10 +43,18 @@ class ScaledAgent(VehicleAgent):
 
     The simulation itself is unchanged (same fixed step ``world.dt``, same results): only
     the wall-clock period between two ticks is ``world.dt / time_scale``. State messages
-    keep their wall-clock rate. Message freshness is judged on the wall clock as usual.
+    keep their wall-clock rate, and a step with executor events (an assumption violation,
+    a fallback) is published at once. Message freshness is judged on the wall clock.
     """
 
     time_scale: float = 1.0
+
+    def _on_step(self, record: StepRecord) -> None:
+        super()._on_step(record)
+        if record.events and record.reason != "reset":
+            # a state message carries the events of the last step only: publish this
+            # one before a later step (several may run per loop) hides its events
+            self._publish_state("change")
 
     def run(self, duration: float | None = None, stop: threading.Event | None = None) -> None:
         dt = self.world.dt / self.time_scale

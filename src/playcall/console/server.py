@@ -62,6 +62,17 @@ def bind(host: str, port: int) -> socket.socket:
     return sock
 
 
+def ws_protocol() -> str:
+    """uvicorn's WebSocket implementation: the sans-I/O one on websockets (no deprecated
+    legacy API), else whatever uvicorn finds."""
+    try:
+        import uvicorn.protocols.websockets.websockets_sansio_impl  # noqa: F401
+        import websockets  # noqa: F401
+    except ImportError:  # pragma: no cover - older uvicorn, or no websockets
+        return "auto"
+    return "websockets-sansio"
+
+
 class ConsoleServer:
     """uvicorn serving an ASGI app on ``host:port`` (port 0: a free port)."""
 
@@ -77,7 +88,7 @@ class ConsoleServer:
             app,
             log_level="warning",
             access_log=False,
-            ws="websockets-sansio",
+            ws=ws_protocol(),
             lifespan="on",
             timeout_graceful_shutdown=2,
             server_header=False,
@@ -141,4 +152,4 @@ class ConsoleServer:
         self.stop()
 
 
-__all__ = ["ConsoleError", "ConsoleServer", "allowed_hosts", "bind", "is_loopback"]
+__all__ = ["ConsoleError", "ConsoleServer", "allowed_hosts", "bind", "is_loopback", "ws_protocol"]

@@ -57,9 +57,9 @@ from playcall.ltl.ast import (
 from playcall.spec.model import GR1Spec, Part, SpecFormula, Variable
 
 __all__ = [
+    "ExportError",
     "Item",
     "ItemKind",
-    "ExportError",
     "classify",
     "compare_solutions",
     "expand_compares",
@@ -124,9 +124,12 @@ def diagnostic(spec: GR1Spec, item: Item, err: ExportError, target: str) -> Diag
 def _strip(formula: Formula, part: Part) -> Formula:
     if part.endswith("safety") and isinstance(formula, Always):
         return formula.arg
-    if part.endswith("liveness") and isinstance(formula, Always):
-        if isinstance(formula.arg, Eventually):
-            return formula.arg.arg
+    if (
+        part.endswith("liveness")
+        and isinstance(formula, Always)
+        and isinstance(formula.arg, Eventually)
+    ):
+        return formula.arg.arg
     return formula
 
 

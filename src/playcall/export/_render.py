@@ -6,10 +6,11 @@ for the symbols, and differs from :func:`playcall.ltl.printers.render` where the
 differ from playcall's own grammar:
 
 * Parenthesization is *conservative*: every binary subformula (precedence below
-  ``Prec.PREFIX``) under another operator is bracketed, except an n-ary chain's own
-  members. The targets disagree with each other and with playcall on the relative
-  precedence of ``->`` and ``<->`` (TLSF gives them one level, right-associative; Spectra
-  binds ``->`` loosest), so the printed text means the same in every one of them.
+  ``Prec.PREFIX``) that is an operand of another operator is bracketed, even where the
+  precedence table would not need it (an ``And`` under an ``Or``). The targets disagree
+  with each other and with playcall on the relative precedence of ``->`` and ``<->``
+  (TLSF gives them one level, right-associative; Spectra binds ``->`` loosest), so the
+  printed text means the same in every one of them.
 * ``slugs`` mode reproduces the reference benchmark files' style: every binary operator
   in brackets (the outermost too), chains nested to the left, ``!(...)`` around every
   negated operand.
@@ -56,8 +57,15 @@ class Dialect:
 
 
 def render(f: Formula, d: Dialect, top: bool = True) -> str:
-    """``f`` in dialect ``d`` (``top``: the outermost call, where brackets are omitted
-    except in slugs mode)."""
+    """``f`` in dialect ``d``. ``top``: ``f`` is the whole formula (not an operand), whose
+    outer brackets are omitted except in slugs mode."""
+    text = _render(f, d)
+    if d.slugs or top or precedence(f) >= Prec.PREFIX:
+        return text
+    return f"({text})"
+
+
+def _render(f: Formula, d: Dialect) -> str:
     s = d.style
     if isinstance(f, Const):
         return s.true if f.value else s.false
@@ -74,19 +82,16 @@ def render(f: Formula, d: Dialect, top: bool = True) -> str:
         return s.not_ + inner
     if isinstance(f, And | Or):
         op = s.and_ if isinstance(f, And) else s.or_
-        if d.slugs:
+        if d.slugs:  # left-nested pairs, each in brackets
             text = render(f.args[0], d, top=False)
             for arg in f.args[1:]:
                 text = f"({text}{op}{render(arg, d, top=False)})"
             return text
-        text = op.join(_operand(a, d) for a in f.args)
-        return text if top else f"({text})"
+        return op.join(render(a, d, top=False) for a in f.args)
     if isinstance(f, Implies | Iff):
         op = s.implies if isinstance(f, Implies) else s.iff
-        if d.slugs:
-            return f"({render(f.left, d, top=False)}{op}{render(f.right, d, top=False)})"
-        text = _operand(f.left, d) + op + _operand(f.right, d)
-        return text if top else f"({text})"
+        text = render(f.left, d, top=False) + op + render(f.right, d, top=False)
+        return f"({text})" if d.slugs else text
     if isinstance(f, Compare):
         if d.compare is not None:
             custom = d.compare(f)
@@ -98,11 +103,6 @@ def render(f: Formula, d: Dialect, top: bool = True) -> str:
     raise ValueError(f"cannot print {type(f).__name__} for an export target")
 
 
-def _operand(f: Formula, d: Dialect) -> str:
-    """A member of a binary operator: bracketed when it is itself binary."""
-    return render(f, d, top=False)
-
-
 def _term(t: Term, d: Dialect) -> str:
     if isinstance(t, IntConst):
         return str(t.value)
@@ -111,6 +111,5 @@ def _term(t: Term, d: Dialect) -> str:
         return d.next_var(name) if t.primed else name
     if isinstance(t, Arith):
         op = d.style.plus if t.op == "+" else d.style.minus
-        text = _term(t.left, d) + op + _term(t.right, d)
-        return f"({text})"
+        return f"({_term(t.left, d)}{op}{_term(t.right, d)})"
     raise ValueError(f"cannot print the term {t!r}")

@@ -38,10 +38,16 @@ __all__ = [
     "escape_always",
     "header_lines",
     "unescape_name",
+    "words",
 ]
 
 ESCAPE_PREFIX = "pc_"
 _HEX = re.compile(r"[0-9a-f]+")
+
+
+def words(text: str) -> frozenset[str]:
+    """The whitespace-separated words of ``text`` (keyword tables)."""
+    return frozenset(text.split())
 
 
 def escape_always(name: str) -> str:

@@ -73,8 +73,7 @@ def bit_names(var: Variable) -> tuple[str, ...]:
     (``x@0.low.high``, ``x@1``, ...); empty for a single-value range."""
     width = bit_width(var)
     return tuple(
-        f"{var.name}@0.{var.low}.{var.high}" if k == 0 else f"{var.name}@{k}"
-        for k in range(width)
+        f"{var.name}@0.{var.low}.{var.high}" if k == 0 else f"{var.name}@{k}" for k in range(width)
     )
 
 

@@ -161,7 +161,7 @@ def _literal(var: Variable, primed: bool, value: int) -> Formula:
 def _fix_compares(spec: GR1Spec, f: Formula) -> Formula:
     if isinstance(f, Compare):
         if int_bool_terms(spec, f):
-            return expand_compares(spec, f, _literal)
+            return _fix_compares(spec, expand_compares(spec, f, _literal))
         if _has_negative(f):
             return _nonnegative(f)
         return f
@@ -248,4 +248,3 @@ def to_structuredslugs(spec: GR1Spec, *, header: bool = True) -> str:
         out.extend(sections[part])
         out.append("")
     return "\n".join(out).rstrip("\n") + "\n"
-
