@@ -178,3 +178,41 @@ def test_cli_spec_invalid_playbook_exits_2(tmp_path: Path) -> None:
     assert result.exit_code == 2
     assert "bad.yaml:4" in result.output
     assert "Traceback" not in result.output
+
+
+def test_cli_spec_exports_every_format(tmp_path: Path) -> None:
+    runner = CliRunner()
+    for fmt in ("structuredslugs", "slugsin", "spectra", "tlsf", "ltlmop"):
+        result = runner.invoke(main, ["spec", str(ISR), "--format", fmt])
+        assert result.exit_code == 0, result.output
+        assert "playcall" in result.output.splitlines()[0]  # the header names the tool
+    out = tmp_path / "isr.structuredslugs"
+    assert (
+        runner.invoke(
+            main, ["spec", str(ISR), "--format", "structuredslugs", "-o", str(out)]
+        ).exit_code
+        == 0
+    )
+    # a spec written by playcall is read back by `check`
+    check = runner.invoke(main, ["check", str(out)])
+    assert check.exit_code == 0 and "REALIZABLE" in check.output
+
+
+def test_cli_synth_writes_aut_and_dot(tmp_path: Path) -> None:
+    out = tmp_path / "c.json"
+    result = CliRunner().invoke(
+        main,
+        [
+            "synth",
+            str(ISR),
+            "-o",
+            str(out),
+            "--aut",
+            str(tmp_path / "c.aut"),
+            "--dot",
+            str(tmp_path / "c.dot"),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    assert "State 0 with rank" in (tmp_path / "c.aut").read_text()
+    assert (tmp_path / "c.dot").read_text().startswith("digraph")

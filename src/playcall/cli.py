@@ -20,6 +20,7 @@ import click
 
 from playcall import __version__
 from playcall.errors import Diagnostic, InputError, PlaycallError, SourceLocation, UnrealizableError
+from playcall.pipeline import VerificationFailed as VerificationFailedError
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -44,6 +45,9 @@ def handle_errors(func: F) -> F:
         except InputError as error:
             count = len(error.diagnostics)
             _fail(error.render() + f"\n{count} error{'s' if count != 1 else ''}", EXIT_INVALID)
+        except VerificationFailedError as error:
+            _print_violations(error.result)
+            _fail(f"internal error: {error} (a bug in playcall; please report it)", EXIT_INTERNAL)
         except UnrealizableError as error:
             _fail(f"unrealizable: {error}", EXIT_UNREALIZABLE)
         except PlaycallError as error:
@@ -93,7 +97,7 @@ def main() -> None:
     """
 
 
-SPEC_FORMATS = ["text", "latex", "json"]
+SPEC_FORMATS = ["text", "latex", "json", "structuredslugs", "slugsin", "spectra", "tlsf", "ltlmop"]
 
 
 @main.command("spec")
@@ -105,7 +109,8 @@ SPEC_FORMATS = ["text", "latex", "json"]
     default="text",
     show_default=True,
     help="text: grouped by part with provenance; latex: the paper's notation; "
-    "json: the stable structure of docs/spec-json.md.",
+    "json: the stable structure of docs/spec-json.md; structuredslugs, slugsin, spectra, "
+    "tlsf, ltlmop: the other tools' formats (docs/export.md).",
 )
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write to a file.")
 @click.option(
@@ -125,9 +130,15 @@ def spec_command(playbook: str, fmt: str, output: str | None, paper_literal: boo
     from playcall.pipeline import load_spec
     from playcall.spec.render import render_json, render_latex, render_text
 
-    spec = load_spec(playbook, paper_literal=paper_literal).spec
-    render = {"text": render_text, "latex": render_latex, "json": render_json}[fmt]
-    _emit(render(spec), output)
+    loaded = load_spec(playbook, paper_literal=paper_literal)
+    spec = loaded.spec
+    renderers = {"text": render_text, "latex": render_latex, "json": render_json}
+    if fmt in renderers:
+        _emit(renderers[fmt](spec), output)
+        return
+    from playcall.export import export_spec
+
+    _emit(export_spec(spec, fmt, playbook=loaded.playbook), output)
 
 
 @main.command("schema")
@@ -183,7 +194,7 @@ def check_command(playbook: str, semantics: str, no_verify: bool) -> None:
     spec = loaded.spec
     vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
     with _progress("synthesizing"):
-        result = synthesize(spec, semantics=semantics, vehicles=vehicles)
+        result = synthesize(spec, semantics=semantics, vehicles=vehicles, verify=not no_verify)
     verdict = "REALIZABLE" if result.realizable else "UNREALIZABLE"
     click.echo(f"{spec.name} ({playbook}): {verdict}")
     click.echo(_variables_line(spec))
@@ -197,22 +208,13 @@ def check_command(playbook: str, semantics: str, no_verify: bool) -> None:
         if name != "semantics":
             click.echo(f"  {name}: {value}")
     phases = [("load+compile", load_seconds), *result.timings]
-    verification = None
-    if result.controller is not None and not no_verify:
-        from playcall.verify.checker import verify_controller
-
-        t0 = time.perf_counter()
-        verification = verify_controller(result.controller)
-        phases.append(("verify", time.perf_counter() - t0))
     click.echo("  time: " + ", ".join(f"{n} {_ms(s)}" for n, s in phases))
     if result.controller is not None:
         c = result.controller
         click.echo(f"  controller: {len(c.states)} states, {c.transition_count} transitions")
-    if verification is not None:
-        click.echo(f"  {verification.summary()}")
-        if not verification.ok:
-            _print_violations(verification)
-            sys.exit(EXIT_INTERNAL)
+        _print_suspicious(c, loaded.playbook)
+    if result.verification is not None:
+        click.echo(f"  {result.verification.summary()}")
     if not result.realizable:
         from playcall.verify.explain import minimal_core
 
@@ -245,9 +247,20 @@ def check_command(playbook: str, semantics: str, no_verify: bool) -> None:
     "--semantics", type=click.Choice(["slugs", "robotics"]), default="slugs", show_default=True
 )
 @click.option("--no-verify", is_flag=True, help="Skip the independent verification.")
+@click.option(
+    "--aut",
+    "aut_file",
+    type=click.Path(dir_okay=False),
+    help="Also write the controller in LTLMoP's .aut format.",
+)
 @handle_errors
 def synth_command(
-    playbook: str, output: str, dot_file: str | None, semantics: str, no_verify: bool
+    playbook: str,
+    output: str,
+    dot_file: str | None,
+    semantics: str,
+    no_verify: bool,
+    aut_file: str | None,
 ) -> None:
     """Synthesize PLAYBOOK's controller and write it to a file.
 
@@ -261,7 +274,9 @@ def synth_command(
     _print_warnings(loaded)
     vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
     with _progress("synthesizing"):
-        result = synthesize(loaded.spec, semantics=semantics, vehicles=vehicles)
+        result = synthesize(
+            loaded.spec, semantics=semantics, vehicles=vehicles, verify=not no_verify
+        )
     if result.controller is None:
         click.echo(
             f"{loaded.spec.name}: UNREALIZABLE, no controller written. "
@@ -270,17 +285,16 @@ def synth_command(
         )
         sys.exit(EXIT_UNREALIZABLE)
     controller = result.controller
-    if not no_verify:
-        from playcall.verify.checker import verify_controller
-
-        verification = verify_controller(controller)
-        if not verification.ok:
-            _print_violations(verification)
-            sys.exit(EXIT_INTERNAL)
+    _print_suspicious(controller, loaded.playbook)
     path = save_controller(controller, output)
     click.echo(
         f"wrote {path}: {len(controller.states)} states, {controller.transition_count} transitions"
     )
+    if aut_file:
+        from playcall.controller.aut import to_aut
+
+        write_atomic(Path(aut_file), to_aut(controller))
+        click.echo(f"wrote {aut_file}")
     if dot_file:
         dot_path = Path(dot_file)
         text = to_dot(controller)
@@ -327,6 +341,14 @@ def verify_command(controller: str, playbook: str | None) -> None:
     if not result.ok:
         _print_violations(result)
         sys.exit(EXIT_UNREALIZABLE)
+
+
+def _print_suspicious(controller: Any, playbook: Any) -> None:
+    from playcall.playbook import render_warning
+    from playcall.verify.warnings import suspicious
+
+    for warning in suspicious(controller, playbook):
+        click.echo(render_warning(warning), err=True)
 
 
 def _print_violations(result: Any) -> None:

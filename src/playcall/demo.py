@@ -20,7 +20,7 @@ from playcall.sim.discrete import simulate
 from playcall.sim.scenario import load_scenario
 from playcall.sim.trace import Trace, TraceStep
 from playcall.spec.render import render_json, render_latex, render_text
-from playcall.verify.checker import VerificationResult, verify_controller
+from playcall.verify.checker import VerificationResult
 
 EXAMPLE = Path("examples") / "isr" / "playbook.yaml"
 
@@ -81,9 +81,7 @@ def run_demo(output: Path, playbook: Path | None = None, *, pictures: bool = Tru
     if synthesis.controller is None:
         raise UnrealizableError(f"the playbook {source} is unrealizable")
     controller = synthesis.controller
-    t0 = time.perf_counter()
-    verification = verify_controller(controller)
-    timings.append(("verify", time.perf_counter() - t0))
+    verification: VerificationResult | None = synthesis.verification
     files.append(save_controller(controller, output / "controller.json"))
     dot = to_dot(controller)
     files.append(_write(output / "controller.dot", dot))

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from playcall.controller.model import Controller
+from playcall.errors import PlaycallError
 from playcall.playbook.model import Playbook
 from playcall.spec.model import GR1Spec
 
@@ -53,6 +54,7 @@ class Synthesis:
     timings: tuple[tuple[str, float], ...]
     stats: tuple[tuple[str, str], ...]
     solution: Any  # the engine's Solution (symbolic winning region, rings, strategy)
+    verification: Any = None  # playcall.verify.checker.VerificationResult, when verified
 
 
 def synthesize(
@@ -62,8 +64,11 @@ def synthesize(
     vehicles: tuple[str, ...] = (),
     explicit: bool = True,
     max_states: int = 200_000,
+    verify: bool = True,
 ) -> Synthesis:
-    """Solve the GR(1) game; when realizable, extract the explicit controller."""
+    """Solve the GR(1) game; when realizable, extract the explicit controller and (unless
+    ``verify=False``) check it with the independent verifier. A controller that fails
+    verification is a bug in playcall: :class:`VerificationFailed` is raised."""
     from playcall.controller.build import controller_from_machine
     from playcall.synthesis import explicit_machine, solve
 
@@ -80,4 +85,29 @@ def synthesize(
         controller = controller_from_machine(
             spec, machine, vehicles=vehicles, metadata=(("semantics", semantics),)
         )
-    return Synthesis(spec, solution.realizable, controller, tuple(timings), tuple(stats), solution)
+    verification = None
+    if controller is not None and verify:
+        from playcall.verify.checker import verify_controller
+
+        t0 = time.perf_counter()
+        verification = verify_controller(controller)
+        timings.append(("verify", time.perf_counter() - t0))
+        if not verification.ok:
+            raise VerificationFailed(verification)
+    return Synthesis(
+        spec,
+        solution.realizable,
+        controller,
+        tuple(timings),
+        tuple(stats),
+        solution,
+        verification,
+    )
+
+
+class VerificationFailed(PlaycallError):
+    """The independent verifier rejected a synthesized controller (a bug: exit code 3)."""
+
+    def __init__(self, result: Any) -> None:
+        self.result = result
+        super().__init__(result.summary())
