@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from playcall.controller.aut import parse_aut, to_aut
 from playcall.controller.model import Controller
 from playcall.export import unescape_name
+from playcall.export.aut import parse_aut, to_aut
 from playcall.pipeline import load_spec, synthesize
 from playcall.playbook import parse_playbook
 from playcall.spec.compiler import compile_playbook

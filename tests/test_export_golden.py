@@ -19,8 +19,8 @@ from pathlib import Path
 import pytest
 
 import playcall
-from playcall.controller.aut import to_aut
 from playcall.export import FORMATS, SUFFIXES, export_spec
+from playcall.export.aut import to_aut
 from playcall.export.tlsf import to_tlsf
 from playcall.pipeline import LoadedSpec, load_spec, synthesize
 from playcall.playbook import parse_playbook

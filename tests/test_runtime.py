@@ -8,7 +8,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from playcall.runtime.evaluate import EnumTable, evaluate, holds_safety
 from playcall.runtime.executor import (
     AssumptionViolation,
     Executor,
@@ -16,6 +15,7 @@ from playcall.runtime.executor import (
     Fallback,
     Resynchronized,
 )
+from playcall.spec.evaluate import EnumTable, evaluate, holds_safety
 
 from .test_demo_figures import isr_controller
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import random
 
 from playcall.pipeline import load_spec, synthesize
-from playcall.runtime.evaluate import holds_safety
 from playcall.runtime.executor import AssumptionViolation, Executor, Fallback, Resynchronized
 from playcall.runtime.symbolic import SymbolicExecutor
+from playcall.spec.evaluate import holds_safety
 
 from .conftest import ISR
 

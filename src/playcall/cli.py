@@ -291,7 +291,7 @@ def synth_command(
         f"wrote {path}: {len(controller.states)} states, {controller.transition_count} transitions"
     )
     if aut_file:
-        from playcall.controller.aut import to_aut
+        from playcall.export.aut import to_aut
 
         write_atomic(Path(aut_file), to_aut(controller))
         click.echo(f"wrote {aut_file}")

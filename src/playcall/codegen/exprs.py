@@ -3,7 +3,7 @@
 A valuation is an array indexed by the variable's position in ``spec.variables`` (booleans
 0/1, enumerations the value's index, integers their value); ``c`` is the current
 valuation and ``n`` the next one. The semantics are those of
-:func:`playcall.runtime.evaluate.holds_safety`: a proposition naming an enumeration value
+:func:`playcall.spec.evaluate.holds_safety`: a proposition naming an enumeration value
 (``R_BC``) is ``var == index``, any other proposition is ``var != 0``, and a body without
 next operators is an invariant, checked on the next valuation (so both ``c`` and ``n``
 become ``n``).
@@ -30,7 +30,7 @@ from playcall.ltl.ast import (
     Var,
     has_next,
 )
-from playcall.runtime.evaluate import EnumTable
+from playcall.spec.evaluate import EnumTable
 from playcall.spec.model import GR1Spec
 
 INT_LIMIT = 2**30  # constants and domain bounds must stay well inside int32

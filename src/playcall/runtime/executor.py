@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 from playcall.controller.model import Controller, StateView, view_valuation
 from playcall.errors import PlaycallError
-from playcall.runtime.evaluate import EnumTable, evaluate, holds_safety
+from playcall.spec.evaluate import EnumTable, evaluate, holds_safety
 from playcall.spec.model import GR1Spec, SpecFormula
 
 FALLBACK_CANDIDATES = 4096

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from playcall.runtime.evaluate import EnumTable
 from playcall.runtime.executor import (
     AssumptionViolation,
     Executor,
@@ -22,6 +21,7 @@ from playcall.runtime.executor import (
     RuntimeEvent,
     StepResult,
 )
+from playcall.spec.evaluate import EnumTable
 from playcall.synthesis import AssumptionViolation as StrategyViolation
 from playcall.synthesis import StrategyError, StrategyState, SymbolicStrategy
 

@@ -2,7 +2,7 @@
 
 An explicit-state model checker that shares no code with the symbolic game solver: it
 evaluates the specification's formulas on concrete valuations
-(:mod:`playcall.runtime.evaluate`) and searches the controller's finite graph.
+(:mod:`playcall.spec.evaluate`) and searches the controller's finite graph.
 
 For a controller M and a specification (θe ∧ □ρe ∧ ⋀□◇Je) → (θs ∧ □ρs ∧ ⋀□◇Js) it checks
 
@@ -31,7 +31,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from playcall.controller.model import Controller, StateView, view_valuation
-from playcall.runtime.evaluate import (
+from playcall.spec.evaluate import (
     Check,
     EnumTable,
     Valuation,

@@ -352,7 +352,7 @@ class _EagerVehicle:
     LIMIT = 4096
 
     def __init__(self, spec: GR1Spec) -> None:
-        from playcall.runtime.evaluate import EnumTable, compile_formula, compile_safety
+        from playcall.spec.evaluate import EnumTable, compile_formula, compile_safety
 
         self.spec = spec
         enums = EnumTable(spec)

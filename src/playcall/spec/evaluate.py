@@ -1,4 +1,4 @@
-"""Explicit evaluation of formulas on concrete valuations.
+"""Explicit evaluation of formulas on concrete valuations (the spec's semantics, no BDDs).
 
 Used by the executor (assumption monitoring, fallback outputs), the simulator and the
 independent verifier. It shares no code with the symbolic engine: a valuation is a plain
