@@ -11,13 +11,10 @@ playbook, faulted sensors and scripted plays exist in it.
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Literal
 
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
@@ -34,17 +31,21 @@ from playcall.fleet.model import (
 )
 from playcall.playbook.model import Playbook
 from playcall.playbook.yamlsrc import (
-    BOOL_TAG,
     FLOAT_TAG,
     INT_TAG,
     MERGE_TAG,
     STR_TAG,
+    Entry,
+    Expected,
+    NodeReader,
     compose,
     describe,
     is_null,
+    join_path,
     node_location,
     scalar_text,
     scalar_value,
+    suggest,
 )
 from playcall.sim.continuous import (
     FaultSpec,
@@ -103,40 +104,11 @@ ENDPOINT = re.compile(
     r"(tcp|udp|tls|quic|ws|unixsock-stream)/(\[[0-9a-fA-F:.]+\]|[^/:\[\]]+):(\d+)\Z"
 )
 
-Expected = Literal["mapping", "list", "string", "number", "integer", "boolean", "name"]
 
-
-@dataclass(frozen=True, slots=True)
-class _Entry:
-    key: str
-    key_node: ScalarNode
-    value: Node
-
-
-def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
-
-
-def _suggest(word: str, candidates: Iterable[str]) -> str | None:
-    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
-    return close[0] if close else None
-
-
-class _Reader:
-    def __init__(self, source: str) -> None:
-        self.source = source
-        self.errors: list[Diagnostic] = []
+class _Reader(NodeReader):
+    null_is_empty = True
 
     # --- reporting ----------------------------------------------------------------
-
-    def error(
-        self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str
-    ) -> None:
-        if isinstance(where, SourceLocation):
-            location = replace(where, field=path)
-        else:
-            location = node_location(where, self.source, path)
-        self.errors.append(Diagnostic(location, message, fix, code))
 
     def wrong_type(
         self, node: Node, path: str, what: str, expected: Expected, example: str
@@ -158,62 +130,19 @@ class _Reader:
             fix = f"for example {leaf}: {example}"
         self.error(node, path, "wrong-type", message, fix)
 
+    def reject_key(self, key_node: Node, path: str, what: str) -> bool:
+        if isinstance(key_node, ScalarNode) and key_node.tag != MERGE_TAG:
+            return False
+        self.error(
+            key_node,
+            path,
+            "wrong-type",
+            f"a key of {what} must be a plain name",
+            "write the key as a plain name (YAML merge keys << are not supported)",
+        )
+        return True
+
     # --- node readers -------------------------------------------------------------
-
-    def mapping(self, node: Node, path: str, what: str, example: str) -> dict[str, _Entry] | None:
-        if is_null(node):
-            return {}
-        if not isinstance(node, MappingNode):
-            self.wrong_type(node, path, what, "mapping", example)
-            return None
-        out: dict[str, _Entry] = {}
-        for key_node, value in node.value:
-            if not isinstance(key_node, ScalarNode) or key_node.tag == MERGE_TAG:
-                self.error(
-                    key_node,
-                    path,
-                    "wrong-type",
-                    f"a key of {what} must be a plain name",
-                    "write the key as a plain name (YAML merge keys << are not supported)",
-                )
-                continue
-            key = scalar_text(key_node)
-            if key in out:
-                first = out[key].key_node.start_mark.line + 1
-                self.error(
-                    key_node,
-                    _join(path, key),
-                    "duplicate-key",
-                    f"'{key}' appears twice in {what} (first at line {first}); YAML would "
-                    "silently keep only the last one",
-                    f"remove one of the two '{key}' entries or rename one",
-                )
-                continue
-            out[key] = _Entry(key, key_node, value)
-        return out
-
-    def check_keys(
-        self, entries: dict[str, _Entry], allowed: Sequence[str], path: str, what: str
-    ) -> None:
-        for key, entry in entries.items():
-            if key in allowed:
-                continue
-            close = _suggest(key, allowed)
-            message = f"unknown key '{key}' in {what}"
-            if close:
-                message += f"; did you mean '{close}'?"
-            fix = (f"rename it to '{close}'" if close else "remove it") + (
-                f" (the keys of {what} are: {', '.join(allowed)})"
-            )
-            self.error(entry.key_node, _join(path, key), "unknown-key", message, fix)
-
-    def seq(self, node: Node, path: str, what: str, example: str) -> list[Node] | None:
-        if is_null(node):
-            return []
-        if not isinstance(node, SequenceNode):
-            self.wrong_type(node, path, what, "list", example)
-            return None
-        return list(node.value)
 
     def string(self, node: Node, path: str, what: str, example: str) -> str | None:
         if isinstance(node, ScalarNode) and node.tag == STR_TAG:
@@ -304,14 +233,6 @@ class _Reader:
             )
             return None
         return value
-
-    def boolean(self, node: Node, path: str, what: str, example: str) -> bool | None:
-        if isinstance(node, ScalarNode) and node.tag == BOOL_TAG:
-            value = scalar_value(node)
-            if isinstance(value, bool):
-                return value
-        self.wrong_type(node, path, what, "boolean", example)
-        return None
 
     def point(self, node: Node, path: str, what: str) -> tuple[float, float] | None:
         items = self.seq(node, path, what, "[5, 6]")
@@ -430,7 +351,7 @@ class _FleetLoader:
 
     # --- sections -----------------------------------------------------------------
 
-    def key(self, top: dict[str, _Entry]) -> KeySource:
+    def key(self, top: dict[str, Entry]) -> KeySource:
         r = self.r
         given = [k for k in ("key", "key_file", "key_env") if k in top]
         if len(given) > 1:
@@ -483,7 +404,7 @@ class _FleetLoader:
             )
         return KeySource("env", text, location)
 
-    def vehicles(self, top: dict[str, _Entry], origin: SourceLocation) -> list[VehicleSpec]:
+    def vehicles(self, top: dict[str, Entry], origin: SourceLocation) -> list[VehicleSpec]:
         r = self.r
         if "vehicles" not in top:
             r.error(
@@ -512,7 +433,7 @@ class _FleetLoader:
             )
         out: list[VehicleSpec] = []
         for key, entry in entries.items():
-            path = _join("vehicles", key)
+            path = join_path("vehicles", key)
             vid = r.name(entry.key_node, path, "a vehicle ID", "uav-1")
             if vid is None:
                 continue
@@ -530,7 +451,7 @@ class _FleetLoader:
                 out.append(spec)
         return out
 
-    def vehicle(self, vid: str, entry: _Entry, path: str) -> VehicleSpec | None:
+    def vehicle(self, vid: str, entry: Entry, path: str) -> VehicleSpec | None:
         r = self.r
         fields = r.mapping(
             entry.value, path, f"vehicle {vid}", "{playbook: playbook.yaml, start: [5, 6]}"
@@ -543,20 +464,26 @@ class _FleetLoader:
         controller_path: Path | None = None
         if "playbook" in fields:
             text = r.string(
-                fields["playbook"].value, _join(path, "playbook"), "the playbook", "playbook.yaml"
+                fields["playbook"].value,
+                join_path(path, "playbook"),
+                "the playbook",
+                "playbook.yaml",
             )
             if text is not None:
                 playbook_path = self.base / text
         if "controller" in fields:
             text = r.string(
-                fields["controller"].value, _join(path, "controller"), "the controller", "isr.json"
+                fields["controller"].value,
+                join_path(path, "controller"),
+                "the controller",
+                "isr.json",
             )
             if text is not None:
                 controller_path = self.base / text
                 if not controller_path.is_file():
                     r.error(
                         fields["controller"].value,
-                        _join(path, "controller"),
+                        join_path(path, "controller"),
                         "file-not-found",
                         f"controller file not found: {controller_path}",
                         "check the path (relative to the fleet file), or write it with "
@@ -572,11 +499,11 @@ class _FleetLoader:
             )
         start: tuple[float, float] | None = None
         if "start" in fields:
-            start = r.point(fields["start"].value, _join(path, "start"), f"the start of {vid}")
+            start = r.point(fields["start"].value, join_path(path, "start"), f"the start of {vid}")
         elif playbook_path is not None:
             r.error(
                 location,
-                _join(path, "start"),
+                join_path(path, "start"),
                 "missing-key",
                 f"vehicle {vid} has no 'start' position",
                 "add 'start: [x, y]', a point inside the playbook's start region",
@@ -585,7 +512,7 @@ class _FleetLoader:
         if "speed" in fields:
             speed = r.number(
                 fields["speed"].value,
-                _join(path, "speed"),
+                join_path(path, "speed"),
                 "the speed",
                 "2.0",
                 low=0.0,
@@ -593,7 +520,7 @@ class _FleetLoader:
             )
         if playbook_path is not None:
             playbook = self.playbook(
-                playbook_path, fields["playbook"].value, _join(path, "playbook")
+                playbook_path, fields["playbook"].value, join_path(path, "playbook")
             )
             if playbook is not None:
                 self.check_vehicle(vid, playbook, fields, path, start)
@@ -631,7 +558,7 @@ class _FleetLoader:
         self,
         vid: str,
         playbook: Playbook,
-        fields: dict[str, _Entry],
+        fields: dict[str, Entry],
         path: str,
         start: tuple[float, float] | None,
     ) -> None:
@@ -639,7 +566,7 @@ class _FleetLoader:
         if playbook.vehicles and vid not in playbook.vehicles:
             r.error(
                 fields["playbook"].value,
-                _join(path, "playbook"),
+                join_path(path, "playbook"),
                 "vehicle-not-in-playbook",
                 f"playbook {playbook.name} ({playbook.source}) is not for vehicle {vid}: its "
                 f"vehicles are {', '.join(playbook.vehicles)}",
@@ -652,7 +579,7 @@ class _FleetLoader:
         except SimulationError as error:
             r.error(
                 fields["start"].value,
-                _join(path, "start"),
+                join_path(path, "start"),
                 "no-geometry",
                 str(error),
                 "give every region a polygon in the playbook",
@@ -664,28 +591,28 @@ class _FleetLoader:
             actually = f"it is in region {where}" if where else "it is outside every region"
             r.error(
                 fields["start"].value,
-                _join(path, "start"),
+                join_path(path, "start"),
                 "start-outside-region",
                 f"the start [{start[0]:g}, {start[1]:g}] of {vid} is not in the playbook's start "
                 f"region {playbook.start}: {actually}",
                 f"move it inside {playbook.start}, e.g. start: [{inner[0]:.3g}, {inner[1]:.3g}]",
             )
 
-    def teams(self, top: dict[str, _Entry], ids: list[str]) -> list[tuple[str, list[str]]]:
+    def teams(self, top: dict[str, Entry], ids: list[str]) -> list[tuple[str, list[str]]]:
         r = self.r
         if "teams" not in top:
             return []
         entries = r.mapping(top["teams"].value, "teams", "teams", "{bc-team: [uav-1, uav-2]}")
         out: list[tuple[str, list[str]]] = []
         for key, entry in (entries or {}).items():
-            path = _join("teams", key)
+            path = join_path("teams", key)
             team = r.name(entry.key_node, path, "a team name", "bc-team")
             if team is None:
                 continue
             members: list[str] = []
             for member, node in r.names(entry.value, path, f"team {team}", "[uav-1, uav-2]"):
                 if member not in ids:
-                    close = _suggest(member, ids)
+                    close = suggest(member, ids)
                     r.error(
                         node,
                         path,
@@ -715,7 +642,7 @@ class _FleetLoader:
             out.append((team, members))
         return out
 
-    def world(self, top: dict[str, _Entry], vehicles: list[VehicleSpec]) -> WorldSettings:
+    def world(self, top: dict[str, Entry], vehicles: list[VehicleSpec]) -> WorldSettings:
         r = self.r
         if "world" not in top:
             return WorldSettings()
@@ -787,7 +714,7 @@ class _FleetLoader:
             out[spec.id] = tuple(s.name for s in playbook.health_sensors) if playbook else None
         return out
 
-    def targets(self, fields: dict[str, _Entry]) -> list[TargetSpec]:
+    def targets(self, fields: dict[str, Entry]) -> list[TargetSpec]:
         r = self.r
         if "targets" not in fields:
             return []
@@ -824,7 +751,7 @@ class _FleetLoader:
                 out.append(TargetSpec(name, point, sensors))
         return out
 
-    def roles(self, fields: dict[str, _Entry]) -> Roles:
+    def roles(self, fields: dict[str, Entry]) -> Roles:
         r = self.r
         if "roles" not in fields:
             return Roles()
@@ -846,7 +773,7 @@ class _FleetLoader:
 
     def faults(
         self,
-        fields: dict[str, _Entry],
+        fields: dict[str, Entry],
         vehicles: list[VehicleSpec],
         sensors: dict[str, tuple[str, ...] | None],
     ) -> list[FaultSpec]:
@@ -889,7 +816,7 @@ class _FleetLoader:
                 node = entries["vehicle"].value
                 vehicle = r.name(node, f"{path}.vehicle", "the faulty vehicle", "uav-2")
                 if vehicle is not None and vehicle not in ids:
-                    close = _suggest(vehicle, ids)
+                    close = suggest(vehicle, ids)
                     r.error(
                         node,
                         f"{path}.vehicle",
@@ -948,7 +875,7 @@ class _FleetLoader:
                 sensor = r.name(node, f"{path}.{kind}", "the faulty sensor", "Fuel")
                 known = sensors.get(vehicle) if vehicle else None
                 if sensor is not None and known is not None and sensor not in known:
-                    close = _suggest(sensor, known)
+                    close = suggest(sensor, known)
                     r.error(
                         node,
                         f"{path}.{kind}",
@@ -966,7 +893,7 @@ class _FleetLoader:
         return out
 
     def random_faults(
-        self, fields: dict[str, _Entry], sensors: dict[str, tuple[str, ...] | None]
+        self, fields: dict[str, Entry], sensors: dict[str, tuple[str, ...] | None]
     ) -> RandomFaults | None:
         r = self.r
         if "random_faults" not in fields:
@@ -1048,7 +975,7 @@ class _FleetLoader:
             seed = r.integer(entries["seed"].value, f"{path}.seed", "the seed", "7") or 0
         return RandomFaults(rate, tuple(kinds), leak_rate, duration, seed)
 
-    def zenoh(self, top: dict[str, _Entry]) -> ZenohSettings:
+    def zenoh(self, top: dict[str, Entry]) -> ZenohSettings:
         r = self.r
         default = ZenohSettings()
         if "zenoh" not in top:
@@ -1094,7 +1021,7 @@ class _FleetLoader:
         return ZenohSettings(mode, listen, connect, multicast, gossip, lease)
 
     def endpoints(
-        self, entries: dict[str, _Entry], key: str, default: tuple[str, ...]
+        self, entries: dict[str, Entry], key: str, default: tuple[str, ...]
     ) -> tuple[str, ...]:
         r = self.r
         if key not in entries:
@@ -1119,7 +1046,7 @@ class _FleetLoader:
             out.append(text)
         return tuple(out)
 
-    def security(self, top: dict[str, _Entry]) -> SecuritySettings:
+    def security(self, top: dict[str, Entry]) -> SecuritySettings:
         r = self.r
         default = SecuritySettings()
         if "security" not in top:
@@ -1154,7 +1081,7 @@ class _FleetLoader:
             skew = value if value is not None else skew
         return SecuritySettings(window, skew)
 
-    def log(self, top: dict[str, _Entry]) -> LogSettings:
+    def log(self, top: dict[str, Entry]) -> LogSettings:
         r = self.r
         default = LogSettings()
         if "log" not in top:
@@ -1195,7 +1122,7 @@ class _FleetLoader:
         return LogSettings(synchronous, states)
 
     def script(
-        self, top: dict[str, _Entry], vehicles: list[VehicleSpec], teams: dict[str, list[str]]
+        self, top: dict[str, Entry], vehicles: list[VehicleSpec], teams: dict[str, list[str]]
     ) -> list[ScriptCall]:
         r = self.r
         if "script" not in top:

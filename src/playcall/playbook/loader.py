@@ -14,7 +14,6 @@ The language reference is docs/playbook.md.
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from collections import deque
@@ -45,20 +44,24 @@ from playcall.playbook.model import (
     UserFormula,
 )
 from playcall.playbook.yamlsrc import (
-    BOOL_TAG,
     FLOAT_TAG,
     INT_TAG,
     MERGE_TAG,
     NULL_TAG,
     STANDARD_TAG_PREFIX,
     STR_TAG,
+    Entry,
+    Expected,
+    NodeReader,
     compose,
     describe,
     is_custom_tag,
     is_null,
+    join_path,
     node_location,
     scalar_text,
     scalar_value,
+    suggest,
 )
 
 IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -148,17 +151,8 @@ _NEGATIONS = ("!", "¬", "~")
 _PARAMETER_BUDGET = 10_000
 
 
-def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
-
-
 def _plural(kind: str) -> str:
     return {"play command": "play commands"}.get(kind, kind + "s")
-
-
-def _suggest(word: str, candidates: Iterable[str]) -> str | None:
-    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
-    return close[0] if close else None
 
 
 def _yaml_float(text: str) -> str | None:
@@ -189,13 +183,6 @@ def _identifier_like(name: str) -> str:
     return fixed
 
 
-@dataclass(frozen=True, slots=True)
-class _Entry:
-    key: str
-    key_node: ScalarNode
-    value: Node
-
-
 @dataclass(slots=True)
 class _SensorDraft:
     name: str
@@ -213,14 +200,10 @@ class _Declaration:
     location: SourceLocation
 
 
-Expected = Literal["mapping", "list", "string", "boolean", "number", "name"]
-
-
-class _Loader:
+class _Loader(NodeReader):
     def __init__(self, text: str, source: str) -> None:
+        super().__init__(source)
         self.text = text
-        self.source = source
-        self.errors: list[Diagnostic] = []
         self.warnings: list[Diagnostic] = []
         self.declarations: list[_Declaration] = []
         self.regions: dict[str, Region] = {}
@@ -228,7 +211,7 @@ class _Loader:
         self.bad_polygons: set[str] = set()
         self.behaviors: dict[str, Behavior] = {}
         self.sensors: dict[str, _SensorDraft] = {}
-        self.play_entries: dict[str, _Entry] = {}
+        self.play_entries: dict[str, Entry] = {}
         self.used_behaviors: set[str] = set()
         self.used_sensors: set[str] = set()
         self.options = Options()
@@ -239,20 +222,10 @@ class _Loader:
     def loc(self, node: Node, path: str) -> SourceLocation:
         return node_location(node, self.source, path)
 
-    def _at(self, where: Node | SourceLocation, path: str) -> SourceLocation:
-        if isinstance(where, SourceLocation):
-            return replace(where, field=path)
-        return self.loc(where, path)
-
-    def error(
-        self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str = ""
-    ) -> None:
-        self.errors.append(Diagnostic(self._at(where, path), message, fix, code))
-
     def warn(
         self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str = ""
     ) -> None:
-        self.warnings.append(Diagnostic(self._at(where, path), message, fix, code))
+        self.warnings.append(Diagnostic(self.location(where, path), message, fix, code))
 
     def wrong_type(
         self, node: Node, path: str, what: str, expected: Expected, example: str
@@ -334,7 +307,7 @@ class _Loader:
                 for k, v in node.value:
                     key = scalar_text(k) if isinstance(k, ScalarNode) else "?"
                     children.append((k, path))
-                    children.append((v, _join(path, key)))
+                    children.append((v, join_path(path, key)))
             for child, child_path in reversed(children):
                 if id(child) in on_path:
                     self.error(
@@ -349,82 +322,36 @@ class _Loader:
                     stack.append((child, child_path, False))
         return True
 
-    def mapping(
-        self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
-    ) -> dict[str, _Entry] | None:
-        if null_ok and is_null(node):
-            return {}
-        if not isinstance(node, MappingNode):
-            self.wrong_type(node, path, what, "mapping", example)
-            return None
-        out: dict[str, _Entry] = {}
-        for key_node, value in node.value:
-            if not isinstance(key_node, ScalarNode):
-                self.error(
-                    key_node,
-                    path,
-                    "wrong-type",
-                    f"a key of {what} is {describe(key_node)}; keys must be names",
-                    "write the key as a plain name",
-                )
-                continue
-            if key_node.tag == MERGE_TAG:
-                self.error(
-                    key_node,
-                    path,
-                    "yaml-merge-key",
-                    "YAML merge keys (<<) are not supported in a playbook",
-                    "write the keys out (an alias *name can still stand for a whole value)",
-                )
-                continue
-            key = scalar_text(key_node)
-            if key in out:
-                first = out[key].key_node.start_mark.line + 1
-                self.error(
-                    key_node,
-                    _join(path, key),
-                    "duplicate-key",
-                    f"'{key}' appears twice in {what} (first at line {first}); YAML would "
-                    "silently keep only the last one",
-                    f"remove one of the two '{key}' entries or rename one",
-                )
-                continue
-            out[key] = _Entry(key, key_node, value)
-        return out
-
-    def check_keys(
-        self, entries: dict[str, _Entry], allowed: Sequence[str], path: str, what: str
-    ) -> None:
-        for key, entry in entries.items():
-            if key in allowed:
-                continue
-            close = _suggest(key, allowed)
-            message = f"unknown key '{key}' in {what}"
-            if close:
-                message += f"; did you mean '{close}'?"
-            fix = f"rename it to '{close}'" if close else "remove it"
-            fix += f" (the keys of {what} are: {', '.join(allowed)})"
-            self.error(entry.key_node, _join(path, key), "unknown-key", message, fix)
+    def reject_key(self, key_node: Node, path: str, what: str) -> bool:
+        if not isinstance(key_node, ScalarNode):
+            self.error(
+                key_node,
+                path,
+                "wrong-type",
+                f"a key of {what} is {describe(key_node)}; keys must be names",
+                "write the key as a plain name",
+            )
+            return True
+        if key_node.tag == MERGE_TAG:
+            self.error(
+                key_node,
+                path,
+                "yaml-merge-key",
+                "YAML merge keys (<<) are not supported in a playbook",
+                "write the keys out (an alias *name can still stand for a whole value)",
+            )
+            return True
+        return False
 
     def missing(self, owner: SourceLocation, path: str, what: str, key: str, example: str) -> None:
         self.error(
             owner,
-            _join(path, key),
+            join_path(path, key),
             "missing-key",
             f"{what} has no '{key}'",
             f"add '{key}: {example.split('  (')[0]}'"
             + (f" ({example.split('  (', 1)[1]}" if "  (" in example else ""),
         )
-
-    def seq(
-        self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
-    ) -> list[Node] | None:
-        if null_ok and is_null(node):
-            return []
-        if not isinstance(node, SequenceNode):
-            self.wrong_type(node, path, what, "list", example)
-            return None
-        return list(node.value)
 
     def string(
         self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
@@ -435,14 +362,6 @@ class _Loader:
             if null_ok and node.tag == NULL_TAG:
                 return ""
         self.wrong_type(node, path, what, "string", example)
-        return None
-
-    def boolean(self, node: Node, path: str, what: str, example: str) -> bool | None:
-        if isinstance(node, ScalarNode) and node.tag == BOOL_TAG:
-            value = scalar_value(node)
-            if isinstance(value, bool):
-                return value
-        self.wrong_type(node, path, what, "boolean", example)
         return None
 
     def number(self, node: Node, path: str, what: str, example: str) -> float | None:
@@ -471,7 +390,7 @@ class _Loader:
             return None
         if value in choices:
             return value
-        close = _suggest(value, choices)
+        close = suggest(value, choices)
         message = f"{what} must be one of {', '.join(choices)}, not '{value}'"
         if close:
             message += f"; did you mean '{close}'?"
@@ -481,7 +400,7 @@ class _Loader:
 
     # --- names -------------------------------------------------------------------------
 
-    def declare(self, entry: _Entry, path: str, kind: str) -> None:
+    def declare(self, entry: Entry, path: str, kind: str) -> None:
         node, name = entry.key_node, entry.key
         self.check_name(node, path, name, kind)
         self.declarations.append(_Declaration(name, kind, self.loc(node, path)))
@@ -583,7 +502,7 @@ class _Loader:
     def unknown(
         self, node: Node, path: str, kind: str, name: str, candidates: list[str], section: str
     ) -> None:
-        close = _suggest(name, candidates)
+        close = suggest(name, candidates)
         message = f"unknown {kind} '{name}'"
         if close:
             message += f"; did you mean '{close}'?"
@@ -608,7 +527,7 @@ class _Loader:
         wanted = [s for s, d in self.sensors.items() if d.kind == want]
         draft = self.sensors.get(name)
         if draft is None:
-            close = _suggest(name, wanted) or _suggest(name, self.sensors)
+            close = suggest(name, wanted) or suggest(name, self.sensors)
             message = f"unknown sensor '{name}'"
             if close:
                 message += f"; did you mean '{close}'?"
@@ -907,7 +826,7 @@ class _Loader:
                         "write a CMASI task type such as AreaSearchTask or LoiterTask",
                     )
                 elif task not in KNOWN_TASK_TYPES:
-                    close = _suggest(task, KNOWN_TASK_TYPES)
+                    close = suggest(task, KNOWN_TASK_TYPES)
                     message = f"'{task}' is not a known CMASI or IMPACT task type"
                     if close:
                         message += f"; did you mean '{close}'?"
@@ -1043,7 +962,7 @@ class _Loader:
 
     # --- plays and contingencies -------------------------------------------------------
 
-    def read_play(self, command: str, entry: _Entry) -> Play | None:
+    def read_play(self, command: str, entry: Entry) -> Play | None:
         path = f"plays.{command}"
         owner = self.loc(entry.key_node, path)
         body = self.mapping(
@@ -1058,7 +977,7 @@ class _Loader:
         locations: list[tuple[str, SourceLocation]] = [("", owner)]
         for key, e in body.items():
             if key in PLAY_KEYS:
-                locations.append((key, self.loc(e.value, _join(path, key))))
+                locations.append((key, self.loc(e.value, join_path(path, key))))
 
         def present(key: str) -> Node | None:
             e = body.get(key)

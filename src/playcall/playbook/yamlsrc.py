@@ -8,7 +8,10 @@ duplicate mapping keys (which the constructor silently overwrites) can be report
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import difflib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, replace
+from typing import Literal
 
 import yaml
 from yaml.constructor import ConstructorError, SafeConstructor
@@ -25,6 +28,8 @@ NULL_TAG = STANDARD_TAG_PREFIX + "null"
 MERGE_TAG = STANDARD_TAG_PREFIX + "merge"
 
 Scalar = str | int | float | bool | None
+Expected = Literal["mapping", "list", "string", "number", "integer", "boolean", "name"]
+"""What a value should have been, for :meth:`NodeReader.wrong_type`."""
 
 _LINE_BREAKS = "\n\r\x85\u2028\u2029"
 
@@ -289,3 +294,125 @@ class ScalarPositions:
                 column += 1
             i += 1
         return line, column
+
+
+# --- reading validated values from nodes --------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Entry:
+    """One entry of a YAML mapping: its key (text and node) and its value node."""
+
+    key: str
+    key_node: ScalarNode
+    value: Node
+
+
+def join_path(path: str, key: str) -> str:
+    """The field path of ``key`` inside ``path`` (``plays`` + ``Search``)."""
+    return f"{path}.{key}" if path else key
+
+
+def suggest(word: str, candidates: Iterable[str]) -> str | None:
+    """The candidate closest to ``word`` (a likely misspelling), or None."""
+    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
+class NodeReader:
+    """Reads mappings, lists and booleans out of YAML nodes, collecting every problem as a
+    Diagnostic in ``errors``. Subclasses say how a wrong type and a key that is not a
+    plain name are reported (:meth:`wrong_type`, :meth:`reject_key`)."""
+
+    null_is_empty = False
+    """Whether a null (an empty value) always reads as an empty mapping or list; when
+    False only with ``null_ok=True``."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+        self.errors: list[Diagnostic] = []
+
+    # --- reporting ---------------------------------------------------------------------
+
+    def location(self, where: Node | SourceLocation, path: str) -> SourceLocation:
+        if isinstance(where, SourceLocation):
+            return replace(where, field=path)
+        return node_location(where, self.source, path)
+
+    def error(
+        self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str = ""
+    ) -> None:
+        self.errors.append(Diagnostic(self.location(where, path), message, fix, code))
+
+    def wrong_type(
+        self, node: Node, path: str, what: str, expected: Expected, example: str
+    ) -> None:
+        raise NotImplementedError  # pragma: no cover - every reader reports its own way
+
+    def reject_key(self, key_node: Node, path: str, what: str) -> bool:
+        """Report ``key_node`` if it is not a plain name; whether it was reported."""
+        raise NotImplementedError  # pragma: no cover - every reader reports its own way
+
+    # --- node readers ------------------------------------------------------------------
+
+    def mapping(
+        self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
+    ) -> dict[str, Entry] | None:
+        """The entries of a mapping node, without duplicate keys (each reported)."""
+        if (null_ok or self.null_is_empty) and is_null(node):
+            return {}
+        if not isinstance(node, MappingNode):
+            self.wrong_type(node, path, what, "mapping", example)
+            return None
+        out: dict[str, Entry] = {}
+        for key_node, value in node.value:
+            if self.reject_key(key_node, path, what):
+                continue
+            assert isinstance(key_node, ScalarNode)
+            key = scalar_text(key_node)
+            if key in out:
+                first = out[key].key_node.start_mark.line + 1
+                self.error(
+                    key_node,
+                    join_path(path, key),
+                    "duplicate-key",
+                    f"'{key}' appears twice in {what} (first at line {first}); YAML would "
+                    "silently keep only the last one",
+                    f"remove one of the two '{key}' entries or rename one",
+                )
+                continue
+            out[key] = Entry(key, key_node, value)
+        return out
+
+    def check_keys(
+        self, entries: dict[str, Entry], allowed: Sequence[str], path: str, what: str
+    ) -> None:
+        """Report every key not in ``allowed``, with a did-you-mean when one is close."""
+        for key, entry in entries.items():
+            if key in allowed:
+                continue
+            close = suggest(key, allowed)
+            message = f"unknown key '{key}' in {what}"
+            if close:
+                message += f"; did you mean '{close}'?"
+            fix = f"rename it to '{close}'" if close else "remove it"
+            fix += f" (the keys of {what} are: {', '.join(allowed)})"
+            self.error(entry.key_node, join_path(path, key), "unknown-key", message, fix)
+
+    def seq(
+        self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
+    ) -> list[Node] | None:
+        if (null_ok or self.null_is_empty) and is_null(node):
+            return []
+        if not isinstance(node, SequenceNode):
+            self.wrong_type(node, path, what, "list", example)
+            return None
+        return list(node.value)
+
+    def boolean(self, node: Node, path: str, what: str, example: str) -> bool | None:
+        if isinstance(node, ScalarNode) and node.tag == BOOL_TAG:
+            value = scalar_value(node)
+            if isinstance(value, bool):
+                return value
+        self.wrong_type(node, path, what, "boolean", example)
+        return None
