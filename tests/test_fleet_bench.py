@@ -28,7 +28,9 @@ def test_max_fleet_is_bounded() -> None:
     begin = time.monotonic()
     result = max_fleet(start=2, max_vehicles=4, trial_seconds=0.5, budget=20)
     assert time.monotonic() - begin < 30
-    assert result.max_vehicles in (0, 2, 4)
+    # the answer depends on the machine's load; only its bounds and shape are asserted
+    assert 0 <= result.max_vehicles <= 4
+    assert all(t.ok for t in result.trials if t.vehicles <= result.max_vehicles)
     assert result.trials and result.trials[0].vehicles == 2
     first = result.trials[0]
     assert first.logged > 0 and not math.isnan(first.rate)
