@@ -78,9 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     budget = 30.0 if args.quick else 120.0
     fleets = {t: max_fleet(transport=t, budget=budget) for t in ("embedded", "zenoh")}
+
+    def size(result: object) -> str:
+        # ``bounded``: the search stopped at its cap or its time budget: a lower bound
+        n = result.max_vehicles  # type: ignore[attr-defined]
+        return f"≥ {n}" if result.bounded else str(n)  # type: ignore[attr-defined]
+
     print(
         "| largest fleet at 10 updates/s/vehicle, all logged | "
-        f"{fleets['embedded'].max_vehicles} | {fleets['zenoh'].max_vehicles} |"
+        f"{size(fleets['embedded'])} | {size(fleets['zenoh'])} |"
     )
     return 0
 

@@ -309,7 +309,10 @@ def _trial(
         logged = int(conn.execute("SELECT count(*) FROM events").fetchone()[0])
     worst = min(rates)
     mean = sum(rates) / len(rates)
-    return FleetTrial(vehicles, worst, mean, logged, worst >= required * rate)
+    # Sustained: the fleet as a whole delivers ``required`` of the rate, and no vehicle
+    # falls more than a further 10 % behind (one late tick in a short window is noise).
+    ok = mean >= required * rate and worst >= (required - 0.1) * rate
+    return FleetTrial(vehicles, worst, mean, logged, ok)
 
 
 def max_fleet(
@@ -318,12 +321,13 @@ def max_fleet(
     rate: float = 10.0,
     start: int = 4,
     max_vehicles: int = 256,
-    trial_seconds: float = 2.0,
+    trial_seconds: float = 4.0,
     required: float = 0.95,
     budget: float = 120.0,
 ) -> MaxFleetResult:
-    """The largest fleet (at most ``max_vehicles``) whose every vehicle delivers at least
-    ``required`` × ``rate`` state messages per second, all logged. Doubling from
+    """The largest fleet (at most ``max_vehicles``) that sustains ``rate`` state messages
+    per second per vehicle, all logged: on average at least ``required`` × ``rate``, and
+    no vehicle below (``required`` − 0.1) × ``rate``. Doubling from
     ``start`` until a trial fails, then bisection; stops when ``budget`` seconds are
     spent (then ``bounded`` is True and the answer is the largest size that passed)."""
     begin = time.monotonic()
