@@ -43,6 +43,7 @@ from playcall.playbook.yamlsrc import (
     is_null,
     join_path,
     node_location,
+    read_source,
     scalar_text,
     scalar_value,
     suggest,
@@ -1265,46 +1266,7 @@ def parse_fleet(text: str, source: str = "<fleet>") -> Fleet:
 
 def load_fleet(path: str | Path) -> Fleet:
     """Read and validate the fleet file at ``path``."""
-    file = Path(path)
-    try:
-        data = file.read_bytes()
-    except FileNotFoundError:
-        raise InputError(
-            [
-                Diagnostic(
-                    SourceLocation(str(path)),
-                    f"fleet file not found: {path}",
-                    "check the path",
-                    "file-not-found",
-                )
-            ]
-        ) from None
-    except OSError as exc:
-        raise InputError(
-            [
-                Diagnostic(
-                    SourceLocation(str(path)),
-                    f"cannot read the fleet file {path}: {exc.strerror}",
-                    "pass a readable YAML file",
-                    "file-unreadable",
-                )
-            ]
-        ) from None
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise InputError(
-            [
-                Diagnostic(
-                    SourceLocation(str(path), line),
-                    f"the fleet file is not UTF-8 text (byte {exc.start})",
-                    "save the file as UTF-8",
-                    "file-unreadable",
-                )
-            ]
-        ) from None
-    return parse_fleet(text, str(path))
+    return parse_fleet(read_source(path, "fleet"), str(path))
 
 
 __all__ = ["load_fleet", "parse_fleet"]

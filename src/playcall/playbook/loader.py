@@ -59,6 +59,7 @@ from playcall.playbook.yamlsrc import (
     is_null,
     join_path,
     node_location,
+    read_source,
     scalar_text,
     scalar_value,
     suggest,
@@ -1691,48 +1692,7 @@ def parse_playbook(text: str, source: str = "<playbook>") -> Playbook:
 
 def load_playbook(path: str | Path) -> Playbook:
     """Read and validate the playbook file at ``path`` (see :func:`parse_playbook`)."""
-    file = Path(path)
-    source = str(path)
-    try:
-        data = file.read_bytes()
-    except FileNotFoundError:
-        raise InputError(
-            [
-                Diagnostic(
-                    SourceLocation(source),
-                    f"playbook file not found: {source}",
-                    "check the path (relative paths are relative to the current directory)",
-                    "file-not-found",
-                )
-            ]
-        ) from None
-    except OSError as exc:
-        reason = exc.strerror or str(exc)
-        raise InputError(
-            [
-                Diagnostic(
-                    SourceLocation(source),
-                    f"cannot read the playbook file {source}: {reason}",
-                    "pass a readable YAML file",
-                    "file-unreadable",
-                )
-            ]
-        ) from None
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise InputError(
-            [
-                Diagnostic(
-                    SourceLocation(source, line),
-                    f"the playbook file is not UTF-8 text (byte {exc.start})",
-                    "save the file as UTF-8",
-                    "file-unreadable",
-                )
-            ]
-        ) from None
-    return parse_playbook(text, source)
+    return parse_playbook(read_source(path, "playbook"), str(path))
 
 
 def render_warning(diagnostic: Diagnostic) -> str:

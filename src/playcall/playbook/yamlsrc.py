@@ -11,13 +11,14 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Literal
 
 import yaml
 from yaml.constructor import ConstructorError, SafeConstructor
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from playcall.errors import Diagnostic, SourceLocation
+from playcall.errors import Diagnostic, InputError, SourceLocation
 
 STANDARD_TAG_PREFIX = "tag:yaml.org,2002:"
 STR_TAG = STANDARD_TAG_PREFIX + "str"
@@ -416,3 +417,36 @@ class NodeReader:
                 return value
         self.wrong_type(node, path, what, "boolean", example)
         return None
+
+
+def read_source(path: str | Path, what: str) -> str:
+    """The text of the ``what`` file (e.g. "playbook", "fleet") at ``path``; a missing,
+    unreadable or non-UTF-8 file becomes an InputError with file, line and a fix."""
+    source = str(path)
+
+    def fail(line: int, message: str, fix: str, code: str) -> InputError:
+        return InputError([Diagnostic(SourceLocation(source, line), message, fix, code)])
+
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise fail(
+            0,
+            f"{what} file not found: {source}",
+            "check the path (relative paths are relative to the current directory)",
+            "file-not-found",
+        ) from None
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise fail(
+            0, f"cannot read the {what} file {source}: {reason}", "pass a readable YAML file",
+            "file-unreadable",
+        ) from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise fail(
+            line, f"the {what} file is not UTF-8 text (byte {exc.start})",
+            "save the file as UTF-8", "file-unreadable",
+        ) from None
