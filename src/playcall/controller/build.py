@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Protocol
+from collections.abc import Callable
+from typing import Any, Protocol
 
 from playcall.controller.model import Controller, ControllerState
+from playcall.controller.symbolic import SymbolicController
 from playcall.spec.model import GR1Spec
 
 
@@ -47,5 +49,36 @@ def controller_from_machine(
         successors=tuple(tuple(s) for s in machine.successors),
         vehicles=vehicles,
         goals=tuple(f.label for f in spec.sys_liveness),
+        metadata=metadata,
+    )
+
+
+def symbolic_controller(
+    solution: Any,
+    *,
+    vehicles: tuple[str, ...] = (),
+    metadata: tuple[tuple[str, str], ...] = (),
+    progress: Callable[[str], None] | None = None,
+) -> SymbolicController:
+    """The symbolic controller of a realizable :class:`~playcall.synthesis.gr1.Solution`
+    (raises :class:`~playcall.errors.UnrealizableError` otherwise)."""
+    from playcall.synthesis.relation import build_strategy_relation
+
+    relation = build_strategy_relation(solution, progress=progress)
+    spec = solution.spec
+    return SymbolicController(
+        name=spec.name,
+        spec=spec,
+        context=relation.context,
+        semantics=relation.semantics,
+        moves=relation.moves,
+        goals=relation.goals,
+        goal_has_next=relation.goal_has_next,
+        rings=relation.rings,
+        winning=relation.winning,
+        initial=relation.initial,
+        env_safety=relation.env_safety,
+        vehicles=vehicles,
+        goal_labels=tuple(f.label for f in spec.sys_liveness) or ("true",),
         metadata=metadata,
     )

@@ -152,8 +152,15 @@ class SymbolicContext:
     """
 
     def __init__(
-        self, variables: Sequence[Variable], options: ContextOptions | None = None
+        self,
+        variables: Sequence[Variable],
+        options: ContextOptions | None = None,
+        *,
+        levels: Sequence[str] | None = None,
     ) -> None:
+        """``levels``: declare the bits in this order (every current and next bit, top
+        first, each next bit right below its current bit), e.g. the order a controller
+        file was written with, instead of ``options.variable_order``."""
         self.options = options if options is not None else ContextOptions()
         self._cudd = load_cudd()
         self.bdd: Any = new_manager(self.options.memory_bytes, self.options.cache_slots)
@@ -170,10 +177,13 @@ class SymbolicContext:
             else:
                 bits = tuple(f"{var.name}@{k}" for k in reversed(range(w)))
             self._enc[var.name] = VarEncoding(var, position, bits, tuple(b + "'" for b in bits))
-        for bit, nbit in self._declaration_order():
-            self.bdd.declare(bit, nbit)
-            if self.options.group_primed:
-                self.bdd.group({bit: 2})
+        if levels is None:
+            for bit, nbit in self._declaration_order():
+                self.bdd.declare(bit, nbit)
+                if self.options.group_primed:
+                    self.bdd.group({bit: 2})
+        else:
+            self._declare_in_order(levels)
         self.true: Node = self.bdd.true
         self.false: Node = self.bdd.false
 
@@ -232,6 +242,20 @@ class SymbolicContext:
                         pairs.append((e.bits[i], e.next_bits[i]))
             return pairs
         return [p for e in encs for p in zip(e.bits, e.next_bits, strict=True)]
+
+    def _declare_in_order(self, levels: Sequence[str]) -> None:
+        expected = {b for e in self._enc.values() for b in (*e.bits, *e.next_bits)}
+        if set(levels) != expected or len(levels) != len(expected):
+            raise ValueError("the bit order does not list exactly the variables' bits")
+        for k in range(0, len(levels), 2):
+            first, second = levels[k], levels[k + 1]
+            if first.rstrip("'") != second.rstrip("'"):
+                raise ValueError(f"bit {first!r} is not next to its other copy")
+        for bit in levels:
+            self.bdd.declare(bit)
+        if self.options.group_primed:
+            for k in range(0, len(levels), 2):
+                self.bdd.group({levels[k]: 2})
 
     def encoding(self, name: str) -> VarEncoding:
         return self._enc[name]
