@@ -54,9 +54,9 @@ def _f(formula: object, label: str) -> SpecFormula:
 
 
 def _controller(spec: GR1Spec) -> Controller:
-    result = synthesize(spec)
-    assert result.realizable and result.controller is not None
-    return result.controller
+    result = synthesize(spec, explicit=True)
+    assert result.realizable and result.explicit is not None
+    return result.explicit
 
 
 # --- hand-made controllers ------------------------------------------------------------

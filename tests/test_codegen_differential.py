@@ -60,9 +60,9 @@ Script = list[tuple[str, tuple[int, ...]]]
 
 @functools.cache
 def isr_controller() -> Controller:
-    result = synthesize(load_spec(ISR).spec)
-    assert result.controller is not None
-    return result.controller
+    result = synthesize(load_spec(ISR).spec, explicit=True)
+    assert result.explicit is not None
+    return result.explicit
 
 
 def random_playbook_yaml(seed: int) -> str:
@@ -117,12 +117,12 @@ def random_playbook_yaml(seed: int) -> str:
 
 def _realizable(spec: Any) -> Controller | None:
     try:
-        result = synthesize(spec, max_states=5000)
+        result = synthesize(spec, max_states=5000, explicit=True)
     except Exception:
         return None
-    if not result.realizable or result.controller is None:
+    if not result.realizable or result.explicit is None:
         return None
-    return result.controller
+    return result.explicit
 
 
 @functools.cache

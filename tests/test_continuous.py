@@ -9,7 +9,7 @@ import math
 import pytest
 
 from playcall.playbook import load_playbook
-from playcall.runtime.executor import Executor
+from playcall.runtime.symbolic import make_executor
 from playcall.sim.continuous import (
     ContinuousVehicle,
     FaultSpec,
@@ -229,7 +229,7 @@ def test_the_log_of_steps_replays_on_a_fresh_executor() -> None:
     steps = run_fleet(
         [_vehicle(world)], 15, [TimedCall(1, "uav-1", "TrackTargetBC"), TimedCall(8, "uav-1", None)]
     )["uav-1"]
-    executor = Executor(isr_controller())
+    executor = make_executor(isr_controller())
     for record in steps:
         inputs = dict(record.inputs)
         result = executor.reset(inputs) if record.reason == "reset" else executor.step(inputs)

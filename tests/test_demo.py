@@ -52,4 +52,5 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
         "![fig4-track-then-refuel-timeline](figures/fig4-track-then-refuel-timeline.png)" in report
     )
     controller = json.loads((out / "controller.json").read_text())
-    assert controller["format"] == "playcall-controller" and controller["version"] == 1
+    assert controller["format"] == "playcall-controller" and controller["version"] == 2
+    assert controller["symbolic"]["moves"] and controller["explicit"]["states"]

@@ -16,9 +16,9 @@ from .conftest import ISR, SCENARIOS
 @cache
 def isr_controller() -> Controller:
     loaded = load_spec(ISR)
-    result = synthesize(loaded.spec)
-    assert result.realizable and result.controller is not None
-    return result.controller
+    result = synthesize(loaded.spec, explicit=True)
+    assert result.realizable and result.explicit is not None
+    return result.explicit
 
 
 def run(name: str) -> Trace:

@@ -23,15 +23,15 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @functools.cache
 def isr_controller() -> Controller:
-    result = synthesize(load_spec(ROOT / "examples" / "isr" / "playbook.yaml").spec)
-    assert result.controller is not None
-    return result.controller
+    result = synthesize(load_spec(ROOT / "examples" / "isr" / "playbook.yaml").spec, explicit=True)
+    assert result.explicit is not None
+    return result.explicit
 
 
 def controller_of(text: str) -> Controller:
-    result = synthesize(compile_playbook(parse_playbook(text, "p.yaml")))
-    assert result.controller is not None
-    return result.controller
+    result = synthesize(compile_playbook(parse_playbook(text, "p.yaml")), explicit=True)
+    assert result.explicit is not None
+    return result.explicit
 
 
 def decode(controller: Controller, values: dict[str, int], encoding: str) -> tuple[int, ...]:

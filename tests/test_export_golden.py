@@ -81,9 +81,9 @@ def test_isr_tlsf_strict_golden() -> None:
 
 def test_small_controller_aut_golden() -> None:
     playbook = parse_playbook(SMALL_PLAYBOOK, "patrol.yaml")
-    result = synthesize(compile_playbook(playbook))
-    assert result.controller is not None
-    check_golden("patrol.aut", to_aut(result.controller))
+    result = synthesize(compile_playbook(playbook), explicit=True)
+    assert result.explicit is not None
+    check_golden("patrol.aut", to_aut(result.explicit))
 
 
 @pytest.mark.parametrize("fmt", FORMATS)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from playcall.controller.jsonio import explicit_of
 from playcall.fleet.agent import VehicleAgent, check_controller
 from playcall.fleet.bus import EmbeddedNetwork, matches
 from playcall.fleet.loader import load_fleet
@@ -143,7 +144,8 @@ def test_killed_vehicle_is_lost_at_once_and_restarts_in_its_initial_state(
     state = monitor.status("uav-1").state or {}
     assert state["play"] is None
     assert state["region"] == "R_o"
-    assert state["fsa_state"] in isr_controller().initial
+    machine = explicit_of(isr_controller())
+    assert machine is not None and state["fsa_state"] in machine.initial
     assert state["sim"]["position"] == [5.0, 6.0]
     kinds = [k for k in (r.kind for r in read_records([running.log.path]))]  # type: ignore[union-attr]
     assert "vehicle-lost" in kinds and kinds.count("boot") == 4

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from playcall.controller.jsonio import save_controller
-from playcall.controller.model import Controller
+from playcall.controller.symbolic import AnyController as Controller
 
 ROOT = Path(__file__).resolve().parent.parent
 ISR_PLAYBOOK = ROOT / "examples" / "isr" / "playbook.yaml"

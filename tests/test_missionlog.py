@@ -17,7 +17,7 @@ from click.testing import CliRunner
 
 from playcall.fleet.commands import replay_command
 from playcall.fleet.missionlog import MissionLog, Record, read_records, replay
-from playcall.runtime.executor import Executor
+from playcall.runtime.symbolic import make_executor
 from playcall.sim.continuous import Stepper
 from tests.test_fleet_helpers import isr_controller
 
@@ -168,7 +168,7 @@ def test_replay_reports_executor_errors(tmp_path: Path) -> None:
     with MissionLog(path) as log:
         digest = log.add_controller(controller)
         log.write("uav-1", "b", "boot", {"controller": digest}, vehicle="uav-1")
-        inputs = Executor(controller).default_initial_inputs()
+        inputs = make_executor(controller).default_initial_inputs()
         log.write("uav-1", "b", "reset", {"inputs": {**inputs, "Bogus": 1}}, vehicle="uav-1")
     result = replay([path])
     assert result.divergence is not None and "refuses" in result.divergence.what

@@ -17,7 +17,7 @@ def test_quick_start() -> None:
     spec = playcall.compile_playbook(playbook)
     result = playcall.synthesize(spec)
     assert result.realizable and result.verification is not None and result.verification.ok
-    executor = playcall.Executor(result.controller)
+    executor = playcall.make_executor(result.controller)
     executor.reset()
     inputs = {v.name: 0 for v in spec.variables if v.owner == "env"}
     inputs.update(TrackTargetBC=1, Fuel=1, Sensor=1)

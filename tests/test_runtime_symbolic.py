@@ -13,9 +13,9 @@ from .conftest import ISR
 
 
 def _pair() -> tuple[Executor, SymbolicExecutor]:
-    result = synthesize(load_spec(ISR).spec)
-    assert result.controller is not None
-    return Executor(result.controller), SymbolicExecutor(result.solution.strategy())
+    result = synthesize(load_spec(ISR).spec, explicit=True)
+    assert result.controller is not None and result.explicit is not None
+    return Executor(result.explicit), SymbolicExecutor(result.controller)
 
 
 def test_same_outputs_as_the_explicit_machine_on_admissible_runs() -> None:

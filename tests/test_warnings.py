@@ -29,19 +29,19 @@ plays:
 
 def _warnings(text: str) -> dict[str, list[str]]:
     playbook = parse_playbook(text, "warn.yaml")
-    result = synthesize(compile_playbook(playbook))
-    assert result.realizable and result.controller is not None
+    result = synthesize(compile_playbook(playbook), explicit=True)
+    assert result.realizable and result.controller is not None and result.explicit is not None
     out: dict[str, list[str]] = {}
-    for d in suspicious(result.controller, playbook):
+    for d in suspicious(result.explicit, playbook):
         out.setdefault(d.code, []).append(d.message)
     return out
 
 
 def test_isr_is_clean_and_realizable_and_the_paper_literal_form_is_not() -> None:
     loaded = load_spec(ISR)
-    result = synthesize(loaded.spec)
-    assert result.realizable and result.controller is not None
-    assert suspicious(result.controller, loaded.playbook) == ()
+    result = synthesize(loaded.spec, explicit=True)
+    assert result.realizable and result.explicit is not None
+    assert suspicious(result.explicit, loaded.playbook) == ()
     assert loaded.playbook is not None
     # NOTES.md item 2: separate biconditionals for SearchArea make the demo unrealizable
     assert not solve(paper_literal(loaded.playbook)).realizable

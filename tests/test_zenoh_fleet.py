@@ -21,6 +21,8 @@ from pathlib import Path
 
 import pytest
 
+from playcall.controller.jsonio import explicit_of
+
 pytest.importorskip("zenoh")
 
 from playcall.fleet.loader import load_fleet
@@ -216,7 +218,8 @@ def test_killed_vehicle_is_lost_within_a_second_and_restarts_initial(field: Proc
     state = monitor.status("uav-3").state or {}
     assert state["play"] is None and state["last_call"] is None
     assert state["region"] == "R_o" and state["step"] == 0
-    assert state["fsa_state"] in isr_controller().initial
+    machine = explicit_of(isr_controller())
+    assert machine is not None and state["fsa_state"] in machine.initial
     # the replayed old call (captured before the restart) does not revive the play
     field.operator.send(call)
     time.sleep(0.3)

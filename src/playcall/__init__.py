@@ -5,8 +5,9 @@ The public API, one entry point per pipeline stage (imported on first use, so th
 
     playbook = playcall.load_playbook("examples/isr/playbook.yaml")
     spec = playcall.compile_playbook(playbook)
-    result = playcall.synthesize(spec)          # solve, explicit controller, verification
-    executor = playcall.Executor(result.controller)
+    result = playcall.synthesize(spec)          # solve, symbolic controller, verification
+    executor = playcall.make_executor(result.controller)   # runs it, no solver needed
+    playcall.save_controller(result.controller, "isr.json")
 """
 
 from __future__ import annotations
@@ -41,14 +42,18 @@ _EXPORTS = {
     "load_spec": "playcall.pipeline",
     "synthesize": "playcall.pipeline",
     # controllers, verification, explanation
+    "SymbolicController": "playcall.controller.symbolic",
     "Controller": "playcall.controller.model",
+    "explicit_controller": "playcall.controller.extract",
     "load_controller": "playcall.controller.jsonio",
     "save_controller": "playcall.controller.jsonio",
+    "verify_symbolic": "playcall.verify.symbolic",
     "verify_controller": "playcall.verify.checker",
     "explain": "playcall.verify.explain",
     # running
     "Executor": "playcall.runtime.executor",
     "SymbolicExecutor": "playcall.runtime.symbolic",
+    "make_executor": "playcall.runtime.symbolic",
     "simulate": "playcall.sim.discrete",
     "load_scenario": "playcall.sim.scenario",
     "export_spec": "playcall.export",

@@ -19,8 +19,14 @@ from typing import Any, TypeVar
 import click
 
 from playcall import __version__
-from playcall.errors import Diagnostic, InputError, PlaycallError, SourceLocation, UnrealizableError
-from playcall.pipeline import VerificationFailed as VerificationFailedError
+from playcall.errors import (
+    Diagnostic,
+    InputError,
+    PlaycallError,
+    SourceLocation,
+    UnrealizableError,
+    VerificationFailed,
+)
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -45,7 +51,7 @@ def handle_errors(func: F) -> F:
         except InputError as error:
             count = len(error.diagnostics)
             _fail(error.render() + f"\n{count} error{'s' if count != 1 else ''}", EXIT_INVALID)
-        except VerificationFailedError as error:
+        except VerificationFailed as error:
             _print_violations(error.result)
             _fail(f"internal error: {error} (a bug in playcall; please report it)", EXIT_INTERNAL)
         except UnrealizableError as error:
@@ -178,23 +184,76 @@ def _print_warnings(loaded: Any) -> None:
     "robotics: every initial state allowed by both initial conditions must be winning.",
 )
 @click.option("--no-verify", is_flag=True, help="Skip the independent verification.")
+@click.option(
+    "--explicit",
+    is_flag=True,
+    help="Also enumerate the explicit machine (state and transition counts) and check it "
+    "with the explicit-state verifier.",
+)
+@click.option(
+    "--max-states",
+    type=click.IntRange(min=1),
+    default=200_000,
+    show_default=True,
+    help="With --explicit: stop when the explicit machine would have more states.",
+)
+@click.option(
+    "--realizability-only",
+    is_flag=True,
+    help="Only decide realizability (no controller, no verification): the fastest answer.",
+)
 @handle_errors
-def check_command(playbook: str, semantics: str, no_verify: bool) -> None:
+def check_command(
+    playbook: str,
+    semantics: str,
+    no_verify: bool,
+    explicit: bool,
+    max_states: int,
+    realizability_only: bool,
+) -> None:
     """Validate, synthesize and verify PLAYBOOK; print a one-screen summary.
 
-    PLAYBOOK may also be a slugs file (.structuredslugs, .slugsin). Exit code 0 when
-    realizable, 1 when unrealizable, 2 when the input is invalid.
+    The controller is symbolic (BDDs) and is verified symbolically; its sizes are BDD
+    node counts. PLAYBOOK may also be a slugs file (.structuredslugs, .slugsin). Exit code
+    0 when realizable, 1 when unrealizable, 2 when the input is invalid.
     """
-    from playcall.pipeline import synthesize
-
     t0 = time.perf_counter()
     loaded = _load(playbook)
     load_seconds = time.perf_counter() - t0
     _print_warnings(loaded)
     spec = loaded.spec
     vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
-    with _progress("synthesizing"):
-        result = synthesize(spec, semantics=semantics, vehicles=vehicles, verify=not no_verify)
+    if realizability_only:
+        from playcall.synthesis import SolverOptions, solve
+
+        t0 = time.perf_counter()
+        with _progress("deciding realizability") as progress:
+            solution = solve(
+                spec,
+                semantics=semantics,  # type: ignore[arg-type]
+                options=SolverOptions(realizability_only=True),
+                progress=progress,
+            )
+        seconds = time.perf_counter() - t0
+        verdict = "REALIZABLE" if solution.realizable else "UNREALIZABLE"
+        click.echo(f"{spec.name} ({playbook}): {verdict}")
+        click.echo(_variables_line(spec))
+        click.echo(f"  time: load+compile {_ms(load_seconds)}, realizability {_ms(seconds)}")
+        if not solution.realizable:
+            sys.exit(EXIT_UNREALIZABLE)
+        return
+    from playcall.pipeline import synthesize
+
+    with _progress("synthesizing") as progress:
+        result = synthesize(
+            spec,
+            semantics=semantics,
+            vehicles=vehicles,
+            verify=not no_verify,
+            explicit=explicit,
+            max_states=max_states,
+            progress=progress,
+        )
     verdict = "REALIZABLE" if result.realizable else "UNREALIZABLE"
     click.echo(f"{spec.name} ({playbook}): {verdict}")
     click.echo(_variables_line(spec))
@@ -204,17 +263,23 @@ def check_command(playbook: str, semantics: str, no_verify: bool) -> None:
         f"  formulas: assumptions {counts[0]} init, {counts[1]} safety, {counts[2]} liveness; "
         f"guarantees {gcounts[0]} init, {gcounts[1]} safety, {gcounts[2]} liveness"
     )
-    for name, value in result.stats:
-        if name != "semantics":
-            click.echo(f"  {name}: {value}")
     phases = [("load+compile", load_seconds), *result.timings]
     click.echo("  time: " + ", ".join(f"{n} {_ms(s)}" for n, s in phases))
     if result.controller is not None:
         c = result.controller
-        click.echo(f"  controller: {len(c.states)} states, {c.transition_count} transitions")
+        click.echo(
+            f"  controller: symbolic, {c.node_count:,} BDD nodes (moves {c.move_nodes:,}), "
+            f"{c.goal_count} goal{'s' if c.goal_count != 1 else ''}, winning region "
+            f"{c.state_count():,} states"
+        )
+        if result.explicit is not None:
+            m = result.explicit
+            click.echo(f"  explicit: {len(m.states):,} states, {m.transition_count:,} transitions")
         _print_suspicious(c, loaded.playbook)
     if result.verification is not None:
         click.echo(f"  {result.verification.summary()}")
+    if result.explicit_verification is not None:
+        click.echo(f"  {result.explicit_verification.summary()}")
     if not result.realizable:
         from playcall.verify.explain import minimal_core
 
@@ -241,7 +306,8 @@ def check_command(playbook: str, semantics: str, no_verify: bool) -> None:
     "--dot",
     "dot_file",
     type=click.Path(dir_okay=False),
-    help="Also write the controller as Graphviz DOT (and SVG when dot is installed).",
+    help="Also write the explicit machine as Graphviz DOT (and SVG when dot is installed); "
+    "implies --explicit.",
 )
 @click.option(
     "--semantics", type=click.Choice(["slugs", "robotics"]), default="slugs", show_default=True
@@ -251,7 +317,28 @@ def check_command(playbook: str, semantics: str, no_verify: bool) -> None:
     "--aut",
     "aut_file",
     type=click.Path(dir_okay=False),
-    help="Also write the controller in LTLMoP's .aut format.",
+    help="Also write the explicit machine in LTLMoP's .aut format; implies --explicit.",
+)
+@click.option(
+    "--explicit",
+    is_flag=True,
+    help="Also enumerate the explicit machine and store it in the file (for the table "
+    "mode of codegen, DOT, .aut).",
+)
+@click.option(
+    "--explicit-below",
+    type=click.IntRange(min=0),
+    default=2_000,
+    show_default=True,
+    help="Without --explicit: enumerate it anyway when it surely has at most this many "
+    "states (winning states x goals); 0 never.",
+)
+@click.option(
+    "--max-states",
+    type=click.IntRange(min=1),
+    default=200_000,
+    show_default=True,
+    help="With --explicit: stop when the explicit machine would have more states.",
 )
 @handle_errors
 def synth_command(
@@ -261,10 +348,15 @@ def synth_command(
     semantics: str,
     no_verify: bool,
     aut_file: str | None,
+    explicit: bool,
+    explicit_below: int,
+    max_states: int,
 ) -> None:
     """Synthesize PLAYBOOK's controller and write it to a file.
 
-    Exit code 1 (and no file written) when the playbook is unrealizable.
+    The file holds the symbolic controller (BDDs, format version 2) and, when it was
+    enumerated, the explicit machine. Exit code 1 (and no file written) when the playbook
+    is unrealizable.
     """
     from playcall.controller.dot import render_dot, to_dot
     from playcall.controller.jsonio import save_controller
@@ -273,9 +365,17 @@ def synth_command(
     loaded = _load(playbook)
     _print_warnings(loaded)
     vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
-    with _progress("synthesizing"):
+    want_explicit: bool | None = True if (explicit or dot_file or aut_file) else None
+    with _progress("synthesizing") as progress:
         result = synthesize(
-            loaded.spec, semantics=semantics, vehicles=vehicles, verify=not no_verify
+            loaded.spec,
+            semantics=semantics,
+            vehicles=vehicles,
+            verify=not no_verify,
+            explicit=want_explicit,
+            auto_explicit_states=explicit_below,
+            max_states=max_states,
+            progress=progress,
         )
     if result.controller is None:
         click.echo(
@@ -287,17 +387,22 @@ def synth_command(
     controller = result.controller
     _print_suspicious(controller, loaded.playbook)
     path = save_controller(controller, output)
-    click.echo(
-        f"wrote {path}: {len(controller.states)} states, {controller.transition_count} transitions"
-    )
-    if aut_file:
+    size = f"symbolic, {controller.node_count:,} BDD nodes"
+    if result.explicit is not None:
+        size += (
+            f"; explicit, {len(result.explicit.states):,} states, "
+            f"{result.explicit.transition_count:,} transitions"
+        )
+    click.echo(f"wrote {path}: {size}")
+    machine = result.explicit
+    if aut_file and machine is not None:
         from playcall.export.aut import to_aut
 
-        write_atomic(Path(aut_file), to_aut(controller))
+        write_atomic(Path(aut_file), to_aut(machine))
         click.echo(f"wrote {aut_file}")
-    if dot_file:
+    if dot_file and machine is not None:
         dot_path = Path(dot_file)
-        text = to_dot(controller)
+        text = to_dot(machine)
         write_atomic(dot_path, text)
         click.echo(f"wrote {dot_path}")
         for fmt in ("svg", "png"):
@@ -312,16 +417,19 @@ def synth_command(
 @handle_errors
 def verify_command(controller: str, playbook: str | None) -> None:
     """Independently verify a CONTROLLER file (against PLAYBOOK's spec if given, else the
-    spec embedded in the file). Exit code 0 when it is correct, 1 when not."""
+    spec embedded in the file). A symbolic controller is verified symbolically, its
+    explicit machine (when the file has one) also with the explicit-state checker. Exit
+    code 0 when it is correct, 1 when not."""
     from dataclasses import replace
 
     from playcall.controller.jsonio import load_controller
+    from playcall.controller.symbolic import SymbolicController
     from playcall.verify.checker import verify_controller
 
-    machine = load_controller(controller)
+    loaded = load_controller(controller)
     if playbook is not None:
         spec = _load(playbook).spec
-        embedded = [v.name for v in machine.spec.variables]
+        embedded = [v.name for v in loaded.spec.variables]
         if [v.name for v in spec.variables] != embedded:
             raise InputError(
                 [
@@ -333,21 +441,41 @@ def verify_command(controller: str, playbook: str | None) -> None:
                     )
                 ]
             )
-        machine = replace(machine, spec=spec)
-    result = verify_controller(machine)
-    click.echo(result.summary())
-    for warning in result.warnings[:5]:
-        click.echo(f"  warning: {warning}")
-    if not result.ok:
-        _print_violations(result)
+        if isinstance(loaded, SymbolicController):
+            explicit = loaded.explicit
+            loaded = replace(
+                loaded,
+                spec=spec,
+                explicit=replace(explicit, spec=spec) if explicit is not None else None,
+            )
+        else:
+            loaded = replace(loaded, spec=spec)
+    results: list[Any] = []
+    if isinstance(loaded, SymbolicController):
+        from playcall.verify.symbolic import verify_symbolic
+
+        results.append(verify_symbolic(loaded))
+        if loaded.explicit is not None:
+            results.append(verify_controller(loaded.explicit))
+    else:
+        results.append(verify_controller(loaded))
+    failed = False
+    for result in results:
+        click.echo(result.summary())
+        for warning in getattr(result, "warnings", ())[:5]:
+            click.echo(f"  warning: {warning}")
+        if not result.ok:
+            _print_violations(result)
+            failed = True
+    if failed:
         sys.exit(EXIT_UNREALIZABLE)
 
 
 def _print_suspicious(controller: Any, playbook: Any) -> None:
     from playcall.playbook import render_warning
-    from playcall.verify.warnings import suspicious
+    from playcall.verify.warnings import warnings_for
 
-    for warning in suspicious(controller, playbook):
+    for warning in warnings_for(controller, playbook):
         click.echo(render_warning(warning), err=True)
 
 
@@ -426,24 +554,30 @@ def simulate_command(playbook: str, scenario: str, fmt: str, output: str | None)
 
 
 def _controller_for(path: str) -> tuple[Any, Any]:
-    """A controller from a controller file, or synthesized from a playbook."""
+    """A controller from a controller file, or from a playbook (the controller cache, or
+    synthesized)."""
     if path.endswith(".json"):
         from playcall.controller.jsonio import load_controller
 
         return load_controller(path), None
-    from playcall.pipeline import synthesize
+    from playcall.errors import UnrealizableError
+    from playcall.pipeline import synthesized_controller
 
     loaded = _load(path)
     vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
-    result = synthesize(loaded.spec, vehicles=vehicles)
-    if result.controller is None:
+    try:
+        with _progress("synthesizing") as progress:
+            controller = synthesized_controller(
+                loaded.spec, vehicles=vehicles, progress=progress
+            )
+    except UnrealizableError:
         click.echo(
             f"{loaded.spec.name}: UNREALIZABLE; nothing to simulate. "
             f"Run `playcall explain {path}` to see why.",
             err=True,
         )
         sys.exit(EXIT_UNREALIZABLE)
-    return result.controller, loaded.playbook
+    return controller, loaded.playbook
 
 
 @main.command("explain")
@@ -581,9 +715,22 @@ def codegen_command(controller: str, lang: str, outdir: str, mode: str, prefix: 
     """Generate C99 (header + source, no heap) or dependency-free Python from a
     CONTROLLER file (docs/codegen.md)."""
     from playcall.codegen import generate
-    from playcall.controller.jsonio import load_controller
+    from playcall.controller.jsonio import explicit_of, load_controller
 
-    machine = load_controller(controller)
+    loaded = load_controller(controller)
+    machine = explicit_of(loaded)
+    if machine is None:
+        raise InputError(
+            [
+                Diagnostic(
+                    SourceLocation(controller),
+                    "this controller file holds only the symbolic controller; code "
+                    f"generation in {mode} mode needs its explicit machine",
+                    "synthesize it with `playcall synth --explicit`",
+                    "no-explicit-machine",
+                )
+            ]
+        )
     for path in generate(machine, lang, outdir, mode=mode, prefix=prefix):  # type: ignore[arg-type]
         click.echo(f"wrote {path}")
 
@@ -616,13 +763,16 @@ def demo_command(output: str, playbook: str | None) -> None:
         result = run_demo(Path(output), Path(playbook) if playbook else None)
     synthesis = result.synthesis
     controller = synthesis.controller
-    assert controller is not None
+    machine = synthesis.explicit
+    assert controller is not None and machine is not None
     click.echo(f"playcall demo: {result.playbook}")
     click.echo(f"  spec: {_variables_line(synthesis.spec).strip()}")
     click.echo(
-        f"  realizable: yes; controller {len(controller.states)} states, "
-        f"{controller.transition_count} transitions"
+        f"  realizable: yes; controller symbolic, {controller.node_count:,} BDD nodes; "
+        f"explicit {len(machine.states)} states, {machine.transition_count} transitions"
     )
+    if synthesis.verification is not None:
+        click.echo(f"  {synthesis.verification.summary()}")
     if result.verification is not None:
         click.echo(f"  {result.verification.summary()}")
     for run in result.scenarios:
@@ -657,25 +807,55 @@ def _ms(seconds: float) -> str:
 
 
 class _progress:
-    """A one-line progress note on stderr for runs longer than a second (TTY only)."""
+    """Progress on stderr for phases longer than a second, when stderr is a terminal.
+
+    Used as ``with _progress("synthesizing") as note: library_call(progress=note)``: the
+    library reports what it is doing (fixpoint passes, goals, states) through ``note``;
+    after a second a ticker thread shows the latest report on one line, refreshed every
+    half second, and clears it at the end. When stderr is not a terminal ``note`` is
+    ``None`` and nothing is shown."""
 
     def __init__(self, label: str) -> None:
         self.label = label
-        self._timer: Any = None
+        self._latest = ""
+        self._stop: Any = None
+        self._thread: Any = None
+        self._shown = False
+        self._started = 0.0
 
-    def __enter__(self) -> None:
+    def _note(self, text: str) -> None:
+        self._latest = text
+
+    def _run(self) -> None:
+        width = 0
+        while not self._stop.wait(0.5):
+            if time.perf_counter() - self._started < 1.0:
+                continue
+            elapsed = time.perf_counter() - self._started
+            line = f"{self.label}: {self._latest or '...'} ({elapsed:.0f} s)"
+            width = max(width, len(line))
+            sys.stderr.write("\r" + line.ljust(width))
+            sys.stderr.flush()
+            self._shown = True
+        if self._shown:
+            sys.stderr.write("\r" + " " * width + "\r")
+            sys.stderr.flush()
+
+    def __enter__(self) -> Callable[[str], None] | None:
         import threading
 
-        if sys.stderr.isatty():
-            self._timer = threading.Timer(
-                1.0, lambda: click.echo(f"{self.label}...", err=True, nl=True)
-            )
-            self._timer.daemon = True
-            self._timer.start()
+        if not sys.stderr.isatty():
+            return None
+        self._started = time.perf_counter()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+        return self._note
 
     def __exit__(self, *exc: object) -> None:
-        if self._timer is not None:
-            self._timer.cancel()
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join()
 
 
 def _register_fleet_commands() -> None:

@@ -76,14 +76,14 @@ def run_demo(output: Path, playbook: Path | None = None, *, pictures: bool = Tru
     files.append(_write(output / "spec.tex", render_latex(spec)))
     files.append(_write(output / "spec.json", render_json(spec)))
 
-    synthesis = synthesize(spec, vehicles=loaded.playbook.vehicles)
+    synthesis = synthesize(spec, vehicles=loaded.playbook.vehicles, explicit=True)
     timings.extend(synthesis.timings)
-    if synthesis.controller is None:
+    if synthesis.controller is None or synthesis.explicit is None:
         raise UnrealizableError(f"the playbook {source} is unrealizable")
     controller = synthesis.controller
-    verification: VerificationResult | None = synthesis.verification
+    verification: VerificationResult | None = synthesis.explicit_verification
     files.append(save_controller(controller, output / "controller.json"))
-    dot = to_dot(controller)
+    dot = to_dot(synthesis.explicit)
     files.append(_write(output / "controller.dot", dot))
     rendered = render_dot(dot, output / "controller.dot", "svg")
     if rendered is not None:
@@ -143,8 +143,9 @@ def _report(
     runs: list[ScenarioRun],
     output: Path,
 ) -> str:
-    controller = synthesis.controller
-    assert controller is not None
+    controller = synthesis.explicit
+    symbolic = synthesis.controller
+    assert controller is not None and symbolic is not None
     lines = [
         "# playcall demonstration: the ISR mission of section V",
         "",
@@ -155,12 +156,15 @@ def _report(
         "",
         f"- realizable: **{'yes' if synthesis.realizable else 'no'}**",
         f"- controller: {len(controller.states)} states, {controller.transition_count} "
-        "transitions ([controller.json](controller.json), [DOT](controller.dot))",
+        "transitions ([controller.json](controller.json), [DOT](controller.dot)); "
+        f"symbolic: {symbolic.node_count} BDD nodes",
     ]
     for name, seconds in synthesis.timings:
         lines.append(f"- {name}: {seconds * 1000:.1f} ms")
+    if synthesis.verification is not None:
+        lines.append(f"- independent verification: {synthesis.verification.summary()}")
     if verification is not None:
-        lines.append(f"- independent verification: {verification.summary()}")
+        lines.append(f"- explicit verification: {verification.summary()}")
     lines.append("")
     for run in runs:
         lines.append(f"## {run.title}")

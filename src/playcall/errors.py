@@ -7,6 +7,7 @@ carries where it happened (file, line, column, field) and how to fix it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,6 +47,15 @@ class Diagnostic:
 
 class PlaycallError(Exception):
     """Base class of every error playcall raises on purpose."""
+
+
+class VerificationFailed(PlaycallError):
+    """The independent verifier rejected a synthesized controller (a bug: exit code 3).
+    ``result`` is the verifier's result, with the violations."""
+
+    def __init__(self, result: Any) -> None:
+        self.result = result
+        super().__init__(result.summary())
 
 
 class InputError(PlaycallError):

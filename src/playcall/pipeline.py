@@ -7,12 +7,23 @@ value of its stage; nothing here prints.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from playcall.controller.model import Controller
-from playcall.errors import PlaycallError
+from playcall.controller.symbolic import SymbolicController
+from playcall.errors import VerificationFailed
+
+__all__ = [
+    "LoadedSpec",
+    "Synthesis",
+    "VerificationFailed",
+    "load_spec",
+    "synthesize",
+    "synthesized_controller",
+]
 from playcall.playbook.model import Playbook
 from playcall.spec.model import GR1Spec
 
@@ -44,17 +55,30 @@ def load_spec(path: str | Path, *, paper_literal: bool = False) -> LoadedSpec:
     return LoadedSpec(spec, playbook, file)
 
 
+Progress = Callable[[str], None]
+
+AUTO_EXPLICIT_STATES = 2_000
+"""``synthesize(explicit=None)`` enumerates the explicit machine when it surely has at
+most this many states (:func:`~playcall.controller.extract.reachable_bound`)."""
+
+
 @dataclass(frozen=True)
 class Synthesis:
-    """The result of synthesizing a specification."""
+    """The result of synthesizing a specification.
+
+    ``controller`` is the symbolic controller (the product); ``explicit`` its explicit
+    machine when it was enumerated; ``verification`` the symbolic verifier's result and
+    ``explicit_verification`` the explicit checker's (for the explicit machine)."""
 
     spec: GR1Spec
     realizable: bool
-    controller: Controller | None
+    controller: SymbolicController | None
     timings: tuple[tuple[str, float], ...]
     stats: tuple[tuple[str, str], ...]
-    solution: Any  # the engine's Solution (symbolic winning region, rings, strategy)
-    verification: Any = None  # playcall.verify.checker.VerificationResult, when verified
+    solution: Any  # the engine's Solution (symbolic winning region, rings)
+    verification: Any = None  # playcall.verify.symbolic.SymbolicVerificationResult
+    explicit: Controller | None = None
+    explicit_verification: Any = None  # playcall.verify.checker.VerificationResult
 
 
 def synthesize(
@@ -62,52 +86,104 @@ def synthesize(
     *,
     semantics: str = "slugs",
     vehicles: tuple[str, ...] = (),
-    explicit: bool = True,
+    explicit: bool | None = None,
     max_states: int = 200_000,
+    auto_explicit_states: int = AUTO_EXPLICIT_STATES,
     verify: bool = True,
+    progress: Progress | None = None,
 ) -> Synthesis:
-    """Solve the GR(1) game; when realizable, extract the explicit controller and (unless
-    ``verify=False``) check it with the independent verifier. A controller that fails
-    verification is a bug in playcall: :class:`VerificationFailed` is raised."""
-    from playcall.controller.build import controller_from_machine
-    from playcall.synthesis import explicit_machine, solve
+    """Solve the GR(1) game; when realizable, build the symbolic controller and (unless
+    ``verify=False``) prove it with the independent symbolic verifier.
+
+    ``explicit``: ``True`` also enumerates the explicit machine (at most ``max_states``
+    states, else :class:`~playcall.controller.extract.StateLimitExceeded`) and checks it
+    with the explicit verifier; ``None`` (default) does so only when the machine is small
+    (:func:`~playcall.controller.extract.reachable_bound` at most
+    ``auto_explicit_states``); ``False`` never. A
+    controller that fails verification is a bug in playcall: :class:`VerificationFailed`
+    is raised."""
+    from playcall.controller.build import symbolic_controller
+    from playcall.synthesis import solve
 
     timings: list[tuple[str, float]] = []
     t0 = time.perf_counter()
-    solution = solve(spec, semantics=semantics)  # type: ignore[arg-type]
+    solution = solve(spec, semantics=semantics, progress=progress)  # type: ignore[arg-type]
     timings.append(("realizability", time.perf_counter() - t0))
-    controller = None
     stats: list[tuple[str, str]] = [("semantics", semantics)]
-    if solution.realizable and explicit:
-        t0 = time.perf_counter()
-        machine = explicit_machine(solution, max_states=max_states)
-        timings.append(("strategy", time.perf_counter() - t0))
-        controller = controller_from_machine(
-            spec, machine, vehicles=vehicles, metadata=(("semantics", semantics),)
-        )
+    if not solution.realizable:
+        return Synthesis(spec, False, None, tuple(timings), tuple(stats), solution)
+    t0 = time.perf_counter()
+    controller = symbolic_controller(
+        solution, vehicles=vehicles, metadata=(("semantics", semantics),), progress=progress
+    )
+    timings.append(("strategy", time.perf_counter() - t0))
     verification = None
-    if controller is not None and verify:
-        from playcall.verify.checker import verify_controller
+    if verify:
+        from playcall.verify.symbolic import verify_symbolic
 
         t0 = time.perf_counter()
-        verification = verify_controller(controller)
+        verification = verify_symbolic(controller)
         timings.append(("verify", time.perf_counter() - t0))
         if not verification.ok:
             raise VerificationFailed(verification)
+    machine = None
+    explicit_verification = None
+    if explicit is None:
+        from playcall.controller.extract import reachable_bound
+
+        explicit = auto_explicit_states > 0 and reachable_bound(controller) <= auto_explicit_states
+    if explicit:
+        from playcall.controller.extract import explicit_controller
+
+        t0 = time.perf_counter()
+        machine = explicit_controller(controller, max_states=max_states, progress=progress)
+        timings.append(("explicit", time.perf_counter() - t0))
+        controller = replace(controller, explicit=machine)
+        if verify:
+            from playcall.verify.checker import verify_controller
+
+            t0 = time.perf_counter()
+            explicit_verification = verify_controller(machine)
+            timings.append(("verify explicit", time.perf_counter() - t0))
+            if not explicit_verification.ok:
+                raise VerificationFailed(explicit_verification)
     return Synthesis(
         spec,
-        solution.realizable,
+        True,
         controller,
         tuple(timings),
         tuple(stats),
         solution,
         verification,
+        machine,
+        explicit_verification,
     )
 
 
-class VerificationFailed(PlaycallError):
-    """The independent verifier rejected a synthesized controller (a bug: exit code 3)."""
+def synthesized_controller(
+    spec: GR1Spec,
+    *,
+    semantics: str = "slugs",
+    vehicles: tuple[str, ...] = (),
+    cache: bool = True,
+    progress: Progress | None = None,
+) -> SymbolicController:
+    """The verified symbolic controller of ``spec``, from the controller cache
+    (:mod:`playcall.controller.cache`) when it holds this spec's, else synthesized (and
+    stored). Raises :class:`~playcall.errors.UnrealizableError` when unrealizable."""
+    from playcall.controller import cache as controller_cache
+    from playcall.errors import UnrealizableError
 
-    def __init__(self, result: Any) -> None:
-        self.result = result
-        super().__init__(result.summary())
+    key = controller_cache.cache_key(spec, semantics, vehicles)
+    if cache:
+        found = controller_cache.load_cached(key)
+        if isinstance(found, SymbolicController):
+            return found
+    result = synthesize(
+        spec, semantics=semantics, vehicles=vehicles, progress=progress
+    )
+    if result.controller is None:
+        raise UnrealizableError(f"{spec.name} is unrealizable")
+    if cache:
+        controller_cache.store(key, result.controller)
+    return result.controller

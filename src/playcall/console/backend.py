@@ -22,7 +22,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from playcall.controller.model import Controller
+from playcall.controller.symbolic import AnyController
 from playcall.fleet.agent import VehicleAgent
 from playcall.fleet.bus import Bus
 from playcall.fleet.messages import new_id
@@ -189,7 +189,7 @@ class EmbeddedBackend(ConsoleBackend):
         *,
         key: bytes | None = None,
         log_path: str | Path | None = None,
-        controllers: Mapping[str, Controller] | None = None,
+        controllers: Mapping[str, AnyController] | None = None,
         time_scale: float = 1.0,
         state_rate: float | None = None,
     ) -> None:

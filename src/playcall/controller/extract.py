@@ -38,7 +38,13 @@ from playcall.symbolic.backend import Node
 if TYPE_CHECKING:
     import numpy as np
 
-__all__ = ["DEFAULT_MAX_STATES", "StateLimitExceeded", "explicit_controller", "reachable_count"]
+__all__ = [
+    "DEFAULT_MAX_STATES",
+    "StateLimitExceeded",
+    "explicit_controller",
+    "reachable_bound",
+    "reachable_count",
+]
 
 DEFAULT_MAX_STATES = 200_000
 
@@ -156,6 +162,25 @@ class _Extractor:
     def count(self, reached: list[Node]) -> int:
         names = [v.name for v in self.controller.spec.variables]
         return sum(self.ctx.count(r, names) for r in reached if r != self.ctx.false)
+
+
+def reachable_bound(controller: SymbolicController) -> int:
+    """A cheap upper bound of the explicit machine's states: the valuations reachable
+    with *any* allowed move (the counter ignored) times the number of goals."""
+    ctx = controller.context
+    previous = ctx.set_dynamic_reordering(False)
+    try:
+        moves = ctx.disj(controller.moves)
+        reached = controller.initial
+        while True:
+            grown = reached | ctx.unprime(ctx.and_exists(reached, moves, ctx.current_bits))
+            if grown == reached:
+                break
+            reached = grown
+    finally:
+        ctx.set_dynamic_reordering(previous)
+    names = [v.name for v in controller.spec.variables]
+    return ctx.count(reached, names) * len(controller.goals)
 
 
 def reachable_count(controller: SymbolicController) -> int:

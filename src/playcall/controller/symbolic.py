@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeAlias
 
 from playcall.spec.model import GR1Spec
 from playcall.symbolic.backend import Node
@@ -35,7 +35,7 @@ if TYPE_CHECKING:
     from playcall.controller.choice import MoveChooser
     from playcall.controller.model import Controller
 
-__all__ = ["ControllerError", "SymbolicController"]
+__all__ = ["AnyController", "ControllerError", "SymbolicController", "describe"]
 
 
 class ControllerError(ValueError):
@@ -195,3 +195,18 @@ class SymbolicController:
             if ctx.holds(self.goals[goal], full):
                 after = (goal + 1) % len(self.goals)
         return nxt, self.advance(self._cube(nxt, self._names, next=False), after)
+
+
+AnyController: TypeAlias = "Controller | SymbolicController"
+"""What a controller file holds: the explicit machine (format version 1) or the symbolic
+controller (version 2)."""
+
+
+def describe(controller: AnyController) -> str:
+    """A short size description: ``"540 states"`` for an explicit machine, ``"symbolic:
+    1,234 BDD nodes, 4 goals"`` for a symbolic controller without one."""
+    if isinstance(controller, SymbolicController):
+        if controller.explicit is not None:
+            return f"{len(controller.explicit.states):,} states"
+        return f"symbolic: {controller.node_count:,} BDD nodes, {controller.goal_count} goals"
+    return f"{len(controller.states):,} states"

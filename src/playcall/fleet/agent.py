@@ -30,7 +30,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from playcall.controller.model import Controller
+from playcall.controller.symbolic import AnyController
 from playcall.fleet.bus import Bus, Handle
 from playcall.fleet.messages import (
     Freshness,
@@ -58,7 +58,7 @@ MAX_RAW = 512
 FALLBACK_KINDS = ("assumption-violation", "fallback", "unsafe-fallback", "resynchronized")
 
 
-def check_controller(controller: Controller, vehicle: str, source: str) -> None:
+def check_controller(controller: AnyController, vehicle: str, source: str) -> None:
     """Refuse a controller that is not for ``vehicle``."""
     if vehicle not in controller.vehicles:
         listed = ", ".join(controller.vehicles) or "no vehicle at all"
@@ -71,7 +71,7 @@ def check_controller(controller: Controller, vehicle: str, source: str) -> None:
 
 def load_vehicle_controller(
     fleet: Fleet, vehicle: str, override: str | Path | None = None
-) -> Controller:
+) -> AnyController:
     """The vehicle's controller: ``override``, else the fleet's ``controller:`` file, else
     synthesized from its playbook. Checked against the vehicle ID."""
     from playcall.controller.jsonio import load_controller
@@ -90,7 +90,7 @@ def load_vehicle_controller(
     return controller
 
 
-def synthesize_playbook(playbook: Playbook) -> Controller:
+def synthesize_playbook(playbook: Playbook) -> AnyController:
     from playcall.errors import UnrealizableError
     from playcall.pipeline import synthesize
     from playcall.spec.compiler import compile_playbook
@@ -145,7 +145,7 @@ class VehicleAgent:
         self,
         fleet: Fleet,
         vehicle: str,
-        controller: Controller,
+        controller: AnyController,
         bus: Bus,
         *,
         key: bytes,

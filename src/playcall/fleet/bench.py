@@ -28,7 +28,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from playcall.controller.model import Controller
+from playcall.controller.symbolic import AnyController
 from playcall.fleet.agent import VehicleAgent
 from playcall.fleet.bus import Bus, EmbeddedNetwork
 from playcall.fleet.missionlog import MissionLog
@@ -49,7 +49,7 @@ def free_port() -> int:
 
 
 @lru_cache(maxsize=1)
-def _base() -> tuple[Path, Playbook, Controller]:
+def _base() -> tuple[Path, Playbook, AnyController]:
     """The ISR playbook of examples/isr and its controller (synthesized once)."""
     from playcall.fleet.agent import synthesize_playbook
     from playcall.playbook import load_playbook
@@ -59,7 +59,7 @@ def _base() -> tuple[Path, Playbook, Controller]:
     return path, playbook, synthesize_playbook(playbook)
 
 
-def _memory_fleet(vehicles: int) -> tuple[Fleet, Controller]:
+def _memory_fleet(vehicles: int) -> tuple[Fleet, AnyController]:
     """A fleet of ``vehicles`` UAVs of the ISR playbook, for agents in this process."""
     path, playbook, controller = _base()
     ids = tuple(f"uav-{k + 1}" for k in range(vehicles))
@@ -75,7 +75,7 @@ def _memory_fleet(vehicles: int) -> tuple[Fleet, Controller]:
     return fleet, replace(controller, vehicles=ids)
 
 
-def _fleet_file(directory: Path, port: int) -> tuple[Fleet, Controller]:
+def _fleet_file(directory: Path, port: int) -> tuple[Fleet, AnyController]:
     """A one-UAV fleet file on loopback ``port`` (for agents in other processes)."""
     from playcall.fleet.loader import load_fleet
 

@@ -102,6 +102,7 @@ def vehicle_command(
     SIGTERM (it cancels its tasks and leaves); a killed agent is reported lost, and
     started again it resumes from the controller's initial state.
     """
+    from playcall.controller.symbolic import describe
     from playcall.fleet.agent import VehicleAgent, load_vehicle_controller
     from playcall.fleet.loader import load_fleet
     from playcall.fleet.missionlog import MissionLog
@@ -136,7 +137,7 @@ def vehicle_command(
         agent.start()
         click.echo(
             f"vehicle {vehicle_id} of fleet {fleet.name}: up (boot {agent.boot}, "
-            f"controller {machine.name}, {len(machine.states)} states"
+            f"controller {machine.name}, {describe(machine)}"
             f"{', simulated' if simulate else ''})",
             err=True,
         )

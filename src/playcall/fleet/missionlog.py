@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from playcall.controller.jsonio import controller_from_json, controller_to_json
-from playcall.controller.model import Controller
+from playcall.controller.symbolic import AnyController
 from playcall.errors import Diagnostic, InputError, PlaycallError, SourceLocation
 
 SCHEMA_VERSION = 1
@@ -135,11 +135,11 @@ class Record:
             raise MissionLogError(f"malformed log record: {error}") from None
 
 
-_JSON_CACHE: dict[int, tuple[weakref.ref[Controller], str, str]] = {}
+_JSON_CACHE: dict[int, tuple[weakref.ref[AnyController], str, str]] = {}
 _JSON_LOCK = threading.Lock()
 
 
-def controller_json(controller: Controller) -> tuple[str, str]:
+def controller_json(controller: AnyController) -> tuple[str, str]:
     """The compact JSON of a controller and its SHA-256 (computed once per controller
     object: a fleet's agents usually share one)."""
     with _JSON_LOCK:
@@ -195,7 +195,7 @@ class MissionLog:
 
     # --- writing ------------------------------------------------------------------
 
-    def add_controller(self, controller: Controller) -> str:
+    def add_controller(self, controller: AnyController) -> str:
         text, digest = controller_json(controller)
         return self.add_controller_json(text, digest)
 
@@ -428,7 +428,8 @@ def _events(result: Any) -> list[str]:
 
 def replay(paths: Sequence[str | Path]) -> ReplayResult:
     """Re-run every vehicle run of the logs and compare (see the module docstring)."""
-    from playcall.runtime.executor import Executor, ExecutorError
+    from playcall.runtime.executor import ExecutorError
+    from playcall.runtime.symbolic import make_executor
 
     records = read_records(paths)
     controllers = read_controllers(paths)
@@ -438,7 +439,7 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
         by_run.setdefault((record.source, record.boot), []).append(record)
     transitions = 0
     vehicles: list[str] = []
-    loaded: dict[str, Controller] = {}
+    loaded: dict[str, AnyController] = {}
     for boot in boots:
         vehicle = boot.vehicle or boot.source
         if vehicle not in vehicles:
@@ -473,7 +474,7 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
             )
         if digest not in loaded:
             loaded[digest] = controller_from_json(json.loads(controllers[digest]), f"log:{digest}")
-        executor = Executor(loaded[digest])
+        executor = make_executor(loaded[digest])
         started = False
         for record in run:
             if record.kind not in ("reset", "transition"):

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from playcall.controller.jsonio import save_controller
-from playcall.controller.model import Controller
+from playcall.controller.symbolic import AnyController
 from playcall.fleet.agent import VehicleAgent, check_controller, load_vehicle_controller
 from playcall.fleet.bus import EmbeddedBus, EmbeddedNetwork
 from playcall.fleet.missionlog import MissionLog
@@ -33,11 +33,11 @@ from playcall.fleet.operator import FleetMonitor, Operator
 
 
 def fleet_controllers(
-    fleet: Fleet, overrides: Mapping[str, Controller] | None = None
-) -> dict[str, Controller]:
+    fleet: Fleet, overrides: Mapping[str, AnyController] | None = None
+) -> dict[str, AnyController]:
     """Every vehicle's controller, synthesizing each playbook once."""
-    out: dict[str, Controller] = {}
-    by_source: dict[str, Controller] = {}
+    out: dict[str, AnyController] = {}
+    by_source: dict[str, AnyController] = {}
     for spec in fleet.vehicles:
         if overrides and spec.id in overrides:
             controller = overrides[spec.id]
@@ -75,7 +75,7 @@ class EmbeddedFleet:
         *,
         key: bytes | None = None,
         log_path: str | Path | None = None,
-        controllers: Mapping[str, Controller] | None = None,
+        controllers: Mapping[str, AnyController] | None = None,
         state_rate: float | None = None,
         log_states: bool | None = None,
     ) -> None:
@@ -177,7 +177,7 @@ class ProcessFleet:
         key: bytes | None = None,
         log_path: str | Path | None = None,
         listen: Sequence[str] | None = None,
-        controllers: Mapping[str, Controller] | None = None,
+        controllers: Mapping[str, AnyController] | None = None,
         state_rate: float | None = None,
         python: str = sys.executable,
         record_feed: bool = False,

@@ -54,10 +54,12 @@ from shapely.geometry import LineString, MultiLineString, Polygon, box
 from shapely.geometry import Point as ShapelyPoint
 from shapely.ops import nearest_points, unary_union
 
-from playcall.controller.model import Controller, view_valuation
+from playcall.controller.model import view_valuation
+from playcall.controller.symbolic import AnyController
 from playcall.errors import PlaycallError
 from playcall.playbook.model import Playbook
-from playcall.runtime.executor import Executor, StepResult
+from playcall.runtime.executor import StepResult
+from playcall.runtime.symbolic import make_executor
 
 Point: TypeAlias = tuple[float, float]
 
@@ -443,9 +445,9 @@ class Stepper:
     """Drives an :class:`Executor` with the discrete abstraction's stepping rule (see the
     module docstring): step on new inputs, on arrival in the goal region, or to settle."""
 
-    def __init__(self, controller: Controller, *, max_settle: int = MAX_SETTLE) -> None:
+    def __init__(self, controller: AnyController, *, max_settle: int = MAX_SETTLE) -> None:
         self.controller = controller
-        self.executor = Executor(controller)
+        self.executor = make_executor(controller)
         spec = controller.spec
         self.commands = tuple(v.name for v in spec.variables if v.role == "command")
         self.sensor_names = tuple(
@@ -602,7 +604,7 @@ class ContinuousVehicle:
     def __init__(
         self,
         vehicle: str,
-        controller: Controller,
+        controller: AnyController,
         regions: RegionMap,
         world: WorldSettings,
         start: Point,

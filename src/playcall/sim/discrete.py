@@ -7,13 +7,15 @@ vehicle changes region at most to a neighbour and switches behaviors). See
 
 from __future__ import annotations
 
-from playcall.controller.model import Controller, view_valuation
-from playcall.runtime.executor import Executor, StepResult
+from playcall.controller.model import view_valuation
+from playcall.controller.symbolic import AnyController
+from playcall.runtime.executor import StepResult
+from playcall.runtime.symbolic import make_executor
 from playcall.sim.scenario import Scenario
 from playcall.sim.trace import Lanes, Trace, TraceStep
 
 
-def lanes_of(controller: Controller) -> Lanes:
+def lanes_of(controller: AnyController) -> Lanes:
     spec = controller.spec
     plays = tuple(v.name for v in spec.variables if v.role == "command")
     missions = tuple(v.name for v in spec.variables if v.role == "mission")
@@ -28,7 +30,7 @@ def lanes_of(controller: Controller) -> Lanes:
     return Lanes(plays, missions, healths, tuple(behaviors), regions)
 
 
-def trace_step(controller: Controller, result: StepResult, step: int) -> TraceStep:
+def trace_step(controller: AnyController, result: StepResult, step: int) -> TraceStep:
     view = view_valuation(controller.spec, dict(result.values))
     return TraceStep(
         step=step,
@@ -42,9 +44,9 @@ def trace_step(controller: Controller, result: StepResult, step: int) -> TraceSt
     )
 
 
-def simulate(controller: Controller, scenario: Scenario) -> tuple[Trace, TraceStep]:
+def simulate(controller: AnyController, scenario: Scenario) -> tuple[Trace, TraceStep]:
     """Run ``scenario``; return the trace (one step per reaction) and the initial state."""
-    executor = Executor(controller)
+    executor = make_executor(controller)
     start = executor.reset()
     initial = trace_step(controller, start, -1)
     world = executor.default_initial_inputs()

@@ -34,6 +34,7 @@ Implementation notes (the fixpoint variables keep the paper's names Z, Y, X only
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
 
@@ -46,6 +47,8 @@ from playcall.synthesis.options import Semantics, SolverOptions
 
 if TYPE_CHECKING:
     from playcall.synthesis.strategy import SymbolicStrategy
+
+Progress = Callable[[str], None]
 
 __all__ = [
     "CuddEngine",
@@ -168,6 +171,7 @@ class GR1Engine(Protocol):
         *,
         semantics: Semantics = "slugs",
         options: SolverOptions | None = None,
+        progress: Progress | None = None,
     ) -> Solution: ...
 
 
@@ -205,8 +209,10 @@ class _Fixpoint:
         trans: TransitionRelation,
         options: SolverOptions,
         semantics: Semantics,
+        progress: Progress | None = None,
     ) -> None:
         self.game = game
+        self.progress = progress
         self.trans = trans
         self.options = options
         self.semantics = semantics
@@ -234,6 +240,10 @@ class _Fixpoint:
         unchanged = 0
         j = 0
         while unchanged < n:
+            if self.progress is not None:
+                self.progress(
+                    f"fixpoint: pass {self.goal_computations // n + 1}, goal {j + 1} of {n}"
+                )
             Y, goal_rings, y_count = self._goal(j, Z)
             self.goal_computations += 1
             rings[j] = goal_rings
@@ -312,6 +322,7 @@ def solve_game(
     *,
     semantics: Semantics = "slugs",
     options: SolverOptions | None = None,
+    progress: Progress | None = None,
 ) -> Solution:
     """Solve an already compiled game."""
     options = options if options is not None else SolverOptions()
@@ -326,7 +337,7 @@ def solve_game(
     ctx.enter_fixpoint_phase()
     seconds.append(("reorder", ctx.reorder_seconds - before))
     start = time.perf_counter()
-    fixpoint = _Fixpoint(game, trans, options, semantics)
+    fixpoint = _Fixpoint(game, trans, options, semantics, progress)
     Z, rings, y_counts = fixpoint.run()
     seconds.append(("fixpoint", time.perf_counter() - start))
     start = time.perf_counter()
@@ -384,10 +395,11 @@ class CuddEngine:
         *,
         semantics: Semantics = "slugs",
         options: SolverOptions | None = None,
+        progress: Progress | None = None,
     ) -> Solution:
         options = options if options is not None else SolverOptions()
         game = build_game(spec, options.context)
-        return solve_game(game, semantics=semantics, options=options)
+        return solve_game(game, semantics=semantics, options=options, progress=progress)
 
 
 def solve(
@@ -396,8 +408,10 @@ def solve(
     semantics: Semantics = "slugs",
     options: SolverOptions | None = None,
     engine: GR1Engine | None = None,
+    progress: Progress | None = None,
 ) -> Solution:
     """Solve the GR(1) game of ``spec``: realizability under ``semantics``, the winning
-    region and (unless ``options.realizability_only``) the rings for strategies."""
+    region and (unless ``options.realizability_only``) the rings for strategies.
+    ``progress`` is called with a short note at each step of the outer fixpoint."""
     chosen: GR1Engine = engine if engine is not None else CuddEngine()
-    return chosen.solve(spec, semantics=semantics, options=options)
+    return chosen.solve(spec, semantics=semantics, options=options, progress=progress)

@@ -10,13 +10,121 @@
 
 Regions unreachable from the start are reported by the playbook validator
 (``unreachable-region``).
+
+:func:`suspicious` reads an explicit machine; :func:`suspicious_symbolic` a symbolic
+controller, over the states reachable with any of its moves (the explicit machine takes
+one of them, so a play no move performs is never performed; the converse can miss a play
+that only the chosen moves avoid).
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from playcall.controller.model import Controller
 from playcall.errors import Diagnostic, SourceLocation
 from playcall.playbook.model import Playbook
+
+if TYPE_CHECKING:
+    from playcall.controller.symbolic import AnyController, SymbolicController
+    from playcall.symbolic.backend import Node
+
+
+def warnings_for(controller: AnyController, playbook: Playbook | None) -> tuple[Diagnostic, ...]:
+    """The warnings of a controller of either kind (its explicit machine when it has one)."""
+    from playcall.controller.symbolic import SymbolicController
+
+    if isinstance(controller, SymbolicController):
+        if controller.explicit is not None:
+            return suspicious(controller.explicit, playbook)
+        return suspicious_symbolic(controller, playbook)
+    return suspicious(controller, playbook)
+
+
+def _proposition(controller: SymbolicController, name: str) -> Node:
+    ctx = controller.context
+    spec = controller.spec
+    if ctx.has_variable(name) and spec.variable(name).kind == "bool":
+        return ctx.var(ctx.encoding(name).bits[0])
+    found = spec.enum_value(name)
+    if found is None:
+        return ctx.false
+    var, index = found
+    return ctx.value_cube(var.name, index)
+
+
+def suspicious_symbolic(
+    controller: SymbolicController, playbook: Playbook | None
+) -> tuple[Diagnostic, ...]:
+    """:func:`suspicious` for a symbolic controller (see the module docstring)."""
+    ctx = controller.context
+    out: list[Diagnostic] = []
+    where = SourceLocation(controller.spec.source or controller.name)
+    if controller.initial == ctx.false:
+        out.append(
+            Diagnostic(
+                where,
+                "the environment has no admissible initial input: the assumptions are "
+                "unsatisfiable, so every guarantee holds trivially",
+                "check the assumptions' initial conditions and the sensors' initial values",
+                "vacuous-assumptions",
+            )
+        )
+        return tuple(out)
+    previous = ctx.set_dynamic_reordering(False)
+    try:
+        moves = ctx.disj(controller.moves)
+        reached = controller.initial
+        while True:
+            image = ctx.unprime(ctx.and_exists(reached, moves, ctx.current_bits))
+            grown = reached | image
+            if grown == reached:
+                break
+            reached = grown
+        env = controller.env_safety
+        next_bits = (*ctx.env_next_bits, *ctx.sys_next_bits)
+        stuck = reached & ~ctx.exist(next_bits, env)
+        if stuck != ctx.false:
+            names = [v.name for v in controller.spec.variables]
+            count = ctx.count(stuck, names)
+            out.append(
+                Diagnostic(
+                    where,
+                    f"in {count} reachable state(s) the environment has no admissible next "
+                    "input: the assumptions stop the world, so the controller is trivially "
+                    "correct from there",
+                    "weaken the assumptions (G formulas) so that some next input is always "
+                    "allowed",
+                    "vacuous-assumptions",
+                )
+            )
+        if playbook is None:
+            return tuple(out)
+        for play in playbook.plays:
+            called = reached & _proposition(controller, play.command)
+            behaviors = sorted({b for b in (play.behavior_1, play.behavior_2) if b})
+            performing = ctx.disj(_proposition(controller, b) for b in behaviors)
+            if called == ctx.false:
+                message = f"play {play.command} can never be called: the assumptions forbid it"
+            elif called & performing == ctx.false:
+                message = (
+                    f"play {play.command} can never be performed: no reachable state runs "
+                    f"{' or '.join(behaviors)} while it is called"
+                )
+            else:
+                continue
+            out.append(
+                Diagnostic(
+                    play.where(""),
+                    message,
+                    "check the play's regions, health sensors and the assumptions that "
+                    "mention it",
+                    "play-never-performed",
+                )
+            )
+    finally:
+        ctx.set_dynamic_reordering(previous)
+    return tuple(out)
 
 
 def suspicious(controller: Controller, playbook: Playbook | None) -> tuple[Diagnostic, ...]:
