@@ -479,24 +479,36 @@ def _print_suspicious(controller: Any, playbook: Any) -> None:
         click.echo(render_warning(warning), err=True)
 
 
+def _view_line(view: Any) -> str:
+    on = [s for s, v in view.sensors if v]
+    return (
+        f"play={view.play or '-'}  sensors={','.join(on) or '-'}  region={view.region}  "
+        f"behaviors={','.join(view.behaviors) or '-'}"
+    )
+
+
 def _print_violations(result: Any) -> None:
     for violation in result.violations[:10]:
         click.echo(f"  {violation.kind}: {violation.message}", err=True)
         for formula in violation.formulas:
             click.echo(f"      broken: {formula}", err=True)
-        ce = violation.counterexample
+        witness = getattr(violation, "witness", None)
+        if witness is not None:
+            if witness.view is not None:
+                goal = f" (goal {witness.goal})" if witness.goal is not None else ""
+                click.echo(f"      state{goal}: {_view_line(witness.view)}", err=True)
+            if witness.next_view is not None:
+                click.echo(f"      next:  {_view_line(witness.next_view)}", err=True)
+            elif witness.inputs:
+                inputs = ", ".join(f"{k}={v}" for k, v in witness.inputs)
+                click.echo(f"      next inputs: {inputs}", err=True)
+        ce = getattr(violation, "counterexample", None)
         if ce is not None and ce.views:
             click.echo("      counterexample:", err=True)
             n = len(ce.prefix)
             for index, view in enumerate(ce.views):
                 mark = "loop " if index >= n else "     "
-                on = [s for s, v in view.sensors if v]
-                click.echo(
-                    f"      {mark}{index:>3}  play={view.play or '-'}  "
-                    f"sensors={','.join(on) or '-'}  region={view.region}  "
-                    f"behaviors={','.join(view.behaviors) or '-'}",
-                    err=True,
-                )
+                click.echo(f"      {mark}{index:>3}  {_view_line(view)}", err=True)
 
 
 @main.command("simulate")

@@ -28,7 +28,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING, TypeAlias
 
 from playcall.spec.model import GR1Spec
-from playcall.symbolic.backend import Node
+from playcall.symbolic.backend import Node, load_cudd
 from playcall.symbolic.context import SymbolicContext
 
 if TYPE_CHECKING:
@@ -69,16 +69,12 @@ class SymbolicController:
     @cached_property
     def node_count(self) -> int:
         """Nodes of all the controller's BDDs together (shared nodes counted once)."""
-        from dd import cudd
-
-        count: int = cudd.count_nodes(list(self.roots()))
+        count: int = load_cudd().count_nodes(list(self.roots()))
         return count
 
     @property
     def move_nodes(self) -> int:
-        from dd import cudd
-
-        count: int = cudd.count_nodes(list(self.moves))
+        count: int = load_cudd().count_nodes(list(self.moves))
         return count
 
     def roots(self) -> tuple[Node, ...]:

@@ -91,17 +91,19 @@ def load_vehicle_controller(
 
 
 def synthesize_playbook(playbook: Playbook) -> AnyController:
+    """The playbook's verified symbolic controller, from the controller cache when the
+    playbook is unchanged (vehicles of one playbook share one synthesis)."""
     from playcall.errors import UnrealizableError
-    from playcall.pipeline import synthesize
+    from playcall.pipeline import synthesized_controller
     from playcall.spec.compiler import compile_playbook
 
-    result = synthesize(compile_playbook(playbook), vehicles=playbook.vehicles)
-    if result.controller is None:
+    try:
+        return synthesized_controller(compile_playbook(playbook), vehicles=playbook.vehicles)
+    except UnrealizableError:
         raise UnrealizableError(
             f"playbook {playbook.name} ({playbook.source}) is unrealizable; "
             f"run `playcall explain {playbook.source}`"
-        )
-    return result.controller
+        ) from None
 
 
 class _SimpleTasks:

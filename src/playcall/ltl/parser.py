@@ -66,6 +66,7 @@ _LARK: Final = Lark(
     lexer="contextual",
     propagate_positions=True,
     maybe_placeholders=False,
+    cache=True,  # the analysed grammar in the temp directory: ~50 ms less per start
 )
 
 _CODE: Final = "formula-syntax"

@@ -66,10 +66,19 @@ def load_cudd() -> ModuleType:
     global _CUDD
     if _CUDD is not None:
         return _CUDD
+    # dd imports networkx when it is installed, for graph exports playcall never uses;
+    # that costs a tenth of a second at every start. Hide it while dd loads (only if
+    # nothing imported networkx yet; dd then reports its graph features unavailable).
+    hidden = "networkx" not in sys.modules
+    if hidden:
+        sys.modules["networkx"] = None  # type: ignore[assignment]
     try:
         import dd.cudd as cudd
     except ImportError as exc:  # pragma: no cover - depends on the installation
         raise BackendError(f"cannot import dd.cudd ({exc}). {INSTALL_HINT}") from exc
+    finally:
+        if hidden and sys.modules.get("networkx", 0) is None:
+            del sys.modules["networkx"]
     module: ModuleType = cudd
     _CUDD = module
     return module
