@@ -524,6 +524,7 @@ def test_design_of_the_fleet_playbook(client: TestClient) -> None:
     assert listing[1]["in_fleet"] is False
     data = client.get("/api/playbooks/isr-demo").json()
     assert data["realizable"] is True and data["explanation"] is None
+    assert data["controller"]["kind"] == "symbolic" and data["controller"]["bdd_nodes"] > 0
     tables = data["tables"]
     assert tables["play_columns"] == [
         "Command",

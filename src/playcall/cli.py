@@ -270,7 +270,7 @@ def check_command(
         click.echo(
             f"  controller: symbolic, {c.node_count:,} BDD nodes (moves {c.move_nodes:,}), "
             f"{c.goal_count} goal{'s' if c.goal_count != 1 else ''}, winning region "
-            f"{c.state_count():,} states"
+            f"{len(c.winning):,} BDD node{'s' if len(c.winning) != 1 else ''}"
         )
         if result.explicit is not None:
             m = result.explicit

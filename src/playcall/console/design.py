@@ -109,6 +109,21 @@ def playbook_tables(playbook: Playbook) -> dict[str, Any]:
     }
 
 
+def _controller_summary(spec: Any, playbook: Playbook) -> dict[str, Any]:
+    """The symbolic controller (from the controller cache, else synthesized and verified)
+    in a few numbers."""
+    from playcall.pipeline import synthesized_controller
+
+    controller = synthesized_controller(spec, vehicles=playbook.vehicles)
+    return {
+        "kind": "symbolic",
+        "bdd_nodes": controller.node_count,
+        "move_nodes": controller.move_nodes,
+        "goals": controller.goal_count,
+        "verified": True,
+    }
+
+
 def analyse(playbook: Playbook) -> dict[str, Any]:
     """Tables, specification, realizability and (unrealizable) explanation."""
     from playcall.spec.compiler import compile_playbook
@@ -121,6 +136,7 @@ def analyse(playbook: Playbook) -> dict[str, Any]:
     realizable = solve(spec, options=SolverOptions(realizability_only=True)).realizable
     t1 = time.perf_counter()
     explanation = None if realizable else explain(spec, playbook).to_json()
+    controller = _controller_summary(spec, playbook) if realizable else None
     t2 = time.perf_counter()
     return {
         "name": playbook.name,
@@ -131,6 +147,7 @@ def analyse(playbook: Playbook) -> dict[str, Any]:
         "spec": spec_to_json(spec),
         "realizable": realizable,
         "explanation": explanation,
+        "controller": controller,
         "warnings": [diagnostic_json(d) for d in playbook.warnings],
         "timings": {"realizability_s": round(t1 - t0, 4), "explain_s": round(t2 - t1, 4)},
     }

@@ -77,6 +77,20 @@ class StrategyRelation:
     seconds: float
 
 
+def _union(ctx: SymbolicContext, terms: list[Node]) -> Node:
+    """The disjunction of ``terms``, pairwise (a balanced tree keeps the operands of each
+    step alike in size)."""
+    layer = [t for t in terms if t != ctx.false]
+    if not layer:
+        return ctx.false
+    while len(layer) > 1:
+        layer = [
+            layer[k] | layer[k + 1] if k + 1 < len(layer) else layer[k]
+            for k in range(0, len(layer), 2)
+        ]
+    return layer[0]
+
+
 def build_strategy_relation(
     solution: Solution, *, progress: Progress | None = None
 ) -> StrategyRelation:
@@ -105,8 +119,9 @@ def build_strategy_relation(
             if progress is not None:
                 progress(f"strategy: goal {j + 1} of {len(goals)}")
             goal = goals[j]
-            relation = base & goal & winning_next
+            terms = [base & goal & winning_next]
             pursue = base if has_next[j] else base & ~goal
+            outside = pursue  # the moves from states outside ring r (shrinks with r)
             below = ctx.false
             last = len(goal_rings.rings) - 1
             for r, ring in enumerate(goal_rings.rings):
@@ -117,11 +132,14 @@ def build_strategy_relation(
                     taken = taken | layer
                     if rank == ctx.false or not_assumptions[i] == ctx.false:
                         continue
-                    relation = relation | (pursue & (rank & not_assumptions[i]) & ctx.prime(layer))
+                    terms.append(pursue & (rank & not_assumptions[i]) & ctx.prime(layer))
                 if r < last:
-                    relation = relation | (pursue & ~ring & ctx.prime(ring))
+                    outside = outside & ~ring
+                    if outside == ctx.false:
+                        break
+                    terms.append(outside & ctx.prime(ring))
                 below = ring
-            moves.append(relation)
+            moves.append(_union(ctx, terms))
         theta = game.env_init_node & game.sys_init_node
         initial = theta if solution.semantics == "robotics" else theta & winning
     finally:

@@ -839,6 +839,10 @@
       el("span", { class: "small", text: `${data.source} · vehicles ${data.vehicles.join(", ")} · checked in ${(1000 * data.timings.realizability_s).toFixed(0)} ms` }));
     body.appendChild(head);
     if (data.description) head.appendChild(el("div", { class: "small", text: data.description }));
+    if (data.controller) {
+      head.appendChild(el("div", { class: "small", "data-testid": "controller-size",
+        text: `controller: symbolic, ${data.controller.bdd_nodes} BDD nodes, ${data.controller.goals} goals, verified` }));
+    }
     if (!data.realizable && data.explanation) body.appendChild(explanation(data.explanation));
     const plays = el("div", { class: "panel" },
       table("Plays (the paper's Tables 5–7)", t.play_columns, t.plays, "plays-table"));
