@@ -1,6 +1,13 @@
-"""The benchmark table: ``./run bench [--quick] [--only FAMILY|FAMILY:SIZE,...]
-[--repeat N] [--timeout S] [--json [PATH]] [--source generated|reference]
-[--engines playcall,omega] [--explicit-states N] [--explicit-budget S]``.
+"""The benchmark tables: ``./run bench [--quick] [--only FAMILY|FAMILY:SIZE,...]
+[--repeat N] [--json [PATH]] [--table both|engine|commands] [--timeout S]
+[--source generated|reference] [--engines playcall,omega] [--explicit-states N]
+[--explicit-budget S] [--slugs PATH|auto] [--explicit] [--command-timeout S]``.
+
+Two tables: the engine table (below) and then the commands table, the user's commands
+as whole processes, side by side with slugs when ``--slugs`` is given (see
+``benchmarks/commands.py``). ``--table engine|commands`` runs only one of them.
+
+The engine table.
 
 For every row (arbiter n = 4, 8, 16, 32; GenBuf n = 4, 8, 12, 16; AMBA n = 2, 3, 4; the
 ISR demo playbook; scaled grid playbooks) and every engine (playcall and omega, on the
@@ -39,7 +46,6 @@ import statistics
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -52,17 +58,9 @@ RESULT_MARK = "@@bench-result "
 FAMILIES = ("arbiter", "genbuf", "amba", "isr", "grid")
 ENGINE_NAMES = ("playcall", "omega")
 REFERENCE_DIRS = (ROOT / "benchmarks" / "reference", Path("/work/shared/benchmarks"))
+TABLES = ("both", "engine", "commands")
 
-
-@dataclass(frozen=True)
-class Row:
-    family: str
-    size: str
-    params: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def label(self) -> str:
-        return f"{self.family} {self.size}"
+from benchmarks.rows import Row, check_families, select  # noqa: E402
 
 
 def _grid(width: int, height: int, plays: int) -> Row:
@@ -333,33 +331,11 @@ def _environment() -> dict[str, Any]:
     }
 
 
-def select_rows(quick: bool, only: str | None) -> list[Row]:
-    """The rows to run. ``only``: comma-separated families (``arbiter,isr``) or single rows
-    (``arbiter:4``, ``grid:8x8/8``); a single row is taken from the full list."""
-    rows = list(QUICK_ROWS if quick else FULL_ROWS)
-    if not only:
-        return rows
-    wanted = [name.strip() for name in only.split(",") if name.strip()]
-    families = {w for w in wanted if ":" not in w}
-    singles = {tuple(w.split(":", 1)) for w in wanted if ":" in w}
-    unknown = {w.split(":", 1)[0] for w in wanted} - set(FAMILIES)
-    if unknown:
-        raise SystemExit(
-            f"run.py: unknown family {', '.join(sorted(unknown))}; "
-            f"choose from {', '.join(FAMILIES)}"
-        )
-    chosen = [r for r in rows if r.family in families]
-    for family, size in sorted(singles):
-        found = [r for r in (*rows, *FULL_ROWS) if (r.family, r.size) == (family, size)]
-        if not found:
-            sizes = ", ".join(r.size for r in FULL_ROWS if r.family == family)
-            raise SystemExit(f"run.py: no row {family}:{size}; sizes: {sizes}")
-        if found[0] not in chosen:
-            chosen.append(found[0])
-    order: dict[tuple[str, str], int] = {}
-    for i, row in enumerate((*rows, *FULL_ROWS)):
-        order.setdefault((row.family, row.size), i)
-    return sorted(chosen, key=lambda r: order[(r.family, r.size)])
+def select_rows(quick: bool, only: str | None, *, lenient: bool = False) -> list[Row]:
+    """The engine table's rows. ``only``: comma-separated families (``arbiter,isr``) or
+    single rows (``arbiter:4``, ``grid:8x8/8``); a single row is taken from the full list.
+    ``lenient``: names that belong to the commands table only are ignored."""
+    return select(QUICK_ROWS if quick else FULL_ROWS, FULL_ROWS, only, FAMILIES, lenient=lenient)
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -370,11 +346,16 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--only",
         metavar="FAMILY",
-        help=f"comma-separated families ({', '.join(FAMILIES)}) or rows (arbiter:4)",
+        help=f"comma-separated families ({', '.join(FAMILIES)}; commands table: also "
+        "harbor, moving_obstacle, slugs-examples) or rows (arbiter:4)",
     )
     parser.add_argument("--repeat", type=int, default=1, metavar="N", help="median of N runs")
     parser.add_argument(
-        "--timeout", type=float, default=None, metavar="S", help="seconds per cell (600)"
+        "--timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="engine table: seconds per cell (600; 120 with --quick)",
     )
     parser.add_argument(
         "--json",
@@ -409,6 +390,31 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         metavar="S",
         help="seconds for the explicit controller (10; 2 with --quick)",
     )
+    parser.add_argument(
+        "--table",
+        choices=TABLES,
+        default="both",
+        help="which table to run: the engine table, the commands table or both (default)",
+    )
+    parser.add_argument(
+        "--slugs",
+        metavar="PATH",
+        help="commands table: also time slugs (the binary at PATH; 'auto': build it into "
+        ".slugs/ with build-slugs.sh if missing)",
+    )
+    parser.add_argument(
+        "--explicit",
+        action="store_true",
+        help="commands table: also time explicit strategies (playcall synth --explicit; "
+        "with --slugs, slugs --explicitStrategy --jsonOutput)",
+    )
+    parser.add_argument(
+        "--command-timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="commands table: seconds per cell (120)",
+    )
     parser.add_argument("--worker", metavar="JSON", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.repeat < 1:
@@ -416,13 +422,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
-    if args.worker is not None:
-        result = worker(json.loads(args.worker))
-        print(RESULT_MARK + json.dumps(result), flush=True)
-        return 0
-    timeout = args.timeout if args.timeout is not None else (120.0 if args.quick else 600.0)
+def run_engine_table(
+    args: argparse.Namespace, rows: list[Row], timeout: float, progress: bool
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     engines_wanted = [e.strip() for e in args.engines.split(",") if e.strip()]
     for name in engines_wanted:
         if name not in ENGINE_NAMES:
@@ -433,8 +435,6 @@ def main(argv: list[str] | None = None) -> int:
     budget = args.explicit_budget
     if budget is None:
         budget = 2.0 if args.quick else 10.0
-    rows = select_rows(args.quick, args.only)
-    to_stdout = args.json == "-"
     table: list[dict[str, Any]] = []
     for row in rows:
         cells: dict[str, dict[str, Any]] = {}
@@ -459,36 +459,132 @@ def main(argv: list[str] | None = None) -> int:
                     break  # a timeout or a skip will not improve on repetition
             cells[engine] = aggregate(runs)
         table.append({"row": row, "cells": cells})
-        if not to_stdout:
+        if progress:
             print(f"  done: {row.label}", file=sys.stderr, flush=True)
-    report = {
+    options = {"explicit_states": explicit, "explicit_budget_s": budget}
+    return table, options
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    if args.worker is not None:
+        result = worker(json.loads(args.worker))
+        print(RESULT_MARK + json.dumps(result), flush=True)
+        return 0
+    from benchmarks import commands
+
+    both = args.table == "both"
+    if args.only and both:
+        check_families(args.only, tuple(dict.fromkeys((*FAMILIES, *commands.COMMAND_FAMILIES))))
+    timeout = args.timeout if args.timeout is not None else (120.0 if args.quick else 600.0)
+    command_timeout = (
+        args.command_timeout if args.command_timeout is not None else commands.DEFAULT_TIMEOUT
+    )
+    to_stdout = args.json == "-"
+    report: dict[str, Any] = {
         "environment": _environment(),
         "options": {
             "quick": args.quick,
             "only": args.only,
             "repeat": args.repeat,
+            "table": args.table,
             "timeout_s": timeout,
             "source": args.source,
-            "explicit_states": explicit,
-            "explicit_budget_s": budget,
+            "command_timeout_s": command_timeout,
+            "slugs": args.slugs,
+            "explicit": args.explicit,
         },
-        "rows": [
-            {"family": e["row"].family, "size": e["row"].size, "cells": e["cells"]} for e in table
-        ],
+        "rows": [],
     }
+    env = report["environment"]
+    printed = False
+    if args.table in ("both", "engine"):
+        rows = select_rows(args.quick, args.only, lenient=both)
+        if rows:
+            table, options = run_engine_table(args, rows, timeout, not to_stdout)
+            report["options"].update(options)
+            report["rows"] = [
+                {"family": e["row"].family, "size": e["row"].size, "cells": e["cells"]}
+                for e in table
+            ]
+            if not to_stdout:
+                print(
+                    f"playcall benchmarks — {env['date']}, Python {env['python']}, dd "
+                    f"{env['versions']['dd']}, omega {env['versions']['omega']}, "
+                    f"{env['cpus']} CPUs; times: median of {args.repeat}; timeout "
+                    f"{timeout:.0f} s per cell\n"
+                )
+                print(markdown(table), flush=True)
+                printed = True
+    if args.table in ("both", "commands"):
+        tools = commands.make_tools(args.slugs)
+        full = commands.full_rows(tools.examples)
+        rows = select(
+            commands.quick_rows() if args.quick else full,
+            full,
+            args.only,
+            commands.COMMAND_FAMILIES,
+            lenient=both,
+        )
+        if rows:
+            entries = commands.run_table(
+                rows,
+                tools,
+                repeat=args.repeat,
+                timeout=command_timeout,
+                explicit=args.explicit,
+                progress=not to_stdout,
+            )
+            report["commands"] = {
+                "playcall": tools.playcall,
+                "slugs": str(tools.slugs) if tools.slugs else None,
+                "realizability_only": tools.realizability_only,
+                "synth_explicit": tools.synth_explicit,
+                "notes": tools.notes,
+                "rows": entries,
+                "ratios": [
+                    {
+                        "family": e["family"],
+                        "size": e["size"],
+                        **commands.row_ratios(e, command_timeout),
+                    }
+                    for e in entries
+                ],
+            }
+            if not to_stdout:
+                if printed:
+                    print()
+                slugs = str(tools.slugs) if tools.slugs else "not given (--slugs PATH|auto)"
+                print(
+                    f"commands — {env['date']}, {env['cpus']} CPUs; each cell one whole "
+                    f"process, wall clock, median of {args.repeat}; timeout "
+                    f"{command_timeout:.0f} s per cell; playcall: {' '.join(tools.playcall)}; "
+                    f"slugs: {slugs}\n"
+                )
+                for note in tools.notes:
+                    print(f"- {note}")
+                if tools.notes:
+                    print()
+                print(
+                    commands.markdown(
+                        entries,
+                        timeout=command_timeout,
+                        slugs=tools.slugs is not None,
+                        explicit=args.explicit,
+                    ),
+                    flush=True,
+                )
+                printed = True
+    if not printed and not to_stdout and not report["rows"] and "commands" not in report:
+        raise SystemExit(f"run.py: --only {args.only}: no rows selected")
+    if printed:
+        print(flush=True)  # a blank line before whatever ./run bench prints next
     if args.json is not None:
         text = json.dumps(report, indent=2, default=str)
         if to_stdout:
             print(text)
             return 0
         Path(args.json).write_text(text + "\n", encoding="utf-8")
-    env = report["environment"]
-    print(
-        f"playcall benchmarks — {env['date']}, Python {env['python']}, dd "
-        f"{env['versions']['dd']}, omega {env['versions']['omega']}, {env['cpus']} CPUs; "
-        f"times: median of {args.repeat}; timeout {timeout:.0f} s per cell\n"
-    )
-    print(markdown(table))
     return 0
 
 

@@ -28,14 +28,22 @@ from playcall.playbook import parse_playbook  # noqa: E402
 from playcall.spec.compiler import compile_playbook  # noqa: E402
 
 
+def _explicit(result: object) -> object:
+    """The explicit machine of a synthesis result: ``synthesize`` returns a symbolic
+    controller that carries it as ``.explicit`` when asked (``explicit=True``); older
+    versions returned the explicit controller itself."""
+    controller = result.controller  # type: ignore[attr-defined]
+    return getattr(controller, "explicit", None) or controller
+
+
 def _controllers(quick: bool) -> list[tuple[str, object]]:
     out: list[tuple[str, object]] = []
-    isr = synthesize(load_spec(HERE.parent / "examples" / "isr" / "playbook.yaml").spec)
-    out.append(("ISR demo", isr.controller))
+    isr_spec = load_spec(HERE.parent / "examples" / "isr" / "playbook.yaml").spec
+    out.append(("ISR demo", _explicit(synthesize(isr_spec, explicit=True))))
     width, plays = (3, 3) if quick else (5, 7)
     grid = compile_playbook(parse_playbook(grid_playbook_yaml(width, width, plays, seed=1)))
-    result = synthesize(grid, max_states=500_000)
-    out.append((f"grid {width}x{width}/{plays}", result.controller))
+    result = synthesize(grid, explicit=True, max_states=500_000)
+    out.append((f"grid {width}x{width}/{plays}", _explicit(result)))
     return out
 
 

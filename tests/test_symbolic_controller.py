@@ -112,10 +112,24 @@ def test_inadmissible_inputs_have_no_successor() -> None:
 
 def test_state_limit_is_checked_before_enumerating() -> None:
     _, controller = _pair(load_spec(HARBOR).spec)
+    assert reachable_bound(controller) <= 8 * 500  # small enough for the global method
     with pytest.raises(StateLimitExceeded) as caught:
-        explicit_controller(controller, max_states=100)
-    assert caught.value.states == 875
+        explicit_controller(controller, max_states=500)
+    assert caught.value.states == 875  # counted, not enumerated
     assert "875 states" in str(caught.value) and "--explicit" in str(caught.value)
+    with pytest.raises(StateLimitExceeded) as caught:  # state by state, stops at the limit
+        explicit_controller(controller, max_states=100)
+    assert caught.value.states is None and "more than the limit of 100" in str(caught.value)
+
+
+def test_state_by_state_and_all_at_once_give_the_same_machine() -> None:
+    from playcall.controller import extract
+
+    for path in (ISR, HARBOR):
+        _, controller = _pair(load_spec(path).spec)
+        a = extract._all_at_once(controller, 10**6, None)
+        b = extract._state_by_state(controller, 10**6, None)
+        assert _same_machine(a, b)
 
 
 # --- the file -----------------------------------------------------------------------
@@ -240,7 +254,7 @@ def test_check_is_symbolic_and_explicit_on_request() -> None:
     result = runner.invoke(main, ["check", str(HARBOR), "--explicit"])
     assert result.exit_code == 0, result.output
     assert "explicit: 875 states, 47,112 transitions" in result.output
-    result = runner.invoke(main, ["check", str(HARBOR), "--explicit", "--max-states", "10"])
+    result = runner.invoke(main, ["check", str(HARBOR), "--explicit", "--max-states", "500"])
     assert result.exit_code == 2 and "875 states" in result.output
     result = runner.invoke(main, ["check", str(HARBOR), "--realizability-only"])
     assert result.exit_code == 0 and "REALIZABLE" in result.output

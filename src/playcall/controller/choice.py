@@ -30,6 +30,7 @@ move either way: the rules are the step rules of
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 from playcall.symbolic.backend import Node
@@ -113,10 +114,17 @@ class MoveChooser:
                 return chosen
         return chosen | (moves & ~covered)
 
-    def choose(self, moves: Node, goal: int, cube: Node | None = None) -> Node:
+    def choose(
+        self,
+        moves: Node,
+        goal: int,
+        cube: Node | None = None,
+        current: Mapping[str, int] | None = None,
+    ) -> Node:
         """The chosen moves among ``moves`` (M_goal restricted by the minterm ``cube`` of
         current values, possibly with next inputs; ``None`` for no restriction): one next
-        output valuation per (state, input) in the domain of ``moves``."""
+        output valuation per (state, input) in the domain of ``moves``. ``current``: the
+        current values ``cube`` fixes (it makes rule 4 cheaper; same result)."""
         ctx = self.ctx
         controller = self.controller
         if moves == ctx.false:
@@ -133,7 +141,7 @@ class MoveChooser:
             moves = preferred | (moves & ~has)
         if not step_goal:
             moves = self._look_ahead(moves, goal, cube)
-        return self._keep_then_smallest(moves, cube)
+        return self._keep_then_smallest(moves, cube, current)
 
     def _look_ahead(self, moves: Node, goal: int, cube: Node | None) -> Node:
         ctx = self.ctx
@@ -160,11 +168,17 @@ class MoveChooser:
                 break
         return moves
 
-    def _keep_then_smallest(self, moves: Node, cube: Node | None) -> Node:
+    def _keep_then_smallest(
+        self, moves: Node, cube: Node | None, current: Mapping[str, int] | None
+    ) -> Node:
         ctx = self.ctx
         for var in self.controller.spec.outputs:
             enc = ctx.encoding(var.name)
-            kept = moves & self._restricted(self.same(var.name), cube)
+            if current is not None:
+                same = ctx.value_cube(var.name, int(current[var.name]), next=True)
+            else:
+                same = self._restricted(self.same(var.name), cube)
+            kept = moves & same
             has = self._ex(kept)
             if has != ctx.false:
                 moves = kept | (moves & ~has)

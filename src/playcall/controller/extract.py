@@ -47,21 +47,36 @@ __all__ = [
 ]
 
 DEFAULT_MAX_STATES = 200_000
+TRANSITIONS_PER_STATE = 50
+"""The transition limit is ``TRANSITIONS_PER_STATE * max_states`` (ten million by
+default): a few states with millions of admissible inputs each are as far out of reach
+as millions of states."""
 
 Progress = Callable[[str], None]
 
 
 class StateLimitExceeded(PlaycallError):
-    """The explicit machine would have more than ``max_states`` states."""
+    """The explicit machine would have more than ``max_states`` states (or more than
+    ``TRANSITIONS_PER_STATE * max_states`` transitions)."""
 
-    def __init__(self, states: int, max_states: int) -> None:
+    def __init__(
+        self, states: int | None, max_states: int, *, transitions: int | None = None
+    ) -> None:
+        if transitions is not None:
+            what = (
+                f"{transitions:,} transitions, more than the limit of "
+                f"{TRANSITIONS_PER_STATE * max_states:,}"
+            )
+        else:
+            count = f"{states:,} states" if states is not None else "more states"
+            what = f"{count}, more than the limit of {max_states:,}"
         super().__init__(
-            f"the explicit controller would have {states:,} states, more than the limit "
-            f"of {max_states:,}; the symbolic controller runs without it (leave out "
-            "--explicit, or raise --max-states)"
+            f"the explicit controller would have {what}; the symbolic controller runs "
+            "without it (leave out --explicit, or raise --max-states)"
         )
         self.states = states
         self.max_states = max_states
+        self.transitions = transitions
 
 
 class _Extractor:
@@ -272,14 +287,118 @@ def _values(ctx: Any, rows: np.ndarray, bits: list[str], names: list[str], *, ne
     return out
 
 
+GLOBAL_FACTOR = 8
+"""The global method (all states at once) is used when :func:`reachable_bound` is at
+most this many times ``max_states``; otherwise states are enumerated one by one, which
+stops as soon as the limit is passed."""
+
+
 def explicit_controller(
     controller: SymbolicController,
     *,
     max_states: int = DEFAULT_MAX_STATES,
     progress: Progress | None = None,
 ) -> Controller:
-    """The explicit machine of ``controller`` (raises :class:`StateLimitExceeded` past
-    ``max_states`` reachable states, before enumerating any)."""
+    """The explicit machine of ``controller``; raises :class:`StateLimitExceeded` past
+    ``max_states`` reachable states (before enumerating any, when the machine is small
+    enough for the global method; otherwise once the limit is passed)."""
+    if reachable_bound(controller) > GLOBAL_FACTOR * max_states:
+        return _state_by_state(controller, max_states, progress)
+    return _all_at_once(controller, max_states, progress)
+
+
+def _state_by_state(
+    controller: SymbolicController, max_states: int, progress: Progress | None
+) -> Controller:
+    """Breadth-first, one BDD restriction per state (all its inputs at once)."""
+    ctx = controller.context
+    spec = controller.spec
+    extractor = _Extractor(controller, progress)
+    names = [v.name for v in spec.variables]
+    inputs = [v.name for v in spec.inputs]
+    in_positions = [names.index(n) for n in inputs]
+    current = list(ctx.current_bits)
+    next_bits = list(ctx.env_next_bits) + list(ctx.sys_next_bits)
+    ids: dict[tuple[tuple[int, ...], int], int] = {}
+    order: list[tuple[tuple[int, ...], int]] = []
+    queue: deque[tuple[tuple[int, ...], int]] = deque()
+
+    def visit(key: tuple[tuple[int, ...], int]) -> int:
+        found = ids.get(key)
+        if found is None:
+            if len(order) >= max_states:
+                raise StateLimitExceeded(None, max_states)
+            found = len(order)
+            ids[key] = found
+            order.append(key)
+            queue.append(key)
+            if found % 1000 == 999:
+                extractor.note(f"explicit: {found + 1:,} states")
+        return found
+
+    previous = ctx.set_dynamic_reordering(False)
+    try:
+        first = extractor.initial()
+        initial_keys: list[tuple[tuple[int, ...], tuple[tuple[int, ...], int]]] = []
+        for h, part in extractor.partition(0):
+            rows = _minterms(ctx, first & part, current)
+            for values in _values(ctx, rows, current, names, next=False).tolist():
+                sort = tuple(values) if controller.semantics == "robotics" else tuple(
+                    values[p] for p in in_positions
+                )
+                initial_keys.append((sort, (tuple(values), h)))
+        initial_keys.sort()
+        initial_ids = tuple(visit(key) for _, key in initial_keys)
+        successors: list[tuple[int, ...]] = []
+        transitions = 0
+        limit = TRANSITIONS_PER_STATE * max_states
+        while queue:
+            values, j = queue.popleft()
+            valuation = dict(zip(names, values, strict=True))
+            cube = ctx.minterm(valuation)
+            moves = ctx.restrict(controller.moves[j], cube)
+            chosen = controller.chooser.choose(moves, j, cube, valuation)
+            pieces: list[tuple[Node, int]] = []
+            if controller.goal_has_next[j]:
+                goal = ctx.restrict(controller.goals[j], cube)
+                pieces = [(chosen & goal, (j + 1) % extractor.n), (chosen & ~goal, j)]
+            else:
+                pieces = [(chosen, j)]
+            transitions += ctx.count(chosen, names, next=True)
+            if transitions > limit:
+                raise StateLimitExceeded(None, max_states, transitions=transitions)
+            edges: list[tuple[tuple[int, ...], tuple[tuple[int, ...], int]]] = []
+            for piece, start in pieces:
+                if piece == ctx.false:
+                    continue
+                for h, part in extractor.partition(start):
+                    edge_set = piece & ctx.prime(part)
+                    if edge_set == ctx.false:
+                        continue
+                    rows = _minterms(ctx, edge_set, next_bits)
+                    for target in _values(ctx, rows, next_bits, names, next=True).tolist():
+                        edges.append((tuple(target[p] for p in in_positions), (tuple(target), h)))
+            edges.sort()
+            successors.append(tuple(visit(key) for _, key in edges))
+    finally:
+        ctx.set_dynamic_reordering(previous)
+    states = tuple(ControllerState(i, key[0], key[1]) for i, key in enumerate(order))
+    return Controller(
+        name=controller.name,
+        spec=spec,
+        states=states,
+        initial=initial_ids,
+        successors=tuple(successors),
+        vehicles=controller.vehicles,
+        goals=controller.goal_labels,
+        metadata=controller.metadata,
+    )
+
+
+def _all_at_once(
+    controller: SymbolicController, max_states: int, progress: Progress | None
+) -> Controller:
+    """All states at once (the module docstring's steps)."""
     import numpy as np
 
     ctx = controller.context
@@ -294,6 +413,14 @@ def explicit_controller(
         total = extractor.count(reached)
         if total > max_states:
             raise StateLimitExceeded(total, max_states)
+        width = len(ctx.current_bits) + len(ctx.next_bits)
+        transitions = sum(
+            round(ctx.bdd.count(reached[j] & extractor.chosen(j), nvars=width))
+            for j in range(extractor.n)
+            if reached[j] != ctx.false
+        )
+        if transitions > TRANSITIONS_PER_STATE * max_states:
+            raise StateLimitExceeded(total, max_states, transitions=transitions)
         names = [v.name for v in spec.variables]
         inputs = [v.name for v in spec.inputs]
         current = list(ctx.current_bits)

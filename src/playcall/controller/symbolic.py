@@ -179,7 +179,7 @@ class SymbolicController:
         moves = ctx.restrict(self.moves[goal], step)
         if moves == ctx.false:
             return None
-        chosen = self.chooser.choose(moves, goal, step)
+        chosen = self.chooser.choose(moves, goal, step, values)
         picked = ctx.pick(chosen, self._outputs, next=True)
         assert picked is not None, "a chosen move has no output valuation"
         nxt = {n: int(inputs[n]) for n in self._inputs}

@@ -30,7 +30,8 @@ Construction cost. Each term is built with ρs first (a relation over current an
 values is small when it is conjoined with ρs early: the products Y^r(s) ∧ Y^r' alone are
 not), and CUDD's dynamic reordering is paused while the relations are built: the order
 found by the fixpoint suits them, and sifting these intermediate relations cost more than
-building them (measured: AMBA 3, 5.97 s with reordering against 0.49 s without).
+building them (measured: AMBA 3, 5.97 s with reordering against 0.49 s without). It
+stays paused afterwards, for the controller's steps.
 """
 
 from __future__ import annotations
@@ -142,8 +143,12 @@ def build_strategy_relation(
             moves.append(_union(ctx, terms))
         theta = game.env_init_node & game.sys_init_node
         initial = theta if solution.semantics == "robotics" else theta & winning
-    finally:
+    except BaseException:
         ctx.set_dynamic_reordering(previous)
+        raise
+    # Left off: the controller steps with many small operations, and a reordering of
+    # the whole manager in the middle of a step costs more than the step (the order the
+    # fixpoint found stays).
     return StrategyRelation(
         context=ctx,
         semantics=solution.semantics,

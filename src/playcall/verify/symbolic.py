@@ -22,14 +22,19 @@ wrapper :class:`~playcall.symbolic.context.SymbolicContext` (bit layout, cubes,
 quantification, renaming, picking valuations). Only the controller's BDDs are trusted to
 be what they are; the winning region and the rings are not used at all.
 
-Notation: s a state (in-domain values of every variable), x' / y' next inputs / outputs,
-Dom the in-domain states, D_j = Dom ∧ ∃x'y'. M_j the states where goal j's moves are
-defined, adm(s, x') = ∃y'. ρe the admissible inputs. The goal counter follows the
-executor's rule: after a step (s, s') with counter j, c' = j+1 if J_j is a step goal (over
-next values) that holds on (s, s'), else c' = j; then the counter becomes advance(c', s'),
-which passes the goals over current values that hold in s', at most once around, and
-stops at a step goal. Cnt_{j→g}(s, s') is the set of steps after which the counter is g;
-T_c(s) = "s ∈ D_{advance(c, s)}" is computed by the recursion on the passes left.
+Notation: s a state (values of every variable), x' / y' next inputs / outputs, Dom the
+states whose values are in their domains, adm(s, x') = ∃y'. ρe the admissible inputs,
+and D_j = Dom ∧ (∃x'y'. M_j ∨ ¬∃x'. adm) the states where goal j's moves are defined,
+together with the states where the environment has no admissible input at all (every
+run that reaches one ends with the environment breaking □ρe). The goal counter follows
+the executor's rule: after a step (s, s') with counter j, c' = j+1 if J_j is a step goal
+(over next values) that holds on (s, s'), else c' = j; then the counter becomes
+advance(c', s'), which passes the goals over current values that hold in s', at most
+once around, and stops at a step goal. Cnt_{j→g}(s, s') is the set of steps after which
+the counter is g. The verifier never builds the Cnt_{j→g}: it computes, per c, the state
+set T_c = { s | s ∈ D_{advance(c, s)} } by the recursion on the passes left,
+T_c = ite(J_c, T_{c+1}, D_c) (D_c for a step goal, and after n passes), and a step's
+target condition ite(J_j(s, s'), T_{j+1}', T_j') for a step goal, T_j' otherwise.
 
 The checks
 ----------
@@ -37,49 +42,66 @@ The checks
    says whether J_j^s mentions next values (the executor drives the counter with them).
 2. **Initial condition.** I ⊆ Dom ∧ θe ∧ θs; under ``"slugs"`` semantics
    ∃y. Dom ∧ θe ⊆ ∃y. I (every admissible initial input has an initial state); under
-   ``"robotics"`` Dom ∧ θe ∧ θs ⊆ I; and I ⊆ T_0 (the moves of the first goal are
-   defined).
-3. **Safety for every admissible input.** M_j ∧ Dom ∧ ρe ⊆ ρs for every j (per formula of
-   ρs, including the next values' domains).
+   ``"robotics"`` Dom ∧ θe ∧ θs ⊆ I; and I ⊆ T_0 (the moves of the first goal the
+   counter pursues are defined).
+3. **Safety for every admissible input.** M_j ∧ Dom ∧ ρe ⊆ ρs for every j, formula by
+   formula (including the domains of the next values).
 4. **A successor for every admissible input, and closure.** D_j ∧ adm ⊆ ∃y'. M_j, and
    M_j ∧ Dom ∧ ρe ∧ Cnt_{j→g} ⊆ D_g' for every g: every move lands where the moves of
-   the counter's next goal are defined. So every run from an initial state goes on for
-   as long as the environment keeps its safety assumptions.
-5. **GR(1) liveness: no fair cycle avoids a goal.** With the closed loop's steps that keep
-   the counter at j, E_j = M_j ∧ Dom ∧ ρe ∧ ¬J_j (J_j over the next state, or over the
-   step for a step goal), the Emerson–Lei fixpoint (Emerson and Lei, "Efficient model
-   checking in fragments of the propositional mu-calculus", LICS 1986)
+   the goal the counter pursues next are defined. With 2 and 3, every run from an
+   initial state goes on, safely and inside the domains of its counters, for as long
+   as the environment keeps its safety assumptions.
+5. **GR(1) liveness: no fair cycle avoids a goal.** Let E_j = M_j ∧ Dom ∧ ρe ∧ ¬J_j be
+   the closed loop's steps that keep the counter at j without reaching goal j (J_j over
+   the next state, or over the step for a step goal). The Emerson–Lei fixpoint (Emerson
+   and Lei, "Efficient model checking in fragments of the propositional mu-calculus",
+   LICS 1986)
 
-       Z_j = νZ. D_j ∧ ⋀_i μY. ( pre_{E_j}(Z ∧ J_i^e) ∨ (Z ∧ pre_{E_j}(Y)) )
+       Z_j = νZ. D_j ∧ ⋀_i μY. Z ∧ ( pre_{E_j ∧ J_i^e}(Z) ∨ pre_{E_j}(Y) )
 
-   (pre_E(T) = ∃x'y'. E ∧ T'; an environment goal over next values is read on the
-   step) is the set of states from which an E_j path visits every J_i^e infinitely
-   often; it must be empty for every j. It is computed on the whole domain D_j, not
-   only on the reachable states: a stronger statement that needs no forward search.
+   (pre_E(T) = ∃x'y'. E ∧ T'; a state goal J_i^e is read on the step's target) is the
+   set of states from which an E_j path visits every J_i^e infinitely often (an empty
+   assumption part is the one goal ``true``); it must be empty for every j. It is
+   computed on the whole domain D_j, not only on the reachable states: a stronger
+   statement that needs no forward search. For a state goal the fixpoint runs inside
+   D_j ∧ ¬J_j: every state of such a path after the first avoids J_j.
 
    Why this proves liveness: take a run from an initial state on which the environment
-   keeps □ρe and every □◇J_i^e. By 4 it is infinite and stays in the domains of its
-   counters. If the counter moves infinitely often, it goes round and round (it only
-   moves forward), and it passes a goal only in a state (step) that satisfies it, so
-   every J_j^s holds infinitely often. Otherwise it stays at some j from some point on;
-   then either J_j^s holds infinitely often (a state goal that holds is passed at once,
-   so the counter can only come back to j after passing every goal, which again means
-   every goal held), or from some point on J_j^s never holds: that suffix is an E_j path
-   inside D_j visiting every J_i^e infinitely often, so its states are in Z_j, which is
-   empty. This is the argument of the strategy's correctness proof of Bloem, Jobstmann,
+   keeps □ρe and every □◇J_i^e (otherwise the implication holds). By 2–4 it is infinite,
+   safe, and in every state s with counter c, s ∈ D_c. If the counter moves infinitely
+   often, it goes round and round (it only moves forward, one goal at a time), and it
+   passes a goal only in a state (on a step) that satisfies it, so every J_j^s holds
+   infinitely often. Otherwise it stays at some j from some point on. Then either J_j^s
+   holds infinitely often, and since a goal that holds is passed at once, the counter can
+   only stay at j by passing every goal once around, so again every goal holds infinitely
+   often; or from some point on J_j^s never holds: that suffix is an E_j path inside D_j
+   visiting every J_i^e infinitely often, so its states are in Z_j, which is empty. This
+   is the argument of the correctness proof of the GR(1) strategy in Bloem, Jobstmann,
    Piterman, Pnueli and Sa'ar, "Synthesis of Reactive(1) Designs", JCSS 78(3), 2012,
    Sect. 5, applied to the controller's relation instead of the solver's rings.
 
 Every violation comes with a witness valuation picked from the offending BDD (and, for
 liveness, a fair cycle inside Z_j when one is found within a step budget), shown in the
-playbook's terms, and names the broken formula with its label and provenance.
+playbook's terms (:func:`~playcall.controller.model.view_valuation`), and names the broken
+formula with its label and provenance.
 
-Cost. CUDD's dynamic reordering is off while checking (the controller's order is the
-solver's final one, which suits the relations; sifting intermediate products costs more
-than it saves). Emptiness tests ∃all. u ∧ v use ``Cudd_bddAndAbstract`` and build no
-product; the pre-images are one ``and_exists`` each with the primed target cached per
-iteration; safety is tested against clusters of ρs formulas first and split into single
-formulas only when a cluster is broken.
+Cost
+----
+CUDD's dynamic reordering is off while checking: the controller's order is the solver's
+final one, which suits the relations, and sifting intermediate products costs more than
+it saves. The Emerson–Lei iteration is chaotic (Z is narrowed by each environment goal's
+μY as soon as it is computed, until a whole round leaves it unchanged); E_j is restricted
+on both ends to D_j ∧ ¬J_j, which makes it a small fraction of M_j for playbooks, and the
+pre-image over a small relation is the product followed by one quantification with a
+cached cube (``and_exists`` of ``dd.cudd`` builds the cube at every call, which dominates
+for small operands); large relations use ``and_exists`` (``Cudd_bddAndAbstract``).
+Emptiness tests u ∧ v ≠ false use the product for small operands and ``and_exists``
+over every bit otherwise; safety is tested against clusters of ρs formulas first and
+split into single formulas only when a cluster is broken. Measured (CPU seconds, best of
+5, 2 shared CPUs; in parentheses ``solve`` in the same process): harbor 0.005 (0.04), ISR
+0.001 (0.03), arbiter 16 0.02 (0.20), genbuf 12 0.17 (1.0), AMBA 3 0.45 (1.4), a 10×10
+grid playbook with 32 plays 0.17 (0.48). Liveness is most of it (AMBA 3: 0.4 s for 5
+goals, about 30 pre-images of a 17,000-node relation each).
 """
 
 from __future__ import annotations
@@ -113,7 +135,7 @@ from playcall.ltl.ast import (
 )
 from playcall.spec.evaluate import EnumTable
 from playcall.spec.model import GR1Spec, Part, SpecFormula, Variable
-from playcall.symbolic.backend import Node
+from playcall.symbolic.backend import Node, load_cudd
 from playcall.symbolic.context import SymbolicContext
 
 __all__ = [
@@ -144,7 +166,7 @@ VIOLATION_KINDS = (
 
 ENUMERATE_LIMIT = 256  # value combinations up to which a comparison is enumerated
 CLUSTER_NODES = 2_000  # safety formulas are checked in clusters of about this many nodes
-SMALL_RELATION = 5_000  # relations up to this many nodes: pre-images as product, then ∃
+SMALL_RELATION = 20_000  # relations up to this many nodes: pre-images as product, then ∃
 LASSO_STEPS = 2_000  # steps spent looking for a concrete fair cycle
 
 Valuation = tuple[tuple[str, int], ...]
@@ -478,9 +500,12 @@ def _describe(item: SpecFormula) -> str:
 def _strip(formula: Formula, part: Part) -> Formula:
     if part.endswith("safety") and isinstance(formula, Always):
         return formula.arg
-    if part.endswith("liveness") and isinstance(formula, Always):
-        if isinstance(formula.arg, Eventually):
-            return formula.arg.arg
+    if (
+        part.endswith("liveness")
+        and isinstance(formula, Always)
+        and isinstance(formula.arg, Eventually)
+    ):
+        return formula.arg.arg
     return formula
 
 
@@ -511,7 +536,8 @@ class _Spec:
                         target = self.env_safety if owner == "env" else self.sys_safety
                         target.append(_Item(encoder.encode(body, not step), sf.label, text, True))
                         if not step:
-                            init.append(_Item(encoder.encode(body), sf.label, text + " [invariant]"))
+                            invariant = text + " [invariant]"
+                            init.append(_Item(encoder.encode(body), sf.label, invariant))
                     else:
                         goals = self.env_goals if owner == "env" else self.sys_goals
                         goals.append(_Item(encoder.encode(body), sf.label, text, step))
@@ -611,18 +637,39 @@ class _Verifier:
         return current, nxt
 
     def show(self, values: Mapping[str, int], names: Sequence[str] | None = None) -> str:
+        """A valuation (of ``names``, default all) in the playbook's terms: the active
+        play, the region, the active behaviors, the sensors; other variables by value."""
+        chosen = [v for v in self.spec.variables if names is None or v.name in names]
         parts: list[str] = []
-        for var in self.spec.variables:
-            if names is not None and var.name not in names:
-                continue
+        commands = [v for v in chosen if v.role == "command"]
+        if commands:
+            active = [v.name for v in commands if values[v.name]]
+            parts.append("play " + "+".join(active) if active else "no play")
+        behaviors = [v for v in chosen if v.role == "behavior"]
+        for var in chosen:
             value = int(values[var.name])
+            if var.role == "command" or var.role == "behavior":
+                continue
             if var.kind == "bool":
                 parts.append(var.name if value else f"¬{var.name}")
             elif var.kind == "enum" and 0 <= value < len(var.values):
-                parts.append(f"{var.name}={var.values[value]}")
+                label = var.values[value]
+                parts.append(
+                    f"{var.name} {label}" if var.role == "region" else f"{var.name}={label}"
+                )
             else:
                 parts.append(f"{var.name}={value}")
-        return "{" + ", ".join(parts) + "}" if parts else "{}"
+        if behaviors:
+            on: list[str] = []
+            for var in behaviors:
+                value = int(values[var.name])
+                if var.kind == "enum":
+                    if 0 < value < len(var.values):  # index 0 is the idle behavior
+                        on.append(var.values[value])
+                elif value:
+                    on.append(var.name)
+            parts.append("behaviors " + "+".join(on) if on else "no behavior")
+        return "{" + ", ".join(parts) + "}"
 
     def witness_step(
         self, current: dict[str, int], nxt: dict[str, int] | None, goal: int | None
@@ -661,9 +708,7 @@ class _Verifier:
         self.adm = ctx.exist(self.y_next, self.rho_e_dom)  # ∃y'. ρe, over s and x'
         # states where the environment has no admissible input: every run ends there
         self.dead = self.dom & ~ctx.exist(self.x_next, self.adm)
-        self.domains = [
-            self.dom & ctx.exist(self.x_next, mx) | self.dead for mx in self.moves_x
-        ]
+        self.domains = [self.dom & ctx.exist(self.x_next, mx) | self.dead for mx in self.moves_x]
         self.targets = self.counter_targets()
         self.phases.append(("domains", time.perf_counter() - start))
         self.timed("initial", self.check_initial)
@@ -671,11 +716,11 @@ class _Verifier:
         self.timed("successors", self.check_successors)
         self.timed("liveness", self.check_liveness)
         differ = ctx.xor(c.env_safety, self.rho_e)
-        if self.meets(differ, self.dom & self.encoder.domains(self.input_names, True)):
+        if self.meets(differ, self.dom & self.encoder.domains(self.names, True)):
             self.warnings.append(
-                    "the controller's copy of the environment's safety assumptions differs "
-                    "from the spec's (the executor uses it only to prefer moves)"
-                )
+                "the controller's copy of the environment's safety assumptions differs "
+                "from the spec's (the executor uses it only to prefer moves)"
+            )
 
     # 1. goals
 
@@ -713,9 +758,10 @@ class _Verifier:
                 current = self.pick_state(differ)
                 witness = self.witness_step(current, None, j)
                 where = f"in {self.show(current)}"
-            held = ctx.holds(item.node, ctx.minterm(current) & (
-                ctx.minterm(nxt, next=True) if item.has_next else ctx.true
-            ))
+            held = ctx.holds(
+                item.node,
+                ctx.minterm(current) & (ctx.minterm(nxt, next=True) if item.has_next else ctx.true),
+            )
             self.add(
                 SymbolicViolation(
                     "goal-mismatch",
@@ -746,14 +792,18 @@ class _Verifier:
         memo: dict[tuple[int, int], Node] = {}
 
         def a(c: int, left: int) -> Node:
-            # the domain at advance from c with ``left`` passes left
-            if left == 0 or goals[c].has_next or left <= run[c]:
-                return d[c]
-            key = (c, left)
-            node = memo.get(key)
-            if node is None:
-                node = ctx.ite(goals[c].node, a((c + 1) % n, left - 1), d[c])
-                memo[key] = node
+            # the domain of the goal advance stops at, from c with ``left`` passes left:
+            # walk forward to where the counter surely stops, then fold back with ite
+            chain: list[tuple[int, int]] = []
+            while (c, left) not in memo and not (
+                left == 0 or goals[c].has_next or left <= run[c]
+            ):
+                chain.append((c, left))
+                c, left = (c + 1) % n, left - 1
+            node = memo.get((c, left), d[c])
+            for k, passes in reversed(chain):
+                node = ctx.ite(goals[k].node, node, d[k])
+                memo[(k, passes)] = node
             return node
 
         return [a(c, n) for c in range(n)]
@@ -801,9 +851,7 @@ class _Verifier:
                     "an initial state has a value outside its variable's domain",
                     (),
                     None,
-                    SymbolicWitness(
-                        tuple((n, current[n]) for n in self.names)
-                    ),
+                    SymbolicWitness(tuple((n, current[n]) for n in self.names)),
                 )
             )
             initial = initial & self.dom
@@ -1015,9 +1063,7 @@ class _Verifier:
             target = target & states
         return self.pre(edges if steps is None else steps, target)
 
-    def attractor(
-        self, edges: Node, goal: tuple[Node | None, Node | None], z: Node
-    ) -> list[Node]:
+    def attractor(self, edges: Node, goal: tuple[Node | None, Node | None], z: Node) -> list[Node]:
         """μY. Z ∧ (pre_goal(Z) ∨ pre_E(Y)), as its growing layers: states of Z with a path
         inside Z to a step of the goal into Z, within k steps for layer k."""
         layers = [z & self.pre_goal(edges, goal, z)]
@@ -1062,13 +1108,14 @@ class _Verifier:
                 continue
             current = self.pick_state(z)
             cycle = self.lasso(edges, z, fair, current)
-            names = tuple(item.describe for item in self.sys.env_goals)
+            names = tuple(i.describe for i in self.sys.env_goals if i.node != self.ctx.true)
+            shown = f"{len(cycle)} state{'s' if len(cycle) != 1 else ''}"
             self.add(
                 SymbolicViolation(
                     "liveness",
                     f"a run that keeps every assumption can pursue goal {self.goal_text(j)} "
                     f"forever without reaching it, e.g. from {self.show(current)}"
-                    + (f" (a fair cycle of {len(cycle)} states)" if cycle else ""),
+                    + (f" (a fair cycle of {shown})" if cycle else ""),
                     (self.goal_text(j), *names),
                     j,
                     SymbolicWitness(
@@ -1128,6 +1175,8 @@ def verify_symbolic(
     """Prove that the symbolic controller implements its spec (see the module docstring);
     the result lists every violation found (at most ``max_violations``) with a witness."""
     start = time.perf_counter()
+    if max_violations < 1:
+        raise SymbolicVerificationError("max_violations must be at least 1")
     if not isinstance(controller, SymbolicController):
         raise SymbolicVerificationError(
             f"verify_symbolic needs a SymbolicController, not {type(controller).__name__}"
@@ -1148,8 +1197,7 @@ def verify_symbolic(
         raise SymbolicVerificationError("the controller's context holds other variables")
     if set(ctx.bdd.vars) != set(ctx.current_bits) | set(ctx.next_bits):
         raise SymbolicVerificationError("the controller's manager holds other BDD variables")
-    from dd import cudd
-
+    cudd = load_cudd()
     per_goal = tuple(int(cudd.count_nodes([m])) for m in controller.moves)
     total = int(cudd.count_nodes(list(controller.moves)))
     expected = max(1, len(controller.spec.sys_liveness))
