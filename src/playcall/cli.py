@@ -251,6 +251,7 @@ def check_command(
             vehicles=vehicles,
             verify=not no_verify,
             explicit=explicit,
+            verify_explicit=explicit,
             max_states=max_states,
             progress=progress,
         )
@@ -340,6 +341,12 @@ def check_command(
     show_default=True,
     help="With --explicit: stop when the explicit machine would have more states.",
 )
+@click.option(
+    "--verify-explicit",
+    is_flag=True,
+    help="Also check the explicit machine with the explicit-state verifier (a cross-check: "
+    "it is the verified symbolic controller's reachable part).",
+)
 @handle_errors
 def synth_command(
     playbook: str,
@@ -351,6 +358,7 @@ def synth_command(
     explicit: bool,
     explicit_below: int,
     max_states: int,
+    verify_explicit: bool,
 ) -> None:
     """Synthesize PLAYBOOK's controller and write it to a file.
 
@@ -375,6 +383,7 @@ def synth_command(
             explicit=want_explicit,
             auto_explicit_states=explicit_below,
             max_states=max_states,
+            verify_explicit=verify_explicit,
             progress=progress,
         )
     if result.controller is None:

@@ -76,7 +76,9 @@ def run_demo(output: Path, playbook: Path | None = None, *, pictures: bool = Tru
     files.append(_write(output / "spec.tex", render_latex(spec)))
     files.append(_write(output / "spec.json", render_json(spec)))
 
-    synthesis = synthesize(spec, vehicles=loaded.playbook.vehicles, explicit=True)
+    synthesis = synthesize(
+        spec, vehicles=loaded.playbook.vehicles, explicit=True, verify_explicit=True
+    )
     timings.extend(synthesis.timings)
     if synthesis.controller is None or synthesis.explicit is None:
         raise UnrealizableError(f"the playbook {source} is unrealizable")

@@ -90,6 +90,7 @@ def synthesize(
     max_states: int = 200_000,
     auto_explicit_states: int = AUTO_EXPLICIT_STATES,
     verify: bool = True,
+    verify_explicit: bool = False,
     progress: Progress | None = None,
 ) -> Synthesis:
     """Solve the GR(1) game; when realizable, build the symbolic controller and (unless
@@ -99,7 +100,10 @@ def synthesize(
     states, else :class:`~playcall.controller.extract.StateLimitExceeded`) and checks it
     with the explicit verifier; ``None`` (default) does so only when the machine is small
     (:func:`~playcall.controller.extract.reachable_bound` at most
-    ``auto_explicit_states``); ``False`` never. A
+    ``auto_explicit_states``); ``False`` never. ``verify_explicit`` also checks the
+    explicit machine with the explicit-state verifier (it is the verified symbolic
+    controller's reachable part, so this is a cross-check; its cost grows with states ×
+    input valuations). A
     controller that fails verification is a bug in playcall: :class:`VerificationFailed`
     is raised."""
     from playcall.controller.build import symbolic_controller
@@ -139,7 +143,7 @@ def synthesize(
         machine = explicit_controller(controller, max_states=max_states, progress=progress)
         timings.append(("explicit", time.perf_counter() - t0))
         controller = replace(controller, explicit=machine)
-        if verify:
+        if verify and verify_explicit:
             from playcall.verify.checker import verify_controller
 
             t0 = time.perf_counter()

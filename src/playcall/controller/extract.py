@@ -34,6 +34,7 @@ from playcall.controller.model import Controller, ControllerState
 from playcall.controller.symbolic import SymbolicController
 from playcall.errors import PlaycallError
 from playcall.symbolic.backend import Node
+from playcall.symbolic.nodetable import NodeTable, dump_nodes
 
 if TYPE_CHECKING:
     import numpy as np
@@ -207,69 +208,138 @@ def reachable_count(controller: SymbolicController) -> int:
 # --- minterms as arrays -------------------------------------------------------------------
 
 
-def _minterms(ctx: Any, u: Node, bits: list[str]) -> np.ndarray:
+def _minterms(ctx: Any, u: Node, bits: list[str]) -> Any:
     """The minterms of ``u`` over ``bits`` (``u``'s support must be among them) as a
-    uint8 array, one row per minterm, one column per bit."""
+    uint8 array, one row per minterm, one column per bit.
+
+    All rows go down the BDD's node table together, one level per round (numpy, no Python
+    step per node or per row): a row at a node of this level splits into its low and high
+    child, a row whose node is below this level doubles (the bit is free), and rows that
+    reach *false* are dropped."""
+
+    table = dump_nodes(ctx.bdd, [u])
+    return _table_minterms(table, _node_array(table), table.roots[0], bits)
+
+
+def _node_array(table: NodeTable) -> Any:
     import numpy as np
 
-    bdd = ctx.bdd
+    return np.array(table.nodes, dtype=np.int64).reshape(-1, 3)
+
+
+def _table_minterms(table: NodeTable, nodes: np.ndarray, root: int, bits: list[str]) -> Any:
+    """:func:`_minterms` of the reference ``root`` of ``table`` (``nodes``: its node array)."""
+    import numpy as np
+
     column = {bit: k for k, bit in enumerate(bits)}
     width = len(bits)
-    true_pointer = int(bdd.true) & ~1
-    memo: dict[int, np.ndarray] = {}
-    empty = np.zeros((0, width), dtype=np.int8)
-    full = np.full((1, width), -1, dtype=np.int8)
-
-    def cubes_of(root: Any) -> np.ndarray:
-        # iterative post-order over (node, complemented) pairs
-        stack: list[tuple[Any, bool]] = [(root, False)]
-        while stack:
-            node, ready = stack.pop()
-            key = int(node)
-            if key in memo:
-                continue
-            if key & ~1 == true_pointer:
-                memo[key] = full if key == int(bdd.true) else empty
-                continue
-            negated = key & 1
-            low, high = node.low, node.high
-            if negated:
-                low, high = ~low, ~high
-            if not ready:
-                stack.append((node, True))
-                for child in (low, high):
-                    if int(child) not in memo:
-                        stack.append((child, False))
-                continue
-            col = column[node.var]
-            low_rows = memo[int(low)]
-            high_rows = memo[int(high)]
-            if len(low_rows) and len(high_rows):
-                rows = np.concatenate((low_rows, high_rows))
-                rows[: len(low_rows), col] = 0
-                rows[len(low_rows) :, col] = 1
-            elif len(low_rows):
-                rows = low_rows.copy()
-                rows[:, col] = 0
-            elif len(high_rows):
-                rows = high_rows.copy()
-                rows[:, col] = 1
-            else:
-                rows = empty
-            memo[key] = rows
-        return memo[int(root)]
-
-    rows = cubes_of(u)
-    for col in range(width):
-        free = rows[:, col] < 0
-        if not free.any():
+    if root >> 1 == 0:  # a constant
+        base = np.zeros((1 if root == 0 else 0, width), dtype=np.uint8)
+        return _expand_free(base, list(range(width)))
+    node_level = np.concatenate(([len(table.bits)], nodes[:, 0]))  # node 0: the terminal
+    rows = np.zeros((1, width), dtype=np.uint8)
+    refs = np.array([root], dtype=np.int64)
+    for level, bit in enumerate(table.bits):
+        keep = refs != 1
+        rows, refs = rows[keep], refs[keep]
+        if len(refs) == 0:
+            break
+        col = column.get(bit)
+        here = node_level[refs >> 1] == level
+        if col is None:
+            if here.any():
+                raise ValueError(f"the function depends on {bit!r}, which is not listed")
             continue
-        doubled = rows[free].copy()
-        rows = rows.copy() if rows is full else rows
-        rows[free, col] = 0
-        doubled[:, col] = 1
-        rows = np.concatenate((rows, doubled))
-    return rows.astype(np.uint8)
+        k = (refs[here] >> 1) - 1
+        flip = refs[here] & 1
+        low_rows = rows[here].copy()
+        low_rows[:, col] = 0
+        high_rows = rows[here].copy()
+        high_rows[:, col] = 1
+        low_refs = nodes[k, 1] ^ flip
+        high_refs = nodes[k, 2] ^ flip
+        free_rows = rows[~here]
+        free_refs = refs[~here]
+        free_high = free_rows.copy()
+        free_high[:, col] = 1
+        rows = np.concatenate((low_rows, high_rows, free_rows, free_high))
+        refs = np.concatenate((low_refs, high_refs, free_refs, free_refs))
+    return rows[refs == 0]
+
+
+def _expand_free(rows: np.ndarray, columns: list[int]) -> np.ndarray:
+    import numpy as np
+
+    for col in columns:
+        high = rows.copy()
+        high[:, col] = 1
+        low = rows.copy()
+        low[:, col] = 0
+        rows = np.concatenate((low, high))
+    return rows
+
+
+def _table_columns(
+    table: NodeTable, column: dict[str, int], fallback: dict[str, int] | None = None
+) -> Any:
+    """Per level of ``table``, the column of its bit in the rows (-1: not in the rows)."""
+    import numpy as np
+
+    out = []
+    for bit in table.bits:
+        found = column.get(bit)
+        if found is None and fallback is not None:
+            found = fallback.get(bit)
+        out.append(-1 if found is None else found)
+    return np.array(out, dtype=np.int64)
+
+
+def _evaluate(nodes: np.ndarray, depth: int, root: int, rows: np.ndarray, columns: Any) -> Any:
+    """The value of the function ``root`` of a node table (``nodes``: its node array,
+    ``depth``: its number of bits) on every row (a boolean array): all rows walk down the
+    table together, one level per round."""
+    import numpy as np
+
+    refs = np.full(len(rows), root, dtype=np.int64)
+    index = np.arange(len(rows))
+    for _ in range(depth + 1):
+        node = refs >> 1
+        active = node > 0
+        if not active.any():
+            break
+        k = node[active] - 1
+        col = columns[nodes[k, 0]]
+        if (col < 0).any():
+            raise ValueError("a goal mentions a bit that the rows do not have")
+        bit = rows[index[active], col].astype(bool)
+        child = np.where(bit, nodes[k, 2], nodes[k, 1])
+        refs[active] = child ^ (refs[active] & 1)
+    return (refs & 1) == 0
+
+
+def _advance(start: Any, holds: list[Any], n: int) -> Any:
+    """Rule 1 on every row: from ``start``, pass the goals that hold (``holds[g]``, a
+    boolean array; ``None`` for a step goal, where the counter stops), at most once
+    around."""
+    import numpy as np
+
+    result = start.copy()
+    moving = np.ones(len(start), dtype=bool)
+    for k in range(n):
+        goal = (start + k) % n
+        stop = np.zeros(len(start), dtype=bool)
+        for g in range(n):
+            here = moving & (goal == g)
+            if not here.any():
+                continue
+            held = holds[g]
+            stop[here] = True if held is None else ~held[here]
+        result[moving & stop] = goal[moving & stop]
+        moving &= ~stop
+        if not moving.any():
+            return result
+    result[moving] = start[moving]  # every goal holds: back where it started
+    return result
 
 
 def _values(ctx: Any, rows: np.ndarray, bits: list[str], names: list[str], *, next: bool) -> Any:
@@ -423,93 +493,155 @@ def _all_at_once(
             raise StateLimitExceeded(total, max_states, transitions=transitions)
         names = [v.name for v in spec.variables]
         inputs = [v.name for v in spec.inputs]
+        in_positions = [names.index(n) for n in inputs]
         current = list(ctx.current_bits)
         step_bits = current + list(ctx.env_next_bits) + list(ctx.sys_next_bits)
-        # states: (values..., goal) rows
-        state_rows: list[Any] = []
-        for h in range(extractor.n):
-            if reached[h] == ctx.false:
-                continue
-            rows = _minterms(ctx, reached[h], current)
-            values = _values(ctx, rows, current, names, next=False)
-            state_rows.append(np.column_stack((values, np.full(len(values), h))))
-        states = np.concatenate(state_rows) if state_rows else np.zeros((0, len(names) + 1))
-        states = np.unique(states, axis=0)
-        index = {tuple(int(x) for x in row): k for k, row in enumerate(states)}
-        # transitions: (source key, input values, target key)
-        edges: list[tuple[int, tuple[int, ...], int]] = []
-        in_positions = [names.index(n) for n in inputs]
-        for j in range(extractor.n):
-            if reached[j] == ctx.false:
-                continue
-            extractor.note(f"explicit: transitions of goal {j + 1} of {extractor.n}")
-            step = reached[j] & extractor.chosen(j)
-            pieces: list[tuple[Node, int]] = []
-            if controller.goal_has_next[j]:
-                goal = controller.goals[j]
-                pieces.append((step & goal, (j + 1) % extractor.n))
-                pieces.append((step & ~goal, j))
-            else:
-                pieces.append((step, j))
-            for piece, start in pieces:
-                if piece == ctx.false:
-                    continue
-                for h, part in extractor.partition(start):
-                    edge_set = piece & ctx.prime(part)
-                    if edge_set == ctx.false:
-                        continue
-                    rows = _minterms(ctx, edge_set, step_bits)
-                    source = _values(ctx, rows, step_bits, names, next=False)
-                    target = _values(ctx, rows, step_bits, names, next=True)
-                    for src, tgt in zip(source.tolist(), target.tolist(), strict=True):
-                        edges.append(
-                            (
-                                index[(*src, j)],
-                                tuple(tgt[p] for p in in_positions),
-                                index[(*tgt, h)],
-                            )
-                        )
-        # initial states
+        radix = [v.domain_size for v in spec.variables] + [extractor.n]
+        lows = np.array([v.low for v in spec.variables], dtype=np.int64)
+        space = 1
+        for r in radix:
+            space *= r
+        if space >= 1 << 62:  # pragma: no cover - beyond any explicit machine
+            raise StateLimitExceeded(None, max_states)
+
+        def keys(values: Any, goal: Any) -> Any:
+            """Mixed-radix keys of (values, goal) rows (the goal least significant)."""
+            out = np.zeros(len(values), dtype=np.int64)
+            for k in range(len(names)):
+                out = out * radix[k] + (values[:, k] - lows[k])
+            return out * extractor.n + goal
+
+        in_radix = [radix[p] for p in in_positions]
+
+        def input_keys(values: Any) -> Any:
+            out = np.zeros(len(values), dtype=np.int64)
+            for r, p in zip(in_radix, in_positions, strict=True):
+                out = out * r + (values[:, p] - lows[p])
+            return out
+
         first = extractor.initial()
-        initial_keys: list[tuple[tuple[int, ...], int]] = []
-        for h, part in extractor.partition(0):
-            rows = _minterms(ctx, first & part, current)
-            for values in _values(ctx, rows, current, names, next=False).tolist():
-                if controller.semantics == "robotics":
-                    order: tuple[int, ...] = tuple(values)
-                else:
-                    order = tuple(values[p] for p in in_positions)
-                initial_keys.append((order, index[(*values, h)]))
+        live = [j for j in range(extractor.n) if reached[j] != ctx.false]
+        steps = [reached[j] & extractor.chosen(j) for j in live]
+        starts = [first & part for _, part in extractor.partition(0)]
+        table = dump_nodes(
+            ctx.bdd, [*(reached[j] for j in live), *steps, *starts, *controller.goals]
+        )
+        node_array = _node_array(table)
+        state_refs = table.roots[: len(live)]
+        step_refs = table.roots[len(live) : 2 * len(live)]
+        start_refs = table.roots[2 * len(live) : 2 * len(live) + len(starts)]
+        goal_refs = table.roots[2 * len(live) + len(starts) :]
+        state_keys: list[Any] = []
+        for h, ref in zip(live, state_refs, strict=True):
+            rows = _table_minterms(table, node_array, ref, current)
+            state_keys.append(keys(_values(ctx, rows, current, names, next=False), h))
+        all_keys = np.unique(np.concatenate(state_keys)) if state_keys else np.zeros(0, np.int64)
+        # transitions: source index, input key, target index
+        sources: list[Any] = []
+        labels: list[Any] = []
+        targets: list[Any] = []
+        column = {bit: k for k, bit in enumerate(step_bits)}
+        goal_columns = _table_columns(table, column)
+        # the goals on the next states, with their current bits read from the next ones
+        next_columns = _table_columns(
+            table, {bit: column[bit + "'"] for bit in ctx.current_bits}, column
+        )
+        for j, ref in zip(live, step_refs, strict=True):
+            extractor.note(f"explicit: transitions of goal {j + 1} of {extractor.n}")
+            rows = _table_minterms(table, node_array, ref, step_bits)
+            source = _values(ctx, rows, step_bits, names, next=False)
+            target = _values(ctx, rows, step_bits, names, next=True)
+            start = np.full(len(rows), j, dtype=np.int64)
+            if controller.goal_has_next[j]:
+                passed = _evaluate(node_array, len(table.bits), goal_refs[j], rows, goal_columns)
+                start[passed] = (j + 1) % extractor.n
+            holds = [
+                None
+                if controller.goal_has_next[g]
+                else _evaluate(node_array, len(table.bits), goal_refs[g], rows, next_columns)
+                for g in range(extractor.n)
+            ]
+            counter = _advance(start, holds, extractor.n)
+            sources.append(np.searchsorted(all_keys, keys(source, j)))
+            labels.append(input_keys(target))
+            targets.append(np.searchsorted(all_keys, keys(target, counter)))
+        # initial states, in the order of their inputs (all values under "robotics")
+        initial_rows: list[Any] = []
+        initial_index: list[Any] = []
+        for (h, _), ref in zip(extractor.partition(0), start_refs, strict=True):
+            rows = _table_minterms(table, node_array, ref, current)
+            values = _values(ctx, rows, current, names, next=False)
+            robotics = controller.semantics == "robotics"
+            initial_rows.append(values if robotics else values[:, in_positions])
+            initial_index.append(np.searchsorted(all_keys, keys(values, h)))
     finally:
         ctx.set_dynamic_reordering(previous)
-    initial_keys.sort()
-    out_lists: list[list[tuple[tuple[int, ...], int]]] = [[] for _ in range(len(states))]
-    for src, key, tgt in edges:
-        out_lists[src].append((key, tgt))
-    for lst in out_lists:
-        lst.sort()
-    # breadth-first numbering
-    number: dict[int, int] = {}
-    order_list: list[int] = []
-    queue: deque[int] = deque()
+    count = len(all_keys)
+    src = np.concatenate(sources) if sources else np.zeros(0, np.int64)
+    lab = np.concatenate(labels) if labels else np.zeros(0, np.int64)
+    tgt = np.concatenate(targets) if targets else np.zeros(0, np.int64)
+    order = np.lexsort((lab, src))
+    tgt = tgt[order]
+    lengths = np.bincount(src, minlength=count)
+    offsets = np.concatenate(([0], np.cumsum(lengths)))
+    if initial_rows:
+        init_values = np.concatenate(initial_rows)
+        init_index = np.concatenate(initial_index)
+        columns_first_last = tuple(init_values[:, k] for k in range(init_values.shape[1]))
+        init_order = np.lexsort(tuple(reversed(columns_first_last)))
+        init_index = init_index[init_order]
+    else:
+        init_index = np.zeros(0, np.int64)
+    # breadth-first numbering, one layer at a time
+    new_id = np.full(count, -1, dtype=np.int64)
+    visited: list[Any] = []
 
-    def visit(k: int) -> int:
-        found = number.get(k)
-        if found is None:
-            found = len(order_list)
-            number[k] = found
-            order_list.append(k)
-            queue.append(k)
-        return found
+    def first_unseen(candidates: Any) -> Any:
+        """The candidates not numbered yet, each once, in order of first appearance;
+        numbered next."""
+        unseen = candidates[new_id[candidates] < 0]
+        if len(unseen) == 0:
+            return unseen
+        unique, where = np.unique(unseen, return_index=True)
+        fresh = unique[np.argsort(where, kind="stable")]
+        numbered = sum(len(v) for v in visited)
+        new_id[fresh] = np.arange(numbered, numbered + len(fresh))
+        visited.append(fresh)
+        return fresh
 
-    initial_ids = tuple(visit(k) for _, k in initial_keys)
-    successors: list[tuple[int, ...]] = []
-    while queue:
-        k = queue.popleft()
-        successors.append(tuple(visit(t) for _, t in out_lists[k]))
+    frontier = first_unseen(init_index)
+    initial_ids = tuple(int(k) for k in new_id[init_index])
+    while len(frontier):
+        sizes = lengths[frontier]
+        total_out = int(sizes.sum())
+        if total_out == 0:
+            break
+        base = np.repeat(offsets[frontier] - np.concatenate(([0], np.cumsum(sizes)[:-1])), sizes)
+        gathered = tgt[np.arange(total_out) + base]
+        frontier = first_unseen(gathered)
+    order_old = np.concatenate(visited) if visited else np.zeros(0, np.int64)
+    sizes = lengths[order_old]
+    total_out = int(sizes.sum())
+    base = np.repeat(offsets[order_old] - np.concatenate(([0], np.cumsum(sizes)[:-1])), sizes)
+    flat = new_id[tgt[np.arange(total_out) + base]].tolist()
+    bounds = np.concatenate(([0], np.cumsum(sizes))).tolist()
+    successors = tuple(
+        tuple(flat[bounds[k] : bounds[k + 1]]) for k in range(len(order_old))
+    )
+    # decode the states' keys back to values
+    decoded = all_keys[order_old]
+    goals_col = decoded % extractor.n
+    rest = decoded // extractor.n
+    columns: list[Any] = []
+    for k in reversed(range(len(names))):
+        columns.append(rest % radix[k] + lows[k])
+        rest = rest // radix[k]
+    values_rows = (
+        np.column_stack(list(reversed(columns))).tolist() if columns else [[] for _ in decoded]
+    )
     machine_states = tuple(
-        ControllerState(i, tuple(int(x) for x in states[k][:-1]), int(states[k][-1]))
-        for i, k in enumerate(order_list)
+        ControllerState(i, tuple(row), int(g))
+        for i, (row, g) in enumerate(zip(values_rows, goals_col.tolist(), strict=True))
     )
     return Controller(
         name=controller.name,

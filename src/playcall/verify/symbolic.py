@@ -98,10 +98,10 @@ for small operands); large relations use ``and_exists`` (``Cudd_bddAndAbstract``
 Emptiness tests u ∧ v ≠ false use the product for small operands and ``and_exists``
 over every bit otherwise; safety is tested against clusters of ρs formulas first and
 split into single formulas only when a cluster is broken. Measured (CPU seconds, best of
-5, 2 shared CPUs; in parentheses ``solve`` in the same process): harbor 0.005 (0.04), ISR
-0.001 (0.03), arbiter 16 0.02 (0.20), genbuf 12 0.17 (1.0), AMBA 3 0.45 (1.4), a 10×10
-grid playbook with 32 plays 0.17 (0.48). Liveness is most of it (AMBA 3: 0.4 s for 5
-goals, about 30 pre-images of a 17,000-node relation each).
+5 runs on 2 shared CPUs; in parentheses ``solve`` in the same process): harbor 0.004
+(0.03), ISR 0.001 (0.03), arbiter 16 0.02 (0.2), genbuf 12 0.15–0.18 (0.9–1.2), AMBA 3
+0.33–0.37 (1.35–1.5), a 10×10 grid playbook with 32 plays 0.15–0.21 (0.47–0.53).
+Liveness is most of it (AMBA 3: about 30 pre-images of a 17,000-node relation per goal).
 """
 
 from __future__ import annotations
@@ -166,7 +166,7 @@ VIOLATION_KINDS = (
 
 ENUMERATE_LIMIT = 256  # value combinations up to which a comparison is enumerated
 CLUSTER_NODES = 2_000  # safety formulas are checked in clusters of about this many nodes
-SMALL_RELATION = 20_000  # relations up to this many nodes: pre-images as product, then ∃
+SMALL_RELATION = 5_000  # relations up to this many nodes: pre-images as product, then ∃
 LASSO_STEPS = 2_000  # steps spent looking for a concrete fair cycle
 
 Valuation = tuple[tuple[str, int], ...]
@@ -302,15 +302,9 @@ class _Encoder:
         if isinstance(f, Not):
             return ~self.encode(f.arg, nxt)
         if isinstance(f, And):
-            node = ctx.true
-            for arg in f.args:
-                node = node & self.encode(arg, nxt)
-            return node
+            return _balanced([self.encode(arg, nxt) for arg in f.args], and_=True)
         if isinstance(f, Or):
-            node = ctx.false
-            for arg in f.args:
-                node = node | self.encode(arg, nxt)
-            return node
+            return _balanced([self.encode(arg, nxt) for arg in f.args], and_=False)
         if isinstance(f, Implies):
             return ~self.encode(f.left, nxt) | self.encode(f.right, nxt)
         if isinstance(f, Iff):
@@ -466,6 +460,20 @@ class _Encoder:
             ">": ~negative & ~zero,
             ">=": ~negative,
         }[f.op]
+
+
+def _balanced(nodes: list[Node], *, and_: bool) -> Node:
+    """The conjunction (disjunction) of two or more nodes as a balanced tree of pairwise
+    operations: much cheaper than accumulating into one growing BDD."""
+    while len(nodes) > 1:
+        paired = [
+            (nodes[k] & nodes[k + 1]) if and_ else (nodes[k] | nodes[k + 1])
+            for k in range(0, len(nodes) - 1, 2)
+        ]
+        if len(nodes) % 2:
+            paired.append(nodes[-1])
+        nodes = paired
+    return nodes[0]
 
 
 _COMPARE: dict[str, Callable[[int, int], bool]] = {
@@ -795,9 +803,7 @@ class _Verifier:
             # the domain of the goal advance stops at, from c with ``left`` passes left:
             # walk forward to where the counter surely stops, then fold back with ite
             chain: list[tuple[int, int]] = []
-            while (c, left) not in memo and not (
-                left == 0 or goals[c].has_next or left <= run[c]
-            ):
+            while (c, left) not in memo and not (left == 0 or goals[c].has_next or left <= run[c]):
                 chain.append((c, left))
                 c, left = (c + 1) % n, left - 1
             node = memo.get((c, left), d[c])
@@ -917,18 +923,28 @@ class _Verifier:
     # 3. safety
 
     def safety_clusters(self) -> list[tuple[Node, list[_Item]]]:
-        clusters: list[tuple[Node, list[_Item]]] = []
-        node = self.ctx.true
-        items: list[_Item] = []
-        for item in self.sys.sys_safety:
-            joined = node & item.node
-            if items and len(joined) > CLUSTER_NODES:
-                clusters.append((node, items))
-                joined, items = item.node, []
-            node = joined
-            items.append(item)
-        if items:
-            clusters.append((node, items))
+        """The ρs formulas grouped into conjunctions of at most :data:`CLUSTER_NODES`
+        nodes, built as a balanced tree of pairwise conjunctions (conjoining one formula
+        after the other into a growing cluster costs ten times more)."""
+        ctx = self.ctx
+        clusters = [(item.node, [item]) for item in self.sys.sys_safety if item.node != ctx.true]
+        changed = True
+        while changed and len(clusters) > 1:
+            changed = False
+            merged: list[tuple[Node, list[_Item]]] = []
+            k = 0
+            while k < len(clusters):
+                if k + 1 < len(clusters):
+                    (a, first), (b, second) = clusters[k], clusters[k + 1]
+                    joined = a & b
+                    if len(joined) <= CLUSTER_NODES:
+                        merged.append((joined, first + second))
+                        changed = True
+                        k += 2
+                        continue
+                merged.append(clusters[k])
+                k += 1
+            clusters = merged
         return clusters
 
     def check_safety(self) -> None:
