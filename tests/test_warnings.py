@@ -9,7 +9,7 @@ from playcall.pipeline import load_spec, synthesize
 from playcall.playbook import parse_playbook
 from playcall.spec.compiler import compile_playbook, paper_literal
 from playcall.synthesis import solve
-from playcall.verify.warnings import suspicious
+from playcall.verify.warnings import suspicious, suspicious_symbolic
 
 from .conftest import ISR
 
@@ -34,6 +34,15 @@ def _warnings(text: str) -> dict[str, list[str]]:
     out: dict[str, list[str]] = {}
     for d in suspicious(result.explicit, playbook):
         out.setdefault(d.code, []).append(d.message)
+    symbolic: dict[str, list[str]] = {}
+    for d in suspicious_symbolic(result.controller, playbook):
+        symbolic.setdefault(d.code, []).append(d.message)
+    # the symbolic controller's warnings (over all its moves) name the same problems
+    assert set(symbolic) == set(out), (symbolic, out)
+    for code in ("play-never-performed",):
+        assert sorted(m.split(":")[0] for m in symbolic.get(code, [])) == sorted(
+            m.split(":")[0] for m in out.get(code, [])
+        )
     return out
 
 
@@ -42,6 +51,8 @@ def test_isr_is_clean_and_realizable_and_the_paper_literal_form_is_not() -> None
     result = synthesize(loaded.spec, explicit=True)
     assert result.realizable and result.explicit is not None
     assert suspicious(result.explicit, loaded.playbook) == ()
+    assert result.controller is not None
+    assert suspicious_symbolic(result.controller, loaded.playbook) == ()
     assert loaded.playbook is not None
     # NOTES.md item 2: separate biconditionals for SearchArea make the demo unrealizable
     assert not solve(paper_literal(loaded.playbook)).realizable

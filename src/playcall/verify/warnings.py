@@ -71,6 +71,8 @@ def suspicious_symbolic(
             )
         )
         return tuple(out)
+    if playbook is None:  # the warnings speak to play designers
+        return tuple(out)
     previous = ctx.set_dynamic_reordering(False)
     try:
         moves = ctx.disj(controller.moves)
@@ -90,16 +92,14 @@ def suspicious_symbolic(
             out.append(
                 Diagnostic(
                     where,
-                    f"in {count} reachable state(s) the environment has no admissible next "
-                    "input: the assumptions stop the world, so the controller is trivially "
-                    "correct from there",
+                    f"in {count} state(s) the controller's moves can reach, the environment "
+                    "has no admissible next input: the assumptions stop the world, so the "
+                    "controller is trivially correct from there",
                     "weaken the assumptions (G formulas) so that some next input is always "
                     "allowed",
                     "vacuous-assumptions",
                 )
             )
-        if playbook is None:
-            return tuple(out)
         for play in playbook.plays:
             called = reached & _proposition(controller, play.command)
             behaviors = sorted({b for b in (play.behavior_1, play.behavior_2) if b})
