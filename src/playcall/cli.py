@@ -838,6 +838,10 @@ class _progress:
 
     def __init__(self, label: str) -> None:
         self.label = label
+        try:  # after how many seconds to show it (PLAYCALL_PROGRESS_AFTER, default 1)
+            self._after = float(os.environ.get("PLAYCALL_PROGRESS_AFTER", "1"))
+        except ValueError:
+            self._after = 1.0
         self._latest = ""
         self._stop: Any = None
         self._thread: Any = None
@@ -849,8 +853,8 @@ class _progress:
 
     def _run(self) -> None:
         width = 0
-        while not self._stop.wait(0.5):
-            if time.perf_counter() - self._started < 1.0:
+        while not self._stop.wait(min(0.5, max(self._after, 0.05))):
+            if time.perf_counter() - self._started < self._after:
                 continue
             elapsed = time.perf_counter() - self._started
             line = f"{self.label}: {self._latest or '...'} ({elapsed:.0f} s)"
