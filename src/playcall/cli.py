@@ -284,9 +284,12 @@ def check_command(
     if not result.realizable:
         from playcall.verify.explain import minimal_core
 
-        core, _minimal, _checks = minimal_core(spec, semantics)
+        # a core within about the time realizability took (explain finds a minimal one)
+        budget = max(0.5, dict(result.timings).get("realizability", 0.0))
+        core, minimal, _checks = minimal_core(spec, semantics, budget_seconds=budget)
         if core:
-            click.echo("  unrealizable core: " + "; ".join(e.description for e in core))
+            label = "unrealizable core" if minimal else "unrealizable subset (not minimized)"
+            click.echo(f"  {label}: " + "; ".join(e.description for e in core))
         click.echo(
             f"  semantics: {semantics}. Run `playcall explain {playbook}` for a "
             "counter-play and suggestions."

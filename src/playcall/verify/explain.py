@@ -272,10 +272,17 @@ _REMOVAL_ORDER = (
 )
 
 
-def minimal_core(spec: GR1Spec, semantics: str = "slugs") -> tuple[tuple[Element, ...], bool, int]:
+def minimal_core(
+    spec: GR1Spec, semantics: str = "slugs", *, budget_seconds: float | None = None
+) -> tuple[tuple[Element, ...], bool, int]:
     """A 1-minimal unrealizable subset of the spec's elements.
 
-    Returns (core, verified_minimal, realizability checks made)."""
+    Returns (core, verified_minimal, realizability checks made). With ``budget_seconds``
+    the shrinking stops once the budget is spent: the core is then an unrealizable subset
+    that may not be minimal (``verified_minimal`` is False)."""
+    import time
+
+    deadline = None if budget_seconds is None else time.perf_counter() + budget_seconds
     oracle = _Oracle(spec, semantics)
     elements = list(spec_elements(spec))
     if oracle.realizable(e.key for e in elements):
@@ -286,14 +293,17 @@ def minimal_core(spec: GR1Spec, semantics: str = "slugs") -> tuple[tuple[Element
     )
     core = [e.key for e in order]
     changed = True
+    by_key = {e.key: e for e in elements}
     while changed:
         changed = False
         for key in list(core):
+            if deadline is not None and time.perf_counter() > deadline:
+                chosen = [by_key[k] for k in (e.key for e in elements) if k in core]
+                return tuple(chosen), False, oracle.calls
             trial = [k for k in core if k != key]
             if not oracle.realizable(trial):
                 core = trial
                 changed = True
-    by_key = {e.key: e for e in elements}
     # by construction, removing any single element of the final core is realizable
     minimal = all(oracle.realizable([k for k in core if k != key]) for key in core)
     chosen = [by_key[k] for k in (e.key for e in elements) if k in core]
