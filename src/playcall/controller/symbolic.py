@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 from playcall.spec.model import GR1Spec
 from playcall.symbolic.backend import Node, load_cudd
@@ -165,12 +165,41 @@ class SymbolicController:
         cube = self._cube(values, self._names, next=False)
         return {n: values[n] for n in self._names}, self.advance(cube, 0)
 
+    @cached_property
+    def _steps(self) -> dict[tuple[tuple[int, ...], int, tuple[int, ...]], Any]:
+        return {}
+
+    STEP_CACHE = 65_536
+    """Steps remembered (state, goal, inputs → next state): a vehicle revisits its states,
+    and a remembered step is a dictionary lookup instead of BDD operations."""
+
     def successor(
         self, values: Mapping[str, int], goal: int, inputs: Mapping[str, int]
     ) -> tuple[dict[str, int], int] | None:
         """The next state from (``values``, ``goal``) for the next ``inputs``; ``None``
         when no move is allowed (the inputs break the environment's safety assumptions, or
         the state is outside the winning region)."""
+        try:
+            key = (
+                tuple(int(values[n]) for n in self._names),
+                goal,
+                tuple(int(inputs[n]) for n in self._inputs),
+            )
+        except KeyError as error:
+            raise ControllerError(f"missing value of {error.args[0]!r}") from None
+        cache = self._steps
+        found = cache.get(key, False)
+        if found is not False:
+            return None if found is None else (dict(found[0]), found[1])
+        result = self._successor(values, goal, inputs)
+        if len(cache) >= self.STEP_CACHE:
+            cache.clear()
+        cache[key] = None if result is None else (dict(result[0]), result[1])
+        return result
+
+    def _successor(
+        self, values: Mapping[str, int], goal: int, inputs: Mapping[str, int]
+    ) -> tuple[dict[str, int], int] | None:
         ctx = self.context
         if not 0 <= goal < len(self.goals):
             raise ControllerError(f"goal counter {goal} is outside 0..{len(self.goals) - 1}")
