@@ -237,7 +237,8 @@ def _table_minterms(table: NodeTable, nodes: np.ndarray, root: int, bits: list[s
         base = np.zeros((1 if root == 0 else 0, width), dtype=np.uint8)
         return _expand_free(base, list(range(width)))
     node_level = np.concatenate(([len(table.bits)], nodes[:, 0]))  # node 0: the terminal
-    rows = np.zeros((1, width), dtype=np.uint8)
+    packed = width <= 62  # rows as bit masks in one int64 each: 1-D arrays, cheap copies
+    rows = np.zeros(1, dtype=np.int64) if packed else np.zeros((1, width), dtype=np.uint8)
     refs = np.array([root], dtype=np.int64)
     for level, bit in enumerate(table.bits):
         keep = refs != 1
@@ -252,19 +253,25 @@ def _table_minterms(table: NodeTable, nodes: np.ndarray, root: int, bits: list[s
             continue
         k = (refs[here] >> 1) - 1
         flip = refs[here] & 1
-        low_rows = rows[here].copy()
-        low_rows[:, col] = 0
-        high_rows = rows[here].copy()
-        high_rows[:, col] = 1
-        low_refs = nodes[k, 1] ^ flip
-        high_refs = nodes[k, 2] ^ flip
-        free_rows = rows[~here]
+        at, free = rows[here], rows[~here]
+        if packed:
+            mask = np.int64(1 << col)
+            low_rows, high_rows, free_high = at, at | mask, free | mask
+        else:
+            low_rows = at.copy()
+            low_rows[:, col] = 0
+            high_rows = at.copy()
+            high_rows[:, col] = 1
+            free_high = free.copy()
+            free_high[:, col] = 1
         free_refs = refs[~here]
-        free_high = free_rows.copy()
-        free_high[:, col] = 1
-        rows = np.concatenate((low_rows, high_rows, free_rows, free_high))
-        refs = np.concatenate((low_refs, high_refs, free_refs, free_refs))
-    return rows[refs == 0]
+        rows = np.concatenate((low_rows, high_rows, free, free_high))
+        refs = np.concatenate((nodes[k, 1] ^ flip, nodes[k, 2] ^ flip, free_refs, free_refs))
+    rows = rows[refs == 0]
+    if packed:
+        shifts = np.arange(width, dtype=np.int64)
+        return ((rows[:, None] >> shifts) & 1).astype(np.uint8)
+    return rows
 
 
 def _expand_free(rows: np.ndarray, columns: list[int]) -> np.ndarray:
