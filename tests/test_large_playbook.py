@@ -1,9 +1,12 @@
 """A playbook far beyond any explicit machine (a 10×10 grid of regions, 32 plays: 49 input
-and 56 output bits) goes through every command from its symbolic controller."""
+and 56 output bits) goes through every command from its symbolic controller: check,
+synth, simulate (from the playbook and from the file) and codegen in BDD mode."""
 
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -66,6 +69,18 @@ def test_check_synth_simulate_on_a_10x10_grid_with_32_plays(grid: Path) -> None:
         assert "Search_1" in steps[regions.index(play_1)]["behaviors"]
         assert "R_3_5" in regions[14:30]  # then P2's
         assert any("Track_2" in s["behaviors"] for s in steps[24:30])
+    code = grid.parent / "c"
+    result = runner.invoke(
+        main, ["codegen", str(out), "--lang", "c", "--mode", "bdd", "-o", str(code)]
+    )
+    assert result.exit_code == 0, result.output
+    if shutil.which("gcc"):
+        done = subprocess.run(
+            ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c",
+             str(code / "playcall.c"), "-o", str(code / "playcall.o")],
+            capture_output=True, text=True, check=False,
+        )
+        assert done.returncode == 0, done.stderr
     result = runner.invoke(main, ["check", str(grid), "--explicit", "--max-states", "30"])
     assert result.exit_code == 2 and "more than the limit of" in result.output
     assert "Traceback" not in result.output

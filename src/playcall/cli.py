@@ -726,7 +726,8 @@ def _print_explanation(result: Any, playbook: str) -> None:
     default="table",
     show_default=True,
     help="table: the explicit machine as const tables; bdd: the transition function as a "
-    "decision diagram walked by a bounded loop (for large controllers).",
+    "decision diagram walked by a bounded loop, built from the symbolic controller's BDDs "
+    "(needs no explicit machine; for large controllers).",
 )
 @click.option(
     "--prefix",
@@ -739,23 +740,25 @@ def codegen_command(controller: str, lang: str, outdir: str, mode: str, prefix: 
     """Generate C99 (header + source, no heap) or dependency-free Python from a
     CONTROLLER file (docs/codegen.md)."""
     from playcall.codegen import generate
-    from playcall.controller.jsonio import explicit_of, load_controller
+    from playcall.controller.jsonio import load_controller
+    from playcall.controller.symbolic import SymbolicController
 
     loaded = load_controller(controller)
-    machine = explicit_of(loaded)
-    if machine is None:
+    if mode == "table" and isinstance(loaded, SymbolicController) and loaded.explicit is None:
         raise InputError(
             [
                 Diagnostic(
                     SourceLocation(controller),
-                    "this controller file holds only the symbolic controller; code "
-                    f"generation in {mode} mode needs its explicit machine",
-                    "synthesize it with `playcall synth --explicit`",
+                    "this controller file holds only the symbolic controller; the table "
+                    "mode needs its explicit machine",
+                    "synthesize it with `playcall synth --explicit`, or use `--mode bdd`",
                     "no-explicit-machine",
                 )
             ]
         )
-    for path in generate(machine, lang, outdir, mode=mode, prefix=prefix):  # type: ignore[arg-type]
+    with _progress("generating code") as note:
+        paths = generate(loaded, lang, outdir, mode=mode, prefix=prefix, progress=note)  # type: ignore[arg-type]
+    for path in paths:
         click.echo(f"wrote {path}")
 
 

@@ -1,28 +1,41 @@
 """playcall.codegen: a controller as C99 or dependency-free Python code (docs/codegen.md).
 
-:func:`generate` writes the files; :func:`render` returns their text. Both languages
-reproduce :class:`playcall.runtime.executor.Executor` exactly (outputs, state ids, goal
-counters, assumption violations, safe fallback and resynchronisation), in one of two
-modes:
+:func:`generate` writes the files; :func:`render` returns their text. The controller is
+an explicit :class:`~playcall.controller.model.Controller` or a
+:class:`~playcall.controller.symbolic.SymbolicController` (what
+:func:`playcall.controller.jsonio.load_controller` returns), in one of two modes:
 
 * ``table``: the explicit machine as constant tables (per state the valuation, the
-  successors by input key, dense or sorted for binary search);
+  successors by input key, dense or sorted for binary search); a symbolic controller
+  needs its explicit machine (``controller.explicit``) for it;
 * ``bdd``: the strategy's next-value functions as BDDs over (current valuation, goal
-  counter, next inputs), walked from a constant node table by a bounded loop.
+  counter, next inputs), walked from a constant node table by a bounded loop. From an
+  explicit machine they are built from its transitions; from a symbolic controller from
+  its BDDs alone (:mod:`playcall.codegen.symbolic`), without enumerating any state.
+
+Both languages reproduce the executor exactly (outputs, goal counters, assumption
+violations, safe fallback and resynchronisation): :class:`playcall.runtime.executor.
+Executor` for an explicit machine (state ids included), :class:`playcall.runtime.symbolic.
+SymbolicExecutor` for the symbolic mode of a symbolic controller (which has no state ids:
+``state`` is 0 under the controller, -1 in fallback).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 from playcall.codegen.exprs import CodegenError
 from playcall.codegen.names import prefix_for
 from playcall.codegen.plan import Layout, Mode, Plan, make_plan
-from playcall.controller.model import Controller
+from playcall.controller.symbolic import AnyController
 
 if TYPE_CHECKING:
     from playcall.codegen.bdd import BddTable
+    from playcall.codegen.symbolic import SymbolicTable
+
+Progress = Callable[[str], None]
 
 Language = Literal["c", "python"]
 
@@ -40,20 +53,22 @@ def _check_prefix(prefix: str) -> str:
 
 
 def render(
-    controller: Controller,
+    controller: AnyController,
     lang: Language,
     *,
     mode: Mode = "table",
     prefix: str = "playcall",
     layout: Layout = "auto",
+    progress: Progress | None = None,
 ) -> dict[str, str]:
     """The generated files as ``{file name: text}``: ``{prefix}.h`` and ``{prefix}.c`` for
-    C, ``{prefix}.py`` for Python."""
+    C, ``{prefix}.py`` for Python. ``progress`` receives short notes while the symbolic
+    mode builds its BDDs."""
     if lang not in ("c", "python"):
         raise CodegenError(f"unknown language '{lang}' (use c or python)")
     prefix = _check_prefix(prefix)
     plan = make_plan(controller, mode=mode, layout=layout)
-    table = _bdd(plan)
+    table = _bdd(plan, progress)
     if lang == "c":
         from playcall.codegen.c import render_c
 
@@ -64,27 +79,33 @@ def render(
     return {f"{prefix}.py": render_python(plan, table)}
 
 
-def _bdd(plan: Plan) -> BddTable | None:
+def _bdd(plan: Plan, progress: Progress | None) -> BddTable | SymbolicTable | None:
     if plan.mode != "bdd":
         return None
+    if plan.symbolic is not None:
+        from playcall.codegen.symbolic import build_symbolic_table
+
+        return build_symbolic_table(plan.symbolic, progress)
     from playcall.codegen.bdd import build_bdd_table
 
     return build_bdd_table(plan)
 
 
 def generate(
-    controller: Controller,
+    controller: AnyController,
     lang: Language,
     outdir: str | Path,
     *,
     mode: Mode = "table",
     prefix: str = "playcall",
     layout: Layout = "auto",
+    progress: Progress | None = None,
 ) -> tuple[Path, ...]:
     """Write the code for ``controller`` into ``outdir`` (created if needed) and return the
     paths written. Raises :class:`CodegenError` for an unknown language, mode or layout,
-    an invalid prefix, or a controller that cannot be encoded."""
-    files = render(controller, lang, mode=mode, prefix=prefix, layout=layout)
+    an invalid prefix, a controller that cannot be encoded, or a symbolic controller
+    without its explicit machine in the table mode."""
+    files = render(controller, lang, mode=mode, prefix=prefix, layout=layout, progress=progress)
     directory = Path(outdir)
     directory.mkdir(parents=True, exist_ok=True)
     written = []

@@ -11,6 +11,11 @@ so every implementation steps the same inputs), then times ``n_steps`` steps of
 
 Every figure is nanoseconds per step, including the input conversion each API does
 (dicts for Python, structs for C).
+
+:func:`symbolic_step_latency` does the same for a symbolic controller without its
+explicit machine: the walk takes random admissible inputs read off its BDDs, and it times
+:class:`playcall.runtime.symbolic.SymbolicExecutor` (``executor``) and the symbolic mode
+(``python_bdd``, ``c_bdd``).
 """
 
 from __future__ import annotations
@@ -29,7 +34,10 @@ from playcall.codegen import render
 from playcall.codegen.c import CNames
 from playcall.codegen.plan import make_plan
 from playcall.controller.model import Controller
+from playcall.controller.symbolic import AnyController, SymbolicController
 from playcall.runtime.executor import Executor
+from playcall.runtime.symbolic import SymbolicExecutor
+from playcall.symbolic.backend import Node
 
 
 def input_walk(controller: Controller, n_steps: int, seed: int = 0) -> list[tuple[int, ...]]:
@@ -55,9 +63,50 @@ def _load(path: Path) -> ModuleType:
     return module
 
 
-def _driver(controller: Controller, prefix: str) -> str:
-    names = CNames.make(make_plan(controller), prefix)
-    fields = [names.fields[p] for p in controller.input_positions]
+def symbolic_input_walk(
+    controller: SymbolicController, n_steps: int, seed: int = 0
+) -> list[tuple[int, ...]]:
+    """``n_steps + 1`` input vectors (the first for init): a walk of
+    :class:`SymbolicExecutor` along random admissible inputs (each input bit random
+    among the values that keep the inputs admissible)."""
+    rng = random.Random(seed)
+    ctx = controller.context
+    names = [v.name for v in controller.spec.inputs]
+
+    def pick(domain: Node, next: bool) -> tuple[int, ...]:
+        u = domain & ctx.ranges(names, next=next)
+        assignment: dict[str, bool] = {}
+        for bit in ctx.bits_of(names, next=next):
+            value = rng.random() < 0.5
+            fixed = ctx.restrict(u, ctx.literal(bit, value))
+            if fixed == ctx.false:
+                value = not value
+                fixed = ctx.restrict(u, ctx.literal(bit, value))
+            assignment[bit] = value
+            u = fixed
+        values = ctx.decode(assignment, names, next=next)
+        return tuple(values[n] for n in names)
+
+    executor = SymbolicExecutor(controller)
+    first = tuple(executor.default_initial_inputs()[n] for n in names)
+    walk = [first]
+    result = executor.reset(dict(zip(names, first, strict=True)))
+    for _ in range(n_steps):
+        if result.goal is None:  # pragma: no cover - the walk stays admissible
+            walk.append(walk[-1])
+            result = executor.step(dict(zip(names, walk[-1], strict=True)))
+            continue
+        here = ctx.restrict(controller.moves[result.goal], ctx.minterm(dict(result.values)))
+        domain = ctx.exist(ctx.sys_next_bits, here)
+        walk.append(walk[-1] if domain == ctx.false else pick(domain, True))
+        result = executor.step(dict(zip(names, walk[-1], strict=True)))
+    return walk
+
+
+def _driver(controller: AnyController, prefix: str) -> str:
+    plan = make_plan(controller, mode="bdd", layout="sparse")  # names and inputs only
+    names = CNames.make(plan, prefix)
+    fields = [names.fields[v.position] for v in plan.inputs]
     p = prefix
     reads = "\n".join(
         f'        if (scanf("%ld", &v) != 1) return 2;\n        seq[k].{f} = v;' for f in fields
@@ -111,6 +160,73 @@ def _time_python(step: object, inputs: list[dict[str, int]]) -> float:
     return (time.perf_counter_ns() - start) / max(len(inputs), 1)
 
 
+def _time_c(
+    controller: AnyController, walk: list[tuple[int, ...]], modes: list[tuple[str, str]], root: Path
+) -> dict[str, float]:
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        return {}
+    n_steps = len(walk) - 1
+    result: dict[str, float] = {}
+    text = f"{n_steps}\n" + "\n".join(" ".join(map(str, w)) for w in walk) + "\n"
+    for mode, key in modes:
+        build = root / f"c_{mode}"
+        build.mkdir()
+        for name, source in render(controller, "c", mode=mode, prefix="bench").items():  # type: ignore[arg-type]
+            (build / name).write_text(source)
+        (build / "driver.c").write_text(_driver(controller, "bench"))
+        exe = build / "bench"
+        subprocess.run(
+            [
+                gcc,
+                "-std=c99",
+                "-O2",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                "-o",
+                str(exe),
+                str(build / "bench.c"),
+                str(build / "driver.c"),
+            ],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        done = subprocess.run(
+            [str(exe), "5"], input=text, capture_output=True, text=True, check=True
+        )
+        result[key] = float(done.stdout.split()[0])
+    return result
+
+
+def symbolic_step_latency(
+    controller: SymbolicController, n_steps: int, *, seed: int = 0
+) -> dict[str, float]:
+    """Nanoseconds per step of a symbolic controller: ``executor``
+    (:class:`SymbolicExecutor`), ``python_bdd`` and, with gcc, ``c_bdd`` (the symbolic
+    mode from its BDDs)."""
+    if n_steps < 1:
+        raise ValueError("n_steps must be at least 1")
+    walk = symbolic_input_walk(controller, n_steps, seed)
+    names = [v.name for v in controller.spec.inputs]
+    dicts = [dict(zip(names, w, strict=True)) for w in walk]
+    result: dict[str, float] = {}
+    executor = SymbolicExecutor(controller)
+    executor.reset(dicts[0])
+    result["executor"] = _time_python(executor.step, dicts[1:])
+    with tempfile.TemporaryDirectory(prefix="playcall-bench-") as tmp:
+        root = Path(tmp)
+        path = root / "bench_bdd.py"
+        path.write_text(render(controller, "python", mode="bdd", prefix="bench")["bench.py"])
+        machine = _load(path).Machine()
+        machine.init(dicts[0])
+        result["python_bdd"] = _time_python(machine.step, dicts[1:])
+        result.update(_time_c(controller, walk, [("bdd", "c_bdd")], root))
+    return result
+
+
 def step_latency(controller: Controller, n_steps: int, *, seed: int = 0) -> dict[str, float]:
     """Nanoseconds per step: ``executor``, ``python``, ``python_bdd``, and, with gcc,
     ``c`` and ``c_bdd``. The Python figures come from one pass over the walk, the C ones
@@ -134,37 +250,5 @@ def step_latency(controller: Controller, n_steps: int, *, seed: int = 0) -> dict
             machine = _load(path).Machine()
             machine.init(dicts[0])
             result[key] = _time_python(machine.step, dicts[1:])
-        gcc = shutil.which("gcc")
-        if gcc is None:
-            return result
-        text = f"{n_steps}\n" + "\n".join(" ".join(map(str, w)) for w in walk) + "\n"
-        for mode, key in (("table", "c"), ("bdd", "c_bdd")):
-            build = root / f"c_{mode}"
-            build.mkdir()
-            for name, source in render(controller, "c", mode=mode, prefix="bench").items():  # type: ignore[arg-type]
-                (build / name).write_text(source)
-            (build / "driver.c").write_text(_driver(controller, "bench"))
-            exe = build / "bench"
-            subprocess.run(
-                [
-                    gcc,
-                    "-std=c99",
-                    "-O2",
-                    "-Wall",
-                    "-Wextra",
-                    "-Werror",
-                    "-pedantic",
-                    "-o",
-                    str(exe),
-                    str(build / "bench.c"),
-                    str(build / "driver.c"),
-                ],
-                check=True,
-                capture_output=True,
-                text=True,
-            )
-            done = subprocess.run(
-                [str(exe), "5"], input=text, capture_output=True, text=True, check=True
-            )
-            result[key] = float(done.stdout.split()[0])
+        result.update(_time_c(controller, walk, [("table", "c"), ("bdd", "c_bdd")], root))
     return result

@@ -1,4 +1,9 @@
-"""What every code generator emits, computed once from an explicit controller.
+"""What every code generator emits, computed once from a controller.
+
+A plan is made from an explicit :class:`~playcall.controller.model.Controller` (both
+modes), or from a :class:`~playcall.controller.symbolic.SymbolicController`: in the
+``bdd`` mode from its BDDs alone (:mod:`playcall.codegen.symbolic`; the plan then has no
+state tables), in the ``table`` mode from its explicit machine, which it must have.
 
 The plan fixes the encoding shared by the C and the Python code:
 
@@ -20,8 +25,9 @@ from typing import Literal, TypeAlias
 
 from playcall.codegen.exprs import INT_LIMIT, CodegenError
 from playcall.controller.model import Controller
+from playcall.controller.symbolic import AnyController, SymbolicController
 from playcall.runtime.executor import FALLBACK_CANDIDATES
-from playcall.spec.model import Variable
+from playcall.spec.model import GR1Spec, Variable
 
 Mode: TypeAlias = Literal["table", "bdd"]
 Layout: TypeAlias = Literal["auto", "dense", "sparse"]
@@ -53,7 +59,13 @@ class VarInfo:
 
 @dataclass(frozen=True)
 class Plan:
-    controller: Controller
+    """``controller`` is the explicit machine (``None`` in the symbolic mode, which has
+    ``symbolic`` instead and no state tables: ``state_values`` … ``resync`` are empty)."""
+
+    controller: Controller | None
+    symbolic: SymbolicController | None
+    spec: GR1Spec
+    name: str
     mode: Mode
     dense: bool
     variables: tuple[VarInfo, ...]
@@ -73,6 +85,13 @@ class Plan:
     region_combos: int  # min(product of region domains, FALLBACK_CANDIDATES)
     wide_combos: int  # min(product of wide domains, FALLBACK_CANDIDATES)
     candidates: int  # FALLBACK_CANDIDATES
+    default_inputs: tuple[int, ...]  # per input: the executor's default initial inputs
+    goal_count: int
+
+    @property
+    def is_symbolic(self) -> bool:
+        """Generated from the BDDs of a symbolic controller (no state ids)."""
+        return self.symbolic is not None
 
     @property
     def state_count(self) -> int:
@@ -111,11 +130,104 @@ def _product(sizes: list[int]) -> int:
     return total
 
 
-def make_plan(controller: Controller, *, mode: Mode = "table", layout: Layout = "auto") -> Plan:
+TABLE_NEEDS_EXPLICIT = (
+    "this controller holds only the symbolic controller; the table mode needs its "
+    "explicit machine: synthesize it with --explicit (`playcall synth --explicit`), or "
+    "generate the symbolic mode (--mode bdd), which needs only the BDDs"
+)
+
+
+def make_plan(controller: AnyController, *, mode: Mode = "table", layout: Layout = "auto") -> Plan:
     if mode not in ("table", "bdd"):
         raise CodegenError(f"unknown code generation mode '{mode}' (use table or bdd)")
     if layout not in ("auto", "dense", "sparse"):
         raise CodegenError(f"unknown table layout '{layout}' (use auto, dense or sparse)")
+    if isinstance(controller, SymbolicController):
+        if mode == "bdd":
+            return _symbolic_plan(controller)
+        if controller.explicit is None:
+            raise CodegenError(TABLE_NEEDS_EXPLICIT)
+        controller = controller.explicit
+    return _explicit_plan(controller, mode=mode, layout=layout)
+
+
+def _variables(
+    spec: GR1Spec,
+) -> tuple[tuple[VarInfo, ...], tuple[VarInfo, ...], tuple[VarInfo, ...]]:
+    for var in spec.variables:
+        if abs(var.low) >= INT_LIMIT or abs(var.high) >= INT_LIMIT:
+            raise CodegenError(f"the domain of {var.name} is too large for int32")
+    variables = tuple(VarInfo(i, v) for i, v in enumerate(spec.variables))
+    inputs = tuple(v for v in variables if v.var.owner == "env")
+    outputs = tuple(v for v in variables if v.var.owner == "sys")
+    return variables, inputs, outputs
+
+
+@dataclass(frozen=True, slots=True)
+class _Fallback:
+    regions: tuple[VarInfo, ...]
+    bool_others: tuple[VarInfo, ...]
+    wide_others: tuple[VarInfo, ...]
+    region_combos: int
+    wide_combos: int
+
+
+def _fallback(outputs: tuple[VarInfo, ...]) -> _Fallback:
+    regions = tuple(v for v in outputs if v.var.role == "region")
+    others = [v for v in outputs if v.var.role != "region"]
+    wide_others = tuple(v for v in others if v.var.kind != "bool")
+    cap = FALLBACK_CANDIDATES
+    return _Fallback(
+        regions=regions,
+        bool_others=tuple(v for v in others if v.var.kind == "bool"),
+        wide_others=wide_others,
+        region_combos=min(_product([v.size for v in regions]), cap),
+        wide_combos=min(_product([v.size for v in wide_others]), cap),
+    )
+
+
+def _symbolic_plan(controller: SymbolicController) -> Plan:
+    spec = controller.spec
+    if not controller.goals:
+        raise CodegenError("the controller has no goals")
+    variables, inputs, outputs = _variables(spec)
+    weights, space = _weights(inputs)
+    if space > KEY_LIMIT:
+        raise CodegenError(f"the input space ({space} valuations) does not fit a 64-bit key")
+    fallback = _fallback(outputs)
+    ctx = controller.context
+    defaults = ctx.pick(controller.initial, [v.name for v in inputs])
+    if defaults is None:
+        raise CodegenError("the controller has no initial state")
+    return Plan(
+        controller=None,
+        symbolic=controller,
+        spec=spec,
+        name=controller.name,
+        mode="bdd",
+        dense=False,
+        variables=variables,
+        inputs=inputs,
+        outputs=outputs,
+        input_weights=weights,
+        input_space=space,
+        state_values=(),
+        state_goals=(),
+        successors=(),
+        initial=(),
+        resync=(),
+        default_inputs=tuple(defaults[v.name] for v in inputs),
+        goal_count=len(controller.goals),
+        regions=fallback.regions,
+        bool_others=fallback.bool_others,
+        wide_others=fallback.wide_others,
+        region_combos=fallback.region_combos,
+        wide_combos=fallback.wide_combos,
+        candidates=FALLBACK_CANDIDATES,
+    )
+
+
+def _explicit_plan(controller: Controller, *, mode: Mode, layout: Layout) -> Plan:
     spec = controller.spec
     if not controller.states:
         raise CodegenError("the controller has no states")
@@ -124,12 +236,7 @@ def make_plan(controller: Controller, *, mode: Mode = "table", layout: Layout = 
             raise CodegenError(f"state {index} has id {state.id}; ids must be 0, 1, 2 ...")
         if len(state.values) != len(spec.variables):
             raise CodegenError(f"state {index} does not give a value to every variable")
-    for var in spec.variables:
-        if abs(var.low) >= INT_LIMIT or abs(var.high) >= INT_LIMIT:
-            raise CodegenError(f"the domain of {var.name} is too large for int32")
-    variables = tuple(VarInfo(i, v) for i, v in enumerate(spec.variables))
-    inputs = tuple(v for v in variables if v.var.owner == "env")
-    outputs = tuple(v for v in variables if v.var.owner == "sys")
+    variables, inputs, outputs = _variables(spec)
     weights, space = _weights(inputs)
     if space > KEY_LIMIT:
         raise CodegenError(f"the input space ({space} valuations) does not fit a 64-bit key")
@@ -161,14 +268,6 @@ def make_plan(controller: Controller, *, mode: Mode = "table", layout: Layout = 
         raise CodegenError("the controller has no initial state")
     resync = tuple(sorted((keys[s], s) for s in range(len(states))))
 
-    regions = tuple(v for v in outputs if v.var.role == "region")
-    others = [v for v in outputs if v.var.role != "region"]
-    bool_others = tuple(v for v in others if v.var.kind == "bool")
-    wide_others = tuple(v for v in others if v.var.kind != "bool")
-    cap = FALLBACK_CANDIDATES
-    region_combos = min(_product([v.size for v in regions]), cap)
-    wide_combos = min(_product([v.size for v in wide_others]), cap)
-
     transitions = sum(len(s) for s in successors)
     if layout == "auto":
         dense = len(states) * space <= 2 * transitions or space <= 4
@@ -176,8 +275,13 @@ def make_plan(controller: Controller, *, mode: Mode = "table", layout: Layout = 
         dense = layout == "dense"
     if dense and len(states) * space > 64_000_000:
         raise CodegenError("a dense successor table would be too large; use layout sparse")
+    initial_values = values[controller.initial[0]]
+    fallback = _fallback(outputs)
     return Plan(
         controller=controller,
+        symbolic=None,
+        spec=spec,
+        name=controller.name,
         mode=mode,
         dense=dense,
         variables=variables,
@@ -190,10 +294,12 @@ def make_plan(controller: Controller, *, mode: Mode = "table", layout: Layout = 
         successors=tuple(successors),
         initial=tuple(sorted(first.items())),
         resync=resync,
-        regions=regions,
-        bool_others=bool_others,
-        wide_others=wide_others,
-        region_combos=region_combos,
-        wide_combos=wide_combos,
-        candidates=cap,
+        default_inputs=tuple(initial_values[v.position] for v in inputs),
+        goal_count=max(goals) + 1,
+        regions=fallback.regions,
+        bool_others=fallback.bool_others,
+        wide_others=fallback.wide_others,
+        region_combos=fallback.region_combos,
+        wide_combos=fallback.wide_combos,
+        candidates=FALLBACK_CANDIDATES,
     )

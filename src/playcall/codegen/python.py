@@ -3,7 +3,9 @@
 The module needs only the standard library (``bisect``, ``itertools``); its tables are
 tuples. It has the C code's API and semantics: a :class:`Machine` with ``init(inputs)``
 and ``step(inputs)``, each returning ``(code, outputs)`` with the result flags of the C
-code, and reproduces :class:`playcall.runtime.executor.Executor` step for step.
+code, and reproduces :class:`playcall.runtime.executor.Executor` step for step (the
+symbolic mode from a symbolic controller: :class:`playcall.runtime.symbolic.SymbolicExecutor`,
+``state`` 0 under the controller).
 """
 
 from __future__ import annotations
@@ -11,9 +13,10 @@ from __future__ import annotations
 import pprint
 
 from playcall import __version__
-from playcall.codegen.bdd import BddTable
+from playcall.codegen.bdd import BddTable, BitField
 from playcall.codegen.exprs import safety_expression
 from playcall.codegen.plan import Plan
+from playcall.codegen.symbolic import SymbolicTable
 
 _RUNTIME = '''
 
@@ -41,6 +44,9 @@ def _read(inputs, base):
         ) from missing
     return given
 
+'''
+
+_RUNTIME_TABLES = """
 
 def _initial(key):
     k = bisect_left(INIT_KEYS, key)
@@ -65,6 +71,9 @@ def _resync(cur, key):
             best_changes = changes
     return best
 
+"""
+
+_RUNTIME_FALLBACK = '''
 
 def _candidates(cur, held):
     orders = [
@@ -101,6 +110,9 @@ def _choose(cur, given):
             return candidate, False
     return held, True
 
+'''
+
+_MACHINE = '''
 
 class Machine:
     """One running controller. ``state`` is the controller state id (-1 in fallback),
@@ -244,26 +256,170 @@ def _successor(machine, given, key):
 """
 
 
+_SYMBOLIC = """
+
+def _bdd_eval(root, bits, var=BDD_VAR, low=BDD_LOW, high=BDD_HIGH):
+    # at most BDD_BITS nodes: every node reads a later bit than its parent
+    u = root
+    while u > 1:
+        u = high[u] if bits[var[u]] else low[u]
+    return u
+
+
+def _bdd_bits(cur, goal, given):
+    \"\"\"The bit vector of (current valuation, goal counter, next inputs).\"\"\"
+    bits = [((cur[pos] - low) >> b) & 1 for pos, low, b in _BITS_CURRENT]
+    bits += [(goal >> b) & 1 for b in _BITS_GOAL]
+    bits += [((given[pos] - low) >> b) & 1 for pos, low, b in _BITS_NEXT]
+    return bits or [0]
+
+
+def _decode(roots, bits):
+    code = 0
+    for b, root in enumerate(roots):
+        code |= _bdd_eval(root, bits) << b
+    return code
+
+
+def _bdd_next(bits, given):
+    \"\"\"(next valuation, next goal counter), or None if no move is allowed.\"\"\"
+    if not _bdd_eval(BDD_DEFINED, bits):
+        return None
+    nxt = list(given)
+    for pos, low, roots in _BDD_OUTPUTS:
+        nxt[pos] = low + _decode(roots, bits)
+    return nxt, _decode(BDD_GOAL_ROOTS, bits)
+
+
+def _initial(given):
+    bits = _bdd_bits(given, 0, given)
+    if not _bdd_eval(BDD_INIT_DEFINED, bits):
+        return None
+    values = list(given)
+    for pos, low, roots in _BDD_INIT_OUTPUTS:
+        values[pos] = low + _decode(roots, bits)
+    return values, _decode(BDD_INIT_GOAL_ROOTS, bits)
+
+
+def _resync(cur, given):
+    \"\"\"Re-enter from cur if it is in the winning region: the step for the first goal
+    counter that has a move satisfying the system safety formulas from cur.\"\"\"
+    if not _bdd_eval(BDD_WINNING, _bdd_bits(cur, 0, given)):
+        return None
+    for goal in range(BDD_GOAL_COUNT):
+        found = _bdd_next(_bdd_bits(cur, goal, given), given)
+        if found is not None and _sys_safe(cur, found[0]):
+            return found
+    return None
+"""
+
+_MACHINE_SYMBOLIC = '''
+
+class Machine:
+    """One running controller. ``state`` is 0 under the controller and -1 in fallback (the
+    symbolic mode has no state ids), ``goal`` the goal counter (-1 in fallback),
+    ``values`` the current full valuation (a list in VARIABLES order), ``violated`` the
+    labels of the environment safety assumptions the last step broke."""
+
+    __slots__ = ("goal", "state", "step_count", "values", "violated")
+
+    def __init__(self):
+        self.state = -1
+        self.goal = -1
+        self.values = None
+        self.violated = ()
+        self.step_count = 0
+
+    def outputs(self):
+        values = self.values
+        return {name: values[pos] for name, pos in _OUTPUT_NAMES}
+
+    def valuation(self):
+        return dict(zip(VARIABLES, self.values))
+
+    def _enter(self, found):
+        self.values, self.goal = found
+        self.state = 0
+        self.violated = ()
+
+    def init(self, inputs):
+        """Enter the initial state for these inputs: ``(OK, outputs)``, or
+        ``(ASSUMPTION_VIOLATION | FALLBACK, outputs)`` if they break the initial
+        condition (every output at the lowest value of its domain)."""
+        given = _read(inputs, _INIT_BASE)
+        self.step_count = 0
+        found = _initial(given)
+        if found is not None:
+            self._enter(found)
+            return OK, self.outputs()
+        self.state = -1
+        self.goal = -1
+        self.values = given
+        self.violated = ()
+        return ASSUMPTION_VIOLATION | FALLBACK, self.outputs()
+
+    def step(self, inputs):
+        """One Mealy step: ``(code, outputs)``; code is OK, RESYNCHRONIZED, or FALLBACK
+        with ASSUMPTION_VIOLATION and UNSAFE_FALLBACK as they apply."""
+        cur = self.values
+        if cur is None:
+            raise RuntimeError("call init() before step()")
+        given = _read(inputs, cur)
+        self.step_count += 1
+        code = FALLBACK
+        if self.state >= 0:
+            found = _bdd_next(_bdd_bits(cur, self.goal, given), given)
+            if found is not None:
+                self._enter(found)
+                return OK, self.outputs()
+            code |= ASSUMPTION_VIOLATION
+            self.violated = _violations(cur, given)
+        else:
+            self.violated = _violations(cur, given)
+            if self.violated:
+                code |= ASSUMPTION_VIOLATION
+            else:
+                found = _resync(cur, given)
+                if found is not None:
+                    self._enter(found)
+                    return RESYNCHRONIZED, self.outputs()
+        chosen, unsafe = _choose(cur, given)
+        if unsafe:
+            code |= UNSAFE_FALLBACK
+        self.state = -1
+        self.goal = -1
+        self.values = chosen
+        return code, self.outputs()
+'''
+
+
 def _const(name: str, value: object) -> str:
     text = pprint.pformat(value, width=99, compact=True)
     return f"{name} = {text}\n"
 
 
-def render_python(plan: Plan, bdd: BddTable | None = None) -> str:
+def render_python(plan: Plan, bdd: BddTable | SymbolicTable | None = None) -> str:
     """The module's source text."""
-    controller = plan.controller
-    spec = controller.spec
+    spec = plan.spec
+    if isinstance(bdd, SymbolicTable):
+        mode = "bdd mode, from the symbolic controller"
+        size = (
+            f"Symbolic controller: {bdd.goal_count} goals, {bdd.node_count} BDD nodes over "
+            f"{bdd.bit_count} bits."
+        )
+    else:
+        mode = f"{plan.mode} mode"
+        size = f"{plan.state_count} states, {plan.transition_count} transitions."
     out: list[str] = [
-        f'"""Generated by playcall {__version__} from the controller {controller.name!r} '
-        f"({plan.mode} mode).\n\n",
-        f"{plan.state_count} states, {plan.transition_count} transitions. Do not edit; see "
-        'docs/codegen.md.\n"""\n\n',
+        f'"""Generated by playcall {__version__} from the controller {plan.name!r} ({mode}).\n\n',
+        f'{size} Do not edit; see docs/codegen.md.\n"""\n\n',
         "# ruff: noqa\n# mypy: ignore-errors\n",
         "from bisect import bisect_left\nfrom itertools import combinations, islice, product\n\n",
         "OK = 0\nASSUMPTION_VIOLATION = 1\nFALLBACK = 2\nUNSAFE_FALLBACK = 4\n"
         "RESYNCHRONIZED = 8\n\n",
-        _const("NAME", controller.name),
+        _const("NAME", plan.name),
         _const("MODE", plan.mode),
+        _const("SYMBOLIC", plan.is_symbolic),
         _const("FALLBACK_CANDIDATES", plan.candidates),
         _const("VARIABLES", tuple(v.name for v in plan.variables)),
         _const("INPUTS", tuple(v.name for v in plan.inputs)),
@@ -273,7 +429,7 @@ def render_python(plan: Plan, bdd: BddTable | None = None) -> str:
         _const("ENV_SAFETY_LABELS", tuple(f.label for f in spec.env_safety)),
         _const(
             "DEFAULT_INPUTS",
-            {v.name: plan.state_values[controller.initial[0]][v.position] for v in plan.inputs},
+            {v.name: x for v, x in zip(plan.inputs, plan.default_inputs, strict=True)},
         ),
         "\n",
         _const("_INPUT_FIELDS", tuple((v.name, v.position, v.low, v.high) for v in plan.inputs)),
@@ -293,14 +449,21 @@ def render_python(plan: Plan, bdd: BddTable | None = None) -> str:
             "_ZERO_POS", tuple(v.position for v in plan.outputs if plan.held_value(v) == "zero")
         ),
         "\n",
-        _const("STATE_VALUES", plan.state_values),
-        _const("STATE_GOALS", plan.state_goals),
-        _const("INIT_KEYS", tuple(k for k, _ in plan.initial)),
-        _const("INIT_STATES", tuple(s for _, s in plan.initial)),
-        _const("RESYNC_KEYS", tuple(k for k, _ in plan.resync)),
-        _const("RESYNC_STATES", tuple(s for _, s in plan.resync)),
     ]
-    if plan.mode == "table" and plan.dense:
+    if isinstance(bdd, SymbolicTable):
+        out += _symbolic_tables(plan, bdd)
+    else:
+        out += [
+            _const("STATE_VALUES", plan.state_values),
+            _const("STATE_GOALS", plan.state_goals),
+            _const("INIT_KEYS", tuple(k for k, _ in plan.initial)),
+            _const("INIT_STATES", tuple(s for _, s in plan.initial)),
+            _const("RESYNC_KEYS", tuple(k for k, _ in plan.resync)),
+            _const("RESYNC_STATES", tuple(s for _, s in plan.resync)),
+        ]
+    if isinstance(bdd, SymbolicTable):
+        pass  # the symbolic tables above
+    elif plan.mode == "table" and plan.dense:
         rows = []
         for succ in plan.successors:
             row = [-1] * plan.input_space
@@ -312,7 +475,7 @@ def render_python(plan: Plan, bdd: BddTable | None = None) -> str:
         out.append(_const("SUCC_KEYS", tuple(tuple(k for k, _ in s) for s in plan.successors)))
         out.append(_const("SUCC_STATES", tuple(tuple(t for _, t in s) for s in plan.successors)))
     else:
-        assert bdd is not None
+        assert isinstance(bdd, BddTable)
         out += [
             _const("BDD_BITS", bdd.bit_count),
             _const("BDD_VAR", bdd.var),
@@ -360,9 +523,56 @@ def render_python(plan: Plan, bdd: BddTable | None = None) -> str:
     sys_exprs = [safety_expression(f.formula, spec, "python") for f in spec.sys_safety]
     body = "\n        and ".join(sys_exprs) if sys_exprs else "True"
     out.append(f"\n\ndef _sys_safe(c, n):\n    return (\n        {body}\n    )\n")
+    if isinstance(bdd, SymbolicTable):
+        out += [_SYMBOLIC, _RUNTIME, _RUNTIME_FALLBACK, _MACHINE_SYMBOLIC]
+        return "".join(out)
     if plan.mode == "table":
         out.append(_TABLE_DENSE if plan.dense else _TABLE_SPARSE)
     else:
         out.append(_BDD)
-    out.append(_RUNTIME)
+    out += [_RUNTIME, _RUNTIME_TABLES, _RUNTIME_FALLBACK, _MACHINE]
     return "".join(out)
+
+
+def _field_bits(fields: tuple[BitField, ...]) -> tuple[tuple[int, int, int], ...]:
+    out: list[tuple[int, int, int]] = []
+    for field in fields:
+        out.extend((field.position, field.low, b) for b in range(field.width))
+    return tuple(out)
+
+
+def _symbolic_tables(plan: Plan, bdd: SymbolicTable) -> list[str]:
+    offset = 0
+    for field in (*bdd.current, bdd.goal, *bdd.next_inputs):  # the bits are contiguous
+        assert field.offset == offset
+        offset += field.width
+    return [
+        _const("BDD_BITS", bdd.bit_count),
+        _const("BDD_VAR", bdd.var),
+        _const("BDD_LOW", bdd.low),
+        _const("BDD_HIGH", bdd.high),
+        _const("BDD_DEFINED", bdd.defined),
+        _const("BDD_GOAL_ROOTS", bdd.goal_roots),
+        _const("BDD_GOAL_COUNT", bdd.goal_count),
+        _const("BDD_WINNING", bdd.winning),
+        _const("BDD_INIT_DEFINED", bdd.init_defined),
+        _const("BDD_INIT_GOAL_ROOTS", bdd.init_goal_roots),
+        # per bit of the vector, in order: (variable position, low, bit)
+        _const("_BITS_CURRENT", _field_bits(bdd.current)),
+        _const("_BITS_GOAL", tuple(range(bdd.goal.width))),
+        _const("_BITS_NEXT", _field_bits(bdd.next_inputs)),
+        _const(
+            "_BDD_OUTPUTS",
+            tuple(
+                (v.position, v.low, roots)
+                for v, roots in zip(plan.outputs, bdd.outputs, strict=True)
+            ),
+        ),
+        _const(
+            "_BDD_INIT_OUTPUTS",
+            tuple(
+                (v.position, v.low, roots)
+                for v, roots in zip(plan.outputs, bdd.init_outputs, strict=True)
+            ),
+        ),
+    ]

@@ -37,8 +37,22 @@ from playcall.symbolic.backend import Node
 
 if TYPE_CHECKING:
     from playcall.controller.symbolic import SymbolicController
+    from playcall.symbolic.context import SymbolicContext
 
 __all__ = ["MoveChooser"]
+
+
+def _or_all(ctx: SymbolicContext, items: list[Node]) -> Node:
+    """The union of ``items``, pairwise (a balanced tree of disjunctions)."""
+    layer = [u for u in items if u != ctx.false]
+    if not layer:
+        return ctx.false
+    while len(layer) > 1:
+        nxt = [layer[k] | layer[k + 1] for k in range(0, len(layer) - 1, 2)]
+        if len(layer) % 2:
+            nxt.append(layer[-1])
+        layer = nxt
+    return layer[0]
 
 
 class MoveChooser:
@@ -55,6 +69,8 @@ class MoveChooser:
         self._rings_next: dict[int, tuple[Node, ...]] = {}
         self._winning_next: Node | None = None
         self._same: dict[str, Node] = {}
+        self._bits: Mapping[str, bool] | None = None
+        self._supports: dict[Node, tuple[str, ...]] = {}
 
     # --- cached helpers ----------------------------------------------------------------
 
@@ -95,24 +111,39 @@ class MoveChooser:
         return self.ctx.exist_cube(self.y_cube, u)
 
     def _restricted(self, u: Node, cube: Node | None) -> Node:
-        return u if cube is None else self.ctx.restrict(u, cube)
+        if cube is None:
+            return u
+        bits = self._bits
+        if bits is None:
+            return self.ctx.restrict(u, cube)
+        # one step: the cofactor by the bits of u's support only (Cudd_bddRestrict by
+        # the whole cube costs time in the cube's size: 0.2 ms on a 155-bit cube)
+        support = self._supports.get(u)
+        if support is None:
+            support = tuple(sorted(self.ctx.support(u)))
+            self._supports[u] = support
+        values = {b: bits[b] for b in support if b in bits}
+        if not values:
+            return u
+        result: Node = self.ctx.bdd.let(values, u)
+        return result
 
     def _first(self, moves: Node, targets: list[Node], cube: Node | None) -> Node:
         """Rule 1's composition: per (state, input) the moves into the first target that
         has any; the remaining moves where no target has one."""
         ctx = self.ctx
-        chosen = ctx.false
-        covered = ctx.false
-        domain = self._ex(moves)
+        remaining = moves  # the moves of the states no target covered yet
+        chosen: list[Node] = []
         for target in targets:
-            step = moves & self._restricted(target, cube) & ~covered
+            step = remaining & self._restricted(target, cube)
             if step == ctx.false:
                 continue
-            chosen = chosen | step
-            covered = covered | self._ex(step)
-            if covered == domain:
-                return chosen
-        return chosen | (moves & ~covered)
+            chosen.append(step)
+            remaining = remaining & ~self._ex(step)
+            if remaining == ctx.false:
+                break
+        chosen.append(remaining)
+        return _or_all(ctx, chosen)
 
     def choose(
         self,
@@ -120,11 +151,22 @@ class MoveChooser:
         goal: int,
         cube: Node | None = None,
         current: Mapping[str, int] | None = None,
+        bits: Mapping[str, bool] | None = None,
     ) -> Node:
         """The chosen moves among ``moves`` (M_goal restricted by the minterm ``cube`` of
         current values, possibly with next inputs; ``None`` for no restriction): one next
         output valuation per (state, input) in the domain of ``moves``. ``current``: the
-        current values ``cube`` fixes (it makes rule 4 cheaper; same result)."""
+        current values ``cube`` fixes (it makes rule 4 cheaper; same result); ``bits``:
+        the bit values ``cube`` fixes (it makes restricting cheaper; same result)."""
+        self._bits = bits if cube is not None else None
+        try:
+            return self._choose(moves, goal, cube, current)
+        finally:
+            self._bits = None
+
+    def _choose(
+        self, moves: Node, goal: int, cube: Node | None, current: Mapping[str, int] | None
+    ) -> Node:
         ctx = self.ctx
         controller = self.controller
         if moves == ctx.false:
@@ -144,34 +186,39 @@ class MoveChooser:
         return self._keep_then_smallest(moves, cube, current)
 
     def _look_ahead(self, moves: Node, goal: int, cube: Node | None) -> Node:
+        # ``live``: the moves of the states still looking ahead (``active``); the moves
+        # of the other states are final (``pieces``)
         ctx = self.ctx
-        reached = moves & self._restricted(self.goal_next(goal), cube)
-        active = self._ex(reached)
-        if active == ctx.false:
+        live = moves & self._restricted(self.goal_next(goal), cube)
+        if live == ctx.false:
             return moves
-        moves = reached | (moves & ~active)
+        active = self._ex(live)
+        pieces = [moves & ~active]
         g = goal
         for _ in range(self.n - 1):
             g = (g + 1) % self.n
             if self.controller.goal_has_next[g]:
                 break
-            both = moves & active & self._restricted(self.goal_next(g), cube)
-            has_both = self._ex(both)
-            stop = active & ~has_both
+            both = live & self._restricted(self.goal_next(g), cube)
+            if both == live:
+                continue
+            reached = self._ex(both)
+            stop = active & ~reached
             if stop != ctx.false:
-                pool = moves & stop
-                lowest = self._first(pool, list(self.rings_next(g)), cube)
-                moves = (moves & ~stop) | lowest
-            moves = (moves & ~has_both) | both
-            active = has_both
+                pieces.append(self._first(live & stop, list(self.rings_next(g)), cube))
+            live = both
+            active = reached
             if active == ctx.false:
                 break
-        return moves
+        pieces.append(live)
+        return _or_all(ctx, pieces)
 
     def _keep_then_smallest(
         self, moves: Node, cube: Node | None, current: Mapping[str, int] | None
     ) -> Node:
         ctx = self.ctx
+        if cube is None:
+            return self._keep_then_smallest_all(moves)
         for var in self.controller.spec.outputs:
             enc = ctx.encoding(var.name)
             if current is not None:
@@ -186,6 +233,30 @@ class MoveChooser:
                 low = moves & ~ctx.var(bit)
                 has = self._ex(low)
                 moves = low | (moves & ~has)
+        return moves
+
+    def _keep_then_smallest_all(self, moves: Node) -> Node:
+        """Rule 4 for all states at once, bit by bit as cofactors: the chosen value of bit
+        b is f_b = ¬∃y'. moves|b=0, and the moves go on as moves|b=f_b (without b); the
+        result is the domain ∧ ∧_b (b ↔ f_b). The same relation as the step-by-step
+        composition above, with fewer and smaller operations."""
+        ctx = self.ctx
+        bdd = ctx.bdd
+        chosen: list[tuple[str, Node]] = []
+        for var in self.controller.spec.outputs:
+            same = self.same(var.name)
+            has = self._ex(moves & same)
+            if has != ctx.false:
+                moves = moves & (same | ~has)
+            for bit in ctx.encoding(var.name).next_bits:
+                low: Node = bdd.let({bit: False}, moves)
+                high: Node = bdd.let({bit: True}, moves)
+                value = ~self._ex(low)
+                chosen.append((bit, value))
+                moves = ctx.ite(value, high, low)
+        levels: dict[str, int] = bdd.var_levels
+        for bit, value in sorted(chosen, key=lambda item: levels[item[0]], reverse=True):
+            moves = moves & ctx.var(bit).equiv(value)
         return moves
 
     def smallest_outputs(self, states: Node) -> Node:

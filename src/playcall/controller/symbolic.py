@@ -208,7 +208,10 @@ class SymbolicController:
         moves = ctx.restrict(self.moves[goal], step)
         if moves == ctx.false:
             return None
-        chosen = self.chooser.choose(moves, goal, step, values)
+        bits = None
+        if len(ctx.current_bits) + len(ctx.env_next_bits) > 64:  # restrict by support only
+            bits = ctx.assignment(values) | ctx.assignment(inputs, next=True)
+        chosen = self.chooser.choose(moves, goal, step, values, bits)
         picked = ctx.pick(chosen, self._outputs, next=True)
         assert picked is not None, "a chosen move has no output valuation"
         nxt = {n: int(inputs[n]) for n in self._inputs}
