@@ -285,7 +285,7 @@ def check_command(
         from playcall.verify.explain import minimal_core
 
         # a core within about the time realizability took (explain finds a minimal one)
-        budget = max(0.5, dict(result.timings).get("realizability", 0.0))
+        budget = max(0.3, dict(result.timings).get("realizability", 0.0))
         core, minimal, _checks = minimal_core(spec, semantics, budget_seconds=budget)
         if core:
             label = "unrealizable core" if minimal else "unrealizable subset (not minimized)"
