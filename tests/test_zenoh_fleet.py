@@ -84,6 +84,35 @@ def test_star_topology(field: ProcessFleet) -> None:
     assert field.bus.peers() == 3  # the operator is connected to each vehicle
 
 
+def test_a_second_agent_of_a_live_vehicle_refuses_to_start(field: ProcessFleet) -> None:
+    """Two agents of one vehicle would both take its calls: the second one exits with
+    code 2 and says why, and the first keeps running. (It runs before the replay test,
+    which stops the fleet.)"""
+    assert field.fleet.source is not None
+    endpoint = field.listen[0] if field.listen else None
+    command = [
+        sys.executable,
+        "-m",
+        "playcall.fleet.agent",
+        "--id",
+        "uav-2",
+        "--fleet",
+        str(field.fleet.source),
+        "--simulate",
+        "--controller",
+        str(field.controller_file("uav-2")),
+        "--duration",
+        "5",
+    ]
+    if endpoint is not None:
+        command += ["--connect", endpoint]
+    second = subprocess.run(command, capture_output=True, text=True, timeout=60, check=False)
+    assert second.returncode == 2, second.stderr
+    assert "uav-2 is already running" in second.stderr and "Traceback" not in second.stderr
+    assert field.processes["uav-2"].poll() is None
+    assert field.monitor.status("uav-2").alive
+
+
 def test_call_reaches_exactly_the_named_vehicle(field: ProcessFleet) -> None:
     monitor = field.monitor
     call = field.operator.call("SearchForest", vehicle="uav-3")
@@ -355,3 +384,63 @@ def test_standalone_vehicle_with_status_serving_as_the_hub(tmp_path: Path) -> No
     assert replay([tmp_path / "uav-2.db"]).ok
     recorded = replay([tmp_path / "hub.db"])  # the hub recorded the vehicle's log feed
     assert recorded.ok and recorded.boots == 1, recorded.summary()
+
+
+@pytest.mark.parametrize("how", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_agents_die_with_the_fleet_process(tmp_path: Path, how: signal.Signals) -> None:
+    """`playcall fleet --zenoh` killed (even with SIGKILL, which it cannot handle): no
+    vehicle agent of it is alive 3 s later."""
+    psutil = pytest.importorskip("psutil")
+    port = free_port()
+    fleet_file = write_fleet(tmp_path, port=port)
+    errors = (tmp_path / "fleet.stderr").open("w")
+    runner = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "playcall.fleet.commands",
+            "fleet",
+            str(fleet_file),
+            "--zenoh",
+            "--duration",
+            "120",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=errors,
+    )
+    try:
+        parent = psutil.Process(runner.pid)
+
+        def agents() -> list[object]:
+            try:
+                return [
+                    p
+                    for p in parent.children(recursive=True)
+                    if "playcall.fleet.agent" in " ".join(p.cmdline())
+                ]
+            except psutil.Error:
+                return []
+
+        assert eventually(lambda: len(agents()) == len(VEHICLES), 60.0), (
+            tmp_path / "fleet.stderr"
+        ).read_text()
+        children = agents()
+        time.sleep(1.0)  # let them come up on the bus
+        runner.send_signal(how)
+        runner.wait(timeout=30)
+
+        def all_gone() -> bool:
+            for child in children:
+                try:
+                    if child.status() != psutil.STATUS_ZOMBIE:  # type: ignore[attr-defined]
+                        return False
+                except psutil.NoSuchProcess:
+                    continue
+            return True
+
+        assert eventually(all_gone, 3.0), [c.pid for c in children]  # type: ignore[attr-defined]
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait(timeout=10)
+        errors.close()

@@ -158,6 +158,7 @@ class VehicleAgent:
         log_states: bool | None = None,
         clock: Callable[[], float] = time.time,
         close_bus: bool = False,
+        exit_with_parent: bool = False,
     ) -> None:
         self.fleet = fleet
         self.vehicle = vehicle
@@ -175,6 +176,11 @@ class VehicleAgent:
         self.log_states = fleet.log.states == "all" if log_states is None else log_states
         self.clock = clock
         self.close_bus = close_bus
+        # a vehicle agent started by a fleet runner stops when the runner is gone (see
+        # run(); on Linux also by the parent-death signal set in vehicle_command)
+        self.exit_with_parent = exit_with_parent
+        self._parent = os.getppid()
+        self.parent_gone = False
         self.boot = new_id(f"{vehicle}-")
         self.playbook = fleet.playbook_of(vehicle)
         self.world = fleet.world
@@ -224,6 +230,16 @@ class VehicleAgent:
         return int(self.clock() * 1000)
 
     def start(self) -> None:
+        """Come up on the bus. Raises :class:`FleetError` when an agent of this vehicle is
+        already alive (its liveliness token is on the bus): two agents of one vehicle
+        would both take its calls."""
+        alive = self.bus.tokens(self.keys.alive(self.vehicle), timeout=0.5)
+        if alive:
+            raise FleetError(
+                f"vehicle {self.vehicle} is already running on fleet {self.fleet.name} "
+                f"(its liveliness token {alive[0]} is on the bus); stop that agent first, "
+                "or give this one another --id"
+            )
         security = self.fleet.security
         self._started_ms = self.now_ms()
         window = int(security.window_s * 1000)
@@ -292,6 +308,10 @@ class VehicleAgent:
         next_tick = begin + dt
         next_state = begin + period
         while not self._stop.is_set() and not (stop is not None and stop.is_set()):
+            if self.exit_with_parent and os.getppid() != self._parent:
+                self.parent_gone = True
+                self._record("connection", {"event": "parent-gone", "boot": self.boot})
+                break
             now = time.monotonic()
             if duration is not None and now - begin >= duration:
                 break

@@ -49,6 +49,10 @@ class Bus(Protocol):
         for every later appearance and disappearance."""
         ...
 
+    def tokens(self, key_expr: str, timeout: float = 1.0) -> list[str]:
+        """The keys of the liveliness tokens present now that match ``key_expr``."""
+        ...
+
     def declare_queryable(self, key: str, handler: QueryHandler) -> Handle:
         """Answer queries matching ``key`` with ``handler(key)`` (None: no answer)."""
         ...
@@ -150,6 +154,10 @@ class EmbeddedNetwork:
         for callback in watchers:
             callback(key, True)
         return ident
+
+    def present(self, expr: str) -> list[str]:
+        with self._lock:
+            return sorted({t.expr for t in self._tokens.values() if matches(expr, t.expr)})
 
     def watch(self, owner: int, expr: str, callback: TokenCallback) -> int:
         ident = self._next()
@@ -255,6 +263,11 @@ class EmbeddedBus:
     def watch_tokens(self, key_expr: str, callback: TokenCallback) -> Handle:
         self._check()
         return _EmbeddedHandle(self.network, self.network.watch(self._owner, key_expr, callback))
+
+    def tokens(self, key_expr: str, timeout: float = 1.0) -> list[str]:
+        self._check()
+        del timeout  # the embedded network knows at once
+        return self.network.present(key_expr)
 
     def declare_queryable(self, key: str, handler: QueryHandler) -> Handle:
         self._check()

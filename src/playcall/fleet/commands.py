@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import signal
 import sys
 import tempfile
@@ -39,6 +40,67 @@ def _handled(func: F) -> F:
         return handle_errors(func)(*args, **kwargs)
 
     return wrapper  # type: ignore[return-value]
+
+
+EXIT_GRACE_S = 3.0
+"""After a stop request, the agent leaves cleanly within this many seconds or exits
+anyway (a middleware session that hangs on close must not leave an orphan flying; the
+mission log survives a hard exit)."""
+
+
+def _exit_soon() -> None:
+    import threading
+
+    timer = threading.Timer(EXIT_GRACE_S, lambda: os._exit(0))
+    timer.daemon = True
+    timer.start()
+
+
+def _refuse_a_second_agent(
+    fleet: Any, vehicle: str, connect: tuple[str, ...] | None
+) -> None:
+    """Raise :class:`~playcall.fleet.model.FleetError` when an agent of ``vehicle`` is
+    already alive. Vehicles are peers that only reach the hub (the operator), so the
+    question goes to the hub as a Zenoh client, which the hub routes for (as for
+    `playcall status`); without a reachable hub there is nobody to ask."""
+    from playcall.fleet.messages import Keys
+    from playcall.fleet.model import FleetError
+    from playcall.fleet.zenohbus import ZenohBus, ZenohUnavailable
+
+    try:
+        probe = ZenohBus.open(fleet.zenoh, "tool", connect=connect)
+    except ZenohUnavailable:
+        return
+    try:
+        deadline = time.monotonic() + 2.0
+        while probe.peers() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)  # the hub's connection comes up asynchronously
+        alive = probe.tokens(Keys(fleet.name).alive(vehicle), timeout=1.0)
+    finally:
+        probe.close()
+    if alive:
+        raise FleetError(
+            f"vehicle {vehicle} is already running on fleet {fleet.name} (its liveliness "
+            f"token {alive[0]} is on the bus); stop that agent first, or give this one "
+            "another --id"
+        )
+
+
+def _die_with_parent() -> None:
+    """Linux: ask the kernel for SIGTERM when the parent process dies (prctl
+    PR_SET_PDEATHSIG), then make sure it has not died already. Elsewhere the agent's
+    watchdog (``VehicleAgent(exit_with_parent=True)``) notices the new parent."""
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):  # pragma: no cover - no usable libc
+            pass
+    if parent == 1:
+        raise SystemExit(0)  # the parent is already gone
 
 
 def _endpoints(values: tuple[str, ...]) -> tuple[str, ...] | None:
@@ -83,6 +145,12 @@ CONNECT_OPTION = click.option(
 @click.option(
     "--no-log-feed", is_flag=True, help="Do not publish log records on playcall/<fleet>/log."
 )
+@click.option(
+    "--exit-with-parent",
+    is_flag=True,
+    help="Stop when the process that started this agent ends (a fleet runner passes it): "
+    "the parent-death signal on Linux, a watchdog on the parent elsewhere.",
+)
 @_handled
 def vehicle_command(
     vehicle_id: str,
@@ -95,6 +163,7 @@ def vehicle_command(
     duration: float | None,
     rate: float | None,
     no_log_feed: bool,
+    exit_with_parent: bool,
 ) -> None:
     """Run the agent of vehicle ID: its controller on the fleet's Zenoh bus.
 
@@ -108,8 +177,11 @@ def vehicle_command(
     from playcall.fleet.missionlog import MissionLog
     from playcall.fleet.zenohbus import ZenohBus
 
+    if exit_with_parent:
+        _die_with_parent()
     fleet = load_fleet(fleet_file)
     key = fleet.key()
+    _refuse_a_second_agent(fleet, vehicle_id, _endpoints(connect))
     machine = load_vehicle_controller(fleet, vehicle_id, controller)
     log = MissionLog(log_file, synchronous=fleet.log.synchronous) if log_file else None
     bus = ZenohBus.open(
@@ -126,11 +198,13 @@ def vehicle_command(
             simulate=simulate,
             state_rate=rate,
             publish_log=not no_log_feed,
+            exit_with_parent=exit_with_parent,
         )
 
         def stop(signum: int, frame: Any) -> None:
             del signum, frame
             agent.request_stop()
+            _exit_soon()
 
         signal.signal(signal.SIGTERM, stop)
         signal.signal(signal.SIGINT, stop)
@@ -144,6 +218,8 @@ def vehicle_command(
         try:
             agent.run(duration)
         finally:
+            if agent.parent_gone:
+                _exit_soon()
             agent.stop()
     finally:
         bus.close()

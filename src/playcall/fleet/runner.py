@@ -235,6 +235,7 @@ class ProcessFleet:
             "--simulate",
             "--controller",
             str(self.controller_file(vehicle)),
+            "--exit-with-parent",
         ]
         for endpoint in self.listen:
             args += ["--connect", endpoint]

@@ -179,6 +179,14 @@ class ZenohBus:
         )
         return self._keep(subscriber)
 
+    def tokens(self, key_expr: str, timeout: float = 1.0) -> list[str]:
+        found: list[str] = []
+        for reply in self._session.liveliness().get(key_expr, timeout=timeout):
+            sample = reply.ok
+            if sample is not None:
+                found.append(str(sample.key_expr))
+        return sorted(set(found))
+
     def declare_queryable(self, key: str, handler: QueryHandler) -> Handle:
         def on_query(query: Any) -> None:
             try:
