@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -466,3 +466,70 @@ def test_the_log_feed_lets_a_remote_operator_record_a_replayable_log(
     assert result.ok and result.boots == 1 and result.transitions >= 2, result.summary()
     kinds = [r.kind for r in read_records([recorded.path])]
     assert kinds.count("boot") == 1 and "call-sent" in kinds and "rejected" in kinds
+
+
+def _script_fleet(tmp_path: Path) -> EmbeddedFleet:
+    extra = "script:\n  - {at: 0, call: TrackTargetBC, vehicle: uav-1}\n"
+    fleet = load_fleet(write_fleet(tmp_path, extra=extra))
+    controller = isr_controller()
+    return EmbeddedFleet(fleet, controllers={v: controller for v in fleet.vehicle_ids})
+
+
+def _play(runner: EmbeddedFleet, vehicle: str) -> str | None:
+    return runner.monitor.status(vehicle).play
+
+
+def _tick_until(runner: EmbeddedFleet, predicate: Callable[[], bool], timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        runner.step_script()
+        if predicate():
+            return True
+        time.sleep(0.05)
+    return predicate()
+
+
+def test_mission_time_starts_when_the_fleet_is_up(tmp_path: Path) -> None:
+    runner = _script_fleet(tmp_path)
+    try:
+        runner.monitor.start()
+        for vehicle in ("uav-2", "uav-3"):
+            runner.start_vehicle(vehicle)
+        assert runner.step_script() == [] and runner.script.mission_time is None
+        time.sleep(0.3)
+        assert runner.step_script() == []  # uav-1 is late: the script waits for it
+        runner.start_vehicle("uav-1")
+        sent = runner.step_script()
+        assert [(c.play, c.vehicle) for c in sent] == [("TrackTargetBC", "uav-1")]
+        assert runner.monitor.wait_for("uav-1", lambda s: s.play == "TrackTargetBC", WAIT)
+    finally:
+        runner.close()
+
+
+def test_a_call_sent_before_its_vehicle_is_up_is_sent_again(tmp_path: Path) -> None:
+    runner = _script_fleet(tmp_path)
+    runner.script.start_within = 0.0  # start at once, as after a long wait
+    try:
+        runner.monitor.start()
+        sent = runner.step_script()  # uav-1 is not there: the message is lost
+        assert [c.vehicle for c in sent] == ["uav-1"] and runner.script.outstanding == ["uav-1"]
+        runner.start_vehicle("uav-1")
+        assert _tick_until(runner, lambda: _play(runner, "uav-1") == "TrackTargetBC", WAIT)
+        assert _tick_until(runner, lambda: not runner.script.outstanding, WAIT)
+    finally:
+        runner.close()
+
+
+def test_a_restarted_vehicle_gets_its_play_back(tmp_path: Path) -> None:
+    runner = _script_fleet(tmp_path)
+    with runner:
+        assert _tick_until(runner, lambda: _play(runner, "uav-1") == "TrackTargetBC", WAIT)
+        first_boot = runner.monitor.status("uav-1").boot
+        runner.kill("uav-1")
+        runner.restart("uav-1")
+        assert _tick_until(
+            runner,
+            lambda: runner.monitor.status("uav-1").boot != first_boot
+            and runner.monitor.status("uav-1").play == "TrackTargetBC",
+            WAIT,
+        )

@@ -476,7 +476,8 @@ def fleet_command(
         while duration is None or time.monotonic() - begin < duration:
             for call in runner.step_script():
                 target = call.vehicle or f"team {call.team}"
-                click.echo(f"[{time.monotonic() - begin:6.1f}s] call {call.play} -> {target}")
+                mission = runner.script.mission_time or 0.0
+                click.echo(f"[{mission:6.1f}s] call {call.play} -> {target}")
             time.sleep(0.05)
             if time.monotonic() >= next_status:
                 next_status += status_every

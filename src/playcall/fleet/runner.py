@@ -30,6 +30,7 @@ from playcall.fleet.bus import EmbeddedBus, EmbeddedNetwork
 from playcall.fleet.missionlog import MissionLog
 from playcall.fleet.model import Fleet, FleetError, ScriptCall
 from playcall.fleet.operator import FleetMonitor, Operator
+from playcall.fleet.script import ScriptRunner
 
 
 def fleet_controllers(
@@ -53,17 +54,6 @@ def fleet_controllers(
             by_source[source] = controller
         out[spec.id] = controller
     return out
-
-
-class _Script:
-    def __init__(self, calls: Sequence[ScriptCall]) -> None:
-        self.pending = sorted(calls, key=lambda c: c.at)
-
-    def due(self, elapsed: float) -> list[ScriptCall]:
-        out: list[ScriptCall] = []
-        while self.pending and self.pending[0].at <= elapsed:
-            out.append(self.pending.pop(0))
-        return out
 
 
 class EmbeddedFleet:
@@ -92,14 +82,12 @@ class EmbeddedFleet:
         self.agents: dict[str, VehicleAgent] = {}
         self._threads: dict[str, threading.Thread] = {}
         self._buses: dict[str, EmbeddedBus] = {}
-        self._script = _Script(fleet.script)
-        self._started = 0.0
+        self.script = ScriptRunner(fleet, self.operator, self.monitor)
 
     def start(self) -> EmbeddedFleet:
         self.monitor.start()
         for vehicle in self.fleet.vehicle_ids:
             self.start_vehicle(vehicle)
-        self._started = time.monotonic()
         return self
 
     def start_vehicle(self, vehicle: str) -> VehicleAgent:
@@ -144,11 +132,9 @@ class EmbeddedFleet:
         return self.start_vehicle(vehicle)
 
     def step_script(self) -> list[ScriptCall]:
-        """Send the scripted calls that are due; return them."""
-        due = self._script.due(time.monotonic() - self._started)
-        for call in due:
-            self.operator.call(call.play, vehicle=call.vehicle, team=call.team)
-        return due
+        """Play the script (:class:`~playcall.fleet.script.ScriptRunner`): send what is
+        due, resend what is not acknowledged; return the calls sent for the first time."""
+        return self.script.tick()
 
     def close(self) -> None:
         for vehicle in list(self.agents):
@@ -206,8 +192,7 @@ class ProcessFleet:
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
         self._stderr: dict[str, IO[bytes]] = {}
         self._controller_files: dict[str, Path] = {}
-        self._script = _Script(fleet.script)
-        self._started = 0.0
+        self.script = ScriptRunner(fleet, self.operator, self.monitor)
         self._closed = False
 
     def controller_file(self, vehicle: str) -> Path:
@@ -249,7 +234,6 @@ class ProcessFleet:
         self.monitor.start()
         for vehicle in self.fleet.vehicle_ids:
             self.start_vehicle(vehicle)
-        self._started = time.monotonic()
         return self
 
     def start_vehicle(self, vehicle: str) -> subprocess.Popen[bytes]:
@@ -297,10 +281,8 @@ class ProcessFleet:
         return path.read_text(encoding="utf-8", errors="replace") if path.exists() else ""
 
     def step_script(self) -> list[ScriptCall]:
-        due = self._script.due(time.monotonic() - self._started)
-        for call in due:
-            self.operator.call(call.play, vehicle=call.vehicle, team=call.team)
-        return due
+        """As :meth:`EmbeddedFleet.step_script`."""
+        return self.script.tick()
 
     def close(self) -> None:
         if self._closed:
