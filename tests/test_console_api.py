@@ -198,6 +198,10 @@ def test_login_validates_its_input(client: TestClient) -> None:
     assert "not valid JSON" in message
     error_of(post("/api/login", content=b"\xff\xfe", headers=headers), 400)
     error_of(post("/api/login", content=b"role=operator"), 415)
+    deep = b'{"role": ' + b"[" * 5000 + b"]" * 5000 + b"}"
+    assert "nested deeper" in error_of(post("/api/login", content=deep, headers=headers), 400)
+    twice = b'{"role": "observer", "role": "operator"}'
+    assert "given twice" in error_of(post("/api/login", content=twice, headers=headers), 400)
     error_of(post("/api/login", content=b"{" + b" " * 20_000 + b"}", headers=headers), 413)
 
 
@@ -495,6 +499,8 @@ def test_websocket_feed(client: TestClient) -> None:
         assert numbers == sorted(set(numbers))  # each sample once, in order
         ws.send_text("not json")
         assert _next(ws, "error")["message"].startswith("not valid JSON")
+        ws.send_text('{"type": ' + "[" * 2000 + "]" * 2000 + "}")
+        assert "nested deeper" in _next(ws, "error")["message"]  # and the socket stays open
         ws.send_json({"type": "call", "play": "SearchForest"})
         assert "over HTTP" in _next(ws, "error")["message"]
         ws.send_json({"type": "ping"})

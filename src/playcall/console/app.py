@@ -57,6 +57,55 @@ CSP = (
 )
 
 
+
+MAX_JSON_DEPTH = 32
+"""Deepest nesting of arrays and objects accepted in a request body or a WebSocket
+message: the API's documents are two levels deep."""
+
+
+class _BadJson(ValueError):
+    """JSON that parses but is refused: nested too deep, or a key given twice."""
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _BadJson(f"the key {key!r} is given twice")
+        out[key] = value
+    return out
+
+
+def _depth(text: str) -> int:
+    """The deepest nesting of [ and { outside strings (one pass, no recursion)."""
+    deepest = depth = 0
+    in_string = escaped = False
+    for char in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif char == "\\":
+                escaped = True
+            elif char == '"':
+                in_string = False
+        elif char == '"':
+            in_string = True
+        elif char in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif char in "]}":
+            depth -= 1
+    return deepest
+
+
+def _loads(text: str) -> Any:
+    """``json.loads`` that refuses deep nesting (before parsing: the parser would recurse)
+    and duplicate keys, with :class:`_BadJson`."""
+    if _depth(text) > MAX_JSON_DEPTH:
+        raise _BadJson(f"nested deeper than {MAX_JSON_DEPTH} levels")
+    return json.loads(text, object_pairs_hook=_no_duplicates)
+
+
 class ApiError(Exception):
     def __init__(self, status: int, message: str, **extra: Any) -> None:
         super().__init__(message)
@@ -274,7 +323,7 @@ class Console:
             chunks.append(chunk)
         raw = b"".join(chunks)
         try:
-            data = json.loads(raw.decode("utf-8"))
+            data = _loads(raw.decode("utf-8"))
         except UnicodeDecodeError:
             raise ApiError(400, "the body is not UTF-8") from None
         except json.JSONDecodeError as error:
@@ -283,6 +332,8 @@ class Console:
                 f"the body is not valid JSON: {error.msg} (line {error.lineno}, "
                 f"column {error.colno})",
             ) from None
+        except _BadJson as error:
+            raise ApiError(400, f"the body is not acceptable JSON: {error}") from None
         if not isinstance(data, dict):
             raise ApiError(400, "the body must be a JSON object")
         unknown = sorted(set(data) - set(fields))
@@ -790,11 +841,14 @@ class Console:
                 await websocket.send_json({"type": "error", "message": "message too large"})
                 continue
             try:
-                data = json.loads(text)
+                data = _loads(text)
             except json.JSONDecodeError as error:
                 await websocket.send_json(
                     {"type": "error", "message": f"not valid JSON: {error.msg}"}
                 )
+                continue
+            except _BadJson as error:
+                await websocket.send_json({"type": "error", "message": f"not acceptable: {error}"})
                 continue
             kind = data.get("type") if isinstance(data, dict) else None
             if kind == "ping":
