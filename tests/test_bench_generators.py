@@ -31,10 +31,8 @@ from playcall.export.slugs_import import load_slugs, parse_structuredslugs  # no
 from playcall.ltl.ast import Iff, Next, Not, Or, Var  # noqa: E402
 from playcall.spec.model import GR1Spec, SpecFormula, Variable  # noqa: E402
 
-REFERENCE = next(
-    (d for d in (ROOT / "benchmarks" / "reference", Path("/work/shared/benchmarks")) if d.is_dir()),
-    None,
-)
+_REFERENCE_DIR = ROOT / "benchmarks" / "reference"
+REFERENCE = _REFERENCE_DIR if _REFERENCE_DIR.is_dir() else None
 needs_reference = pytest.mark.skipif(REFERENCE is None, reason="no reference benchmark files")
 SHIPPED = {
     "arbiter": (2, 3, 4, 5, 6, 7, 8, 10, 12, 16, 20, 24, 32),

@@ -32,10 +32,8 @@ from playcall.ltl.ast import (
 from playcall.spec.model import GR1Spec, Variable
 
 ROOT = Path(__file__).resolve().parent.parent
-REFERENCE = next(
-    (d for d in (ROOT / "benchmarks" / "reference", Path("/work/shared/benchmarks")) if d.is_dir()),
-    None,
-)
+_REFERENCE_DIR = ROOT / "benchmarks" / "reference"
+REFERENCE = _REFERENCE_DIR if _REFERENCE_DIR.is_dir() else None
 needs_reference = pytest.mark.skipif(REFERENCE is None, reason="no reference benchmark files")
 
 

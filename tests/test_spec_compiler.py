@@ -37,14 +37,14 @@ def test_isr_spec_matches_golden() -> None:
 def test_isr_key_formulas_are_the_fixed_templates() -> None:
     spec = compile_playbook(load_playbook(ISR))
     safety = {f.label: f.formula for f in spec.sys_safety}
-    # NOTES 2: one merged biconditional for SearchArea, used by two plays
+    # docs/semantics.md, fix 2: one merged biconditional for SearchArea, used by two plays
     assert safety["behavior:SearchArea"] == parse(
         "SearchArea <-> (TrackTargetBC & Fuel & Sensor & R_BC & !Target)"
         " | (SearchForest & Fuel & Sensor & R_F & !DataOut)"
     )
-    # NOTES 3: contingency triggered by the failed sensor
+    # docs/semantics.md, fix 3: contingency triggered by the failed sensor
     assert safety["behavior:Refuel"] == parse("Refuel <-> R_CS & !Fuel")
-    # (8) star map, and exactly one region instead of a parity chain (NOTES 1)
+    # (8) star map, and exactly one region instead of a parity chain (fix 1)
     assert safety["map:R_F"] == parse("R_F -> X R_F | X R_o")
     assert safety["map:exactly-one"] == parse("one(X R_o, X R_CS, X R_BC, X R_F)")
     # (5) one play at a time

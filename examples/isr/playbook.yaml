@@ -1,10 +1,10 @@
 # The ISR mission of section V of Apker, Johnson and Humphrey, "LTL Templates for
 # Play-Calling Supervisory Control": Tables 3-7, the star map (8), contingency Table 4.
 #
-# Deliberate deviations from the printed paper (see docs/playbook.md):
-#  - one sensor, DataOut, for both forest plays (Table 7 writes !S_Data for the same event);
-#  - the playcall fixes for (1)/(8) exactly-one region, merged behavior biconditionals and
-#    the triggered contingency (7) are compiler options, on by default.
+# Deliberate deviations from the printed paper (numbered as in docs/semantics.md):
+#  - fix 6: one sensor, DataOut, for both forest plays (Table 7 writes !S_Data);
+#  - fixes 1-3, exactly-one region for (1)/(8), merged behavior biconditionals and the
+#    triggered contingency (7), are on by default (2 and 3 are compiler options).
 playbook: isr-demo
 vehicles: [uav-1, uav-2, uav-3]
 hub: R_o
@@ -62,7 +62,7 @@ contingencies:                   # Table 4
   - {name: refuel, health_false: [Fuel], health_true: [], behavior: Refuel, region: R_CS}
 
 # Storage stays full until the data has been delivered (a persistence assumption the
-# paper leaves implicit; see NOTES.md item 4).
+# paper leaves implicit; see docs/semantics.md, fix 4).
 assumptions:
   - "G ((DataOut & !DeliverData) -> X DataOut)"
 guarantees: []

@@ -41,13 +41,13 @@ behaviors:
 
 sensors:
   Target: {kind: mission, description: The UAV has detected a ground target}
-  # NOTES.md item 6: one sensor, DataOut, for both forest plays (Table 7 writes !S_Data).
-  # holds_until (NOTES.md item 4): the storage stays full until the data is delivered.
+  # docs/semantics.md, fix 6: one sensor, DataOut, for both forest plays (Table 7 writes !S_Data).
+  # holds_until (docs/semantics.md, fix 4): the storage stays full until the data is delivered.
   DataOut:
     kind: mission
     description: The UAV has no available data storage capacity
     holds_until: DeliverData
-  # restored_by (NOTES.md item 4): refuelling brings the fuel back.
+  # restored_by (docs/semantics.md, fix 4): refuelling brings the fuel back.
   Fuel: {kind: health, description: The UAV has sufficient fuel to continue, restored_by: Refuel}
   Sensor: {kind: health, description: The UAVs sensor is functioning}
 
@@ -84,6 +84,6 @@ assumptions: []
 guarantees: []
 
 options:
-  contingency: triggered      # NOTES.md item 3; `paper` is the printed (7)
-  exclusive_behaviors: false  # NOTES.md item 5; the paper's form
-  merge_behaviors: true       # NOTES.md item 2
+  contingency: triggered      # docs/semantics.md, fix 3; `paper` is the printed (7)
+  exclusive_behaviors: false  # docs/semantics.md, fix 5; the paper's form
+  merge_behaviors: true       # docs/semantics.md, fix 2

@@ -15,7 +15,7 @@ Conventions
 * ``And`` and ``Or`` are n-ary with at least two arguments (use :func:`conj` and
   :func:`disj` to build them; they flatten and handle the 0- and 1-argument cases).
 * ``ExactlyOne(args)`` holds when exactly one argument holds. It states "exactly one
-  region" (the fix of NOTES.md item 1: the paper's ⊻ chain is parity, not exclusivity).
+  region" (docs/semantics.md, fix 1: the paper's ⊻ chain is parity, not exclusivity).
 """
 
 from __future__ import annotations

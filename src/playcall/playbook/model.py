@@ -145,11 +145,12 @@ class Options:
 
     * ``contingency``: ``triggered`` (default; Bc only while the listed health sensors
       have failed: □(Bc ↔ (R ∧ ⋀¬Hf ∧ ⋀Ht))) or ``paper`` (the printed (7):
-      □(Bc ↔ (R ∧ ⋀Ht))). See NOTES.md item 3 and docs/playbook.md.
+      □(Bc ↔ (R ∧ ⋀Ht))). See docs/semantics.md, fix 3.
     * ``exclusive_behaviors``: if true, behaviors are one enumeration (at most one runs
-      at a time, ``idle_behavior`` when none); default false, as in the paper.
+      at a time, ``idle_behavior`` when none); default false, as in the paper
+      (docs/semantics.md, fix 5).
     * ``merge_behaviors``: if true (default), all uses of one behavior are merged into
-      one biconditional (NOTES.md item 2); false reproduces the paper's literal,
+      one biconditional (docs/semantics.md, fix 2); false reproduces the paper's literal,
       unrealizable encoding.
     * ``adjacency_tolerance``: only for ``adjacency: geometry``; regions are adjacent when
       their boundaries share more than this length, and overlap when their intersection

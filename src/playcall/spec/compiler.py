@@ -9,16 +9,18 @@ Variables: one boolean per command (environment), per mission and health sensor
 (environment) and per behavior (system); the regions are ONE enumeration variable
 ``region`` (system), so "exactly one region" holds by construction. With the option
 ``exclusive_behaviors`` the behaviors are one enumeration ``behavior`` whose first value
-is the idle behavior (NOTES.md item 5).
+is the idle behavior (docs/semantics.md, fix 5).
 
-Deliberate deviations from the printed paper (each documented in docs/playbook.md):
+Deliberate deviations from the printed paper, numbered as in docs/semantics.md (which
+gives each one's reason and the way back to the paper's form):
 
-1. exactly-one region instead of a ⊻ chain (NOTES.md item 1);
-2. all biconditionals of one behavior merged into □(B ↔ (X ∨ Y ∨ …)) (item 2; the
-   literal form stays available with ``options: {merge_behaviors: false}``);
-3. contingency safety triggered by the failed sensors (item 3; ``contingency: paper``
-   restores the printed form);
-4. sensor shorthands and user assumptions (item 4).
+1. exactly-one region instead of a ⊻ chain;
+2. all biconditionals of one behavior merged into □(B ↔ (X ∨ Y ∨ …)) (the literal form
+   stays available with ``options: {merge_behaviors: false}``);
+3. contingency safety triggered by the failed sensors (``contingency: paper`` restores
+   the printed form);
+4. sensor shorthands and user assumptions;
+5. exclusive behaviors as an option (``exclusive_behaviors: true``).
 """
 
 from __future__ import annotations
@@ -212,7 +214,7 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
     env_init.append(env0)
     sys_init.append(sys0)
 
-    # sensor shorthands (NOTES.md item 4)
+    # sensor shorthands (docs/semantics.md, fix 4)
     for sensor in playbook.sensors:
         if sensor.holds_until:
             prov = Provenance(
@@ -269,7 +271,7 @@ def _with_template(prov: Provenance, template: str) -> Provenance:
 def _merge_behavior_rules(rules: Iterable[SpecFormula], behaviors: list[str]) -> list[SpecFormula]:
     """Merge every □(B ↔ Xk) over one behavior B into □(B ↔ (X1 ∨ X2 ∨ …)).
 
-    NOTES.md item 2: □(B ↔ X) ∧ □(B ↔ Y) forces X ≡ Y, which makes the paper's own demo
+    docs/semantics.md, fix 2: □(B ↔ X) ∧ □(B ↔ Y) forces X ≡ Y, which makes the paper's own demo
     (SearchArea in two plays) unrealizable. The merged formula keeps the provenance of
     every play and contingency that contributed.
     """
@@ -342,7 +344,7 @@ def _add_user_formula(
 
 
 def paper_literal(playbook: Playbook) -> GR1Spec:
-    """The specification with every fix of NOTES.md items 2 and 3 undone (for comparing
+    """The specification with fixes 2 and 3 of docs/semantics.md undone (for comparing
     with the paper): separate biconditionals per play and the printed contingency form."""
     from dataclasses import replace
 

@@ -2,14 +2,14 @@
 
 Apker, Johnson and Humphrey, "LTL Templates for Play-Calling Supervisory Control",
 section IV, equations (1)–(7). Each function returns the formulas exactly as the paper
-prints them (with the corrections of ``shared/paper/NOTES.md`` applied where noted), as
+prints them (with the fixes of docs/semantics.md applied where noted), as
 :class:`~playcall.spec.model.SpecFormula` values tagged with their provenance. Safety
 formulas are returned as the bodies ρ of □ρ and liveness formulas as the bodies J of □◇J
 (see :mod:`playcall.spec.model`).
 
 Notation: C a command, B a behavior, M a mission sensor literal, H a health sensor, R a
 region (a value of the single region variable). The merging of several biconditionals
-over one behavior (NOTES.md item 2) is not a template; it is done by the compiler.
+over one behavior (docs/semantics.md, fix 2) is not a template; it is done by the compiler.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def regions_map(
     For every region Ri with neighbours Rj:  □(Ri → ◯Ri ∨ ⋁ ◯Rj), and
     □ exactly-one(◯R1, …, ◯Rk).
 
-    Fix (NOTES.md item 1): the paper writes the last conjunct as a chain of ⊻, which is
+    Fix (docs/semantics.md, fix 1): the paper writes the last conjunct as a chain of ⊻, which is
     parity (true when three regions hold at once); we state "exactly one". In the
     symbolic encoding the region is a single integer variable, so this conjunct holds by
     construction; it is kept in the specification so that printed output and every
@@ -198,7 +198,7 @@ def contingency(
     """Equation (7), the Contingency Structure (Hf, Ht, Bc, R).
 
     Paper (``triggered=False``):  □(Bc ↔ (R ∧ ⋀Ht))
-    Triggered (default, NOTES.md item 3):  □(Bc ↔ (R ∧ ⋀¬Hf ∧ ⋀Ht))
+    Triggered (default, docs/semantics.md, fix 3):  □(Bc ↔ (R ∧ ⋀¬Hf ∧ ⋀Ht))
     Both:  □◇((⋀¬Hf ∧ ⋀Ht) → Bc)
 
     The printed safety formula ignores the trigger {Hf}, so a healthy UAV passing R_CS

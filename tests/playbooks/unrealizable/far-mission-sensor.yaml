@@ -1,6 +1,6 @@
 # Region 1 (A) and Region 2 (D) share no neighbour and nothing keeps Alarm from
 # flipping: the environment raises it whenever the vehicle is about to reach A and
-# clears it whenever the vehicle is about to reach D (NOTES.md item 4).
+# clears it whenever the vehicle is about to reach D (docs/semantics.md, fix 4).
 playbook: far-mission-sensor
 vehicles: [v1]
 hub: B

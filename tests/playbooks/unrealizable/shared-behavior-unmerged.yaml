@@ -1,5 +1,5 @@
 # SearchArea is used by two plays; without merging, each play forces its own
-# biconditional and the two conditions must be equal (NOTES.md item 2).
+# biconditional and the two conditions must be equal (docs/semantics.md, fix 2).
 playbook: shared-behavior-unmerged
 vehicles: [uav-1]
 hub: R_o
