@@ -51,10 +51,17 @@ class RuntimeEvent:
 
 @dataclass(frozen=True, slots=True)
 class AssumptionViolation(RuntimeEvent):
-    """The inputs broke environment assumptions (or the initial condition)."""
+    """The inputs broke environment assumptions (or the initial condition).
+
+    ``formulas`` are the broken formulas of the specification (environment initial
+    condition or safety), ``labels`` their labels and ``descriptions`` their provenance
+    (e.g. ``mutex SearchForest (5) @ playbook.yaml:44:3``), in the spec's order; all three
+    are empty when no single formula is to blame.
+    """
 
     labels: tuple[str, ...] = ()
     descriptions: tuple[str, ...] = ()
+    formulas: tuple[SpecFormula, ...] = ()
 
     @property
     def kind(self) -> str:
@@ -131,6 +138,13 @@ def _describe(item: SpecFormula) -> str:
     return item.label or "assumption"
 
 
+def violation(step: int, broken: list[SpecFormula]) -> AssumptionViolation:
+    """The event naming the broken formulas ``broken``."""
+    return AssumptionViolation(
+        step, tuple(f.label for f in broken), tuple(_describe(f) for f in broken), tuple(broken)
+    )
+
+
 class Executor:
     """Steps an explicit :class:`~playcall.controller.model.Controller`."""
 
@@ -175,14 +189,7 @@ class Executor:
         if state is not None:
             self._enter(state)
             return self._result(())
-        violated = [
-            _describe(f)
-            for f in self.spec.env_init
-            if not evaluate(f.formula, given, None, self.enums)
-        ]
-        events: list[RuntimeEvent] = [
-            AssumptionViolation(0, tuple(f.label for f in self.spec.env_init), tuple(violated))
-        ]
+        events: list[RuntimeEvent] = [self._initial_violation(given)]
         values = dict(given)
         for var in self._outputs:
             values[var.name] = var.low
@@ -227,6 +234,20 @@ class Executor:
         goal = self.controller.states[self._state].goal if self._state is not None else None
         return StepResult(self._step, dict(self._values), self._state, goal, events)
 
+    def _initial_violation(self, given: dict[str, int]) -> AssumptionViolation:
+        """The event for initial inputs that the controller has no initial state for:
+        names the formulas of θe the inputs break (a formula of θe that mentions outputs,
+        which only imported specifications can have, is not decided by the inputs and
+        never named)."""
+
+        def broken(item: SpecFormula) -> bool:
+            try:
+                return not evaluate(item.formula, given, None, self.enums)
+            except (KeyError, ValueError):
+                return False
+
+        return violation(0, [f for f in self.spec.env_init if broken(f)])
+
     def _violations(self, current: dict[str, int], given: dict[str, int]) -> list[SpecFormula]:
         nxt = dict(current)
         nxt.update(given)
@@ -242,26 +263,15 @@ class Executor:
         current = self._values
         events: list[RuntimeEvent] = []
         if entering:
-            broken = self._violations(current, given)
-            events.append(
-                AssumptionViolation(
-                    self._step, tuple(f.label for f in broken), tuple(_describe(f) for f in broken)
-                )
-            )
+            events.append(violation(self._step, self._violations(current, given)))
         else:
             resumed = self._resynchronize(current, given)
             if resumed is not None:
                 self._enter(resumed)
                 return self._result((Resynchronized(self._step, resumed),))
-            if self._violations(current, given):
-                broken = self._violations(current, given)
-                events.append(
-                    AssumptionViolation(
-                        self._step,
-                        tuple(f.label for f in broken),
-                        tuple(_describe(f) for f in broken),
-                    )
-                )
+            broken = self._violations(current, given)
+            if broken:
+                events.append(violation(self._step, broken))
         chosen = None
         for candidate in itertools.islice(self._candidates(current, given), FALLBACK_CANDIDATES):
             if self._safe(current, candidate):

@@ -14,7 +14,6 @@ from collections.abc import Mapping
 
 from playcall.controller.symbolic import AnyController, ControllerError, SymbolicController
 from playcall.runtime.executor import (
-    AssumptionViolation,
     Executor,
     ExecutorError,
     Fallback,
@@ -70,9 +69,8 @@ class SymbolicExecutor(Executor):
         self._state = None
         self._goal = None
         self._values = values
-        labels = tuple(f.label for f in self.spec.env_init)
         events: list[RuntimeEvent] = [
-            AssumptionViolation(0, labels, ("initial inputs outside the initial condition",)),
+            self._initial_violation(given),
             Fallback(0, "initial inputs outside the initial condition"),
         ]
         return self._result(tuple(events))

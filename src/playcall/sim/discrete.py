@@ -9,10 +9,13 @@ from __future__ import annotations
 
 from playcall.controller.model import view_valuation
 from playcall.controller.symbolic import AnyController
-from playcall.runtime.executor import StepResult
+from playcall.ltl.printers import to_ascii
+from playcall.runtime.executor import AssumptionViolation, Fallback, RuntimeEvent, StepResult
 from playcall.runtime.symbolic import make_executor
 from playcall.sim.scenario import Scenario
-from playcall.sim.trace import Lanes, Trace, TraceStep
+from playcall.sim.trace import Lanes, Trace, TraceEvent, TraceStep
+from playcall.spec.model import GR1Spec
+from playcall.spec.render import full_formula
 
 
 def lanes_of(controller: AnyController) -> Lanes:
@@ -30,6 +33,21 @@ def lanes_of(controller: AnyController) -> Lanes:
     return Lanes(plays, missions, healths, tuple(behaviors), regions)
 
 
+def trace_event(spec: GR1Spec, event: RuntimeEvent) -> TraceEvent:
+    """An executor's event in the trace's terms (its message without the executor's own
+    step number, which counts from the reset, not from the scenario's first step)."""
+    message = event.describe().removeprefix(f"step {event.step}: ")
+    if isinstance(event, AssumptionViolation):
+        formulas = tuple(
+            to_ascii(full_formula("env_init" if f in spec.env_init else "env_safety", f.formula))
+            for f in event.formulas
+        )
+        return TraceEvent(event.kind, message, event.labels, event.descriptions, formulas)
+    if isinstance(event, Fallback):
+        return TraceEvent(event.kind, message, reason=event.reason)
+    return TraceEvent(event.kind, message)
+
+
 def trace_step(controller: AnyController, result: StepResult, step: int) -> TraceStep:
     view = view_valuation(controller.spec, dict(result.values))
     return TraceStep(
@@ -41,6 +59,7 @@ def trace_step(controller: AnyController, result: StepResult, step: int) -> Trac
         state=result.state,
         goal=result.goal,
         events=tuple(e.kind for e in result.events),
+        details=tuple(trace_event(controller.spec, e) for e in result.events),
     )
 
 

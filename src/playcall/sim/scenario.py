@@ -9,12 +9,15 @@
       - {at: 0, call: TrackTargetBC}               # the operator calls a play
       - {at: 5, set: {Target: true}}               # the world changes sensors
       - {at: 20, call: null}                       # the operator cancels the play
+      - {at: 22, set: {SearchForest: true}}        # a play's command, set directly
 
 Semantics (docs/runtime.md): the controller starts in its initial state (no play, mission
 sensors false, health sensors true, in the start region). Steps are numbered from 0; at
 step t the environment's inputs are the world after every event with ``at <= t``, and
 the vehicle answers with its outputs for step t. One play is called at a time: a call
-replaces the previous one.
+replaces the previous one. ``set`` may also name a play: it turns that play's command on
+or off and leaves the others alone, so setting a second play on while one is called
+breaks assumption (5) (to test the executor's fallback).
 """
 
 from __future__ import annotations
@@ -237,12 +240,14 @@ def _event(
             for key_node, value_node in set_node.value:
                 name = str(key_node.value)
                 value = scalar_value(value_node) if isinstance(value_node, ScalarNode) else None
-                if sensors is not None and name not in sensors:
+                settable = (*sensors, *(commands or ())) if sensors is not None else None
+                if settable is not None and name not in settable:
+                    plays = f"; plays are: {', '.join(commands)}" if commands else ""
                     reader.error(
                         key_node,
                         f"{field}.set.{name}",
                         f"unknown sensor {name!r}",
-                        f"sensors are: {', '.join(sensors)}",
+                        f"sensors are: {', '.join(sensors or ()) or 'none'}{plays}",
                         "scenario-unknown-sensor",
                     )
                 if not isinstance(value, bool):
