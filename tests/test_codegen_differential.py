@@ -116,8 +116,10 @@ def random_playbook_yaml(seed: int) -> str:
 
 
 def _realizable(spec: Any) -> Controller | None:
+    # vacuous specifications too: their environments break the assumptions, which is the
+    # point of some of the random specs (the executor's fallbacks)
     try:
-        result = synthesize(spec, max_states=5000, explicit=True)
+        result = synthesize(spec, max_states=5000, explicit=True, allow_vacuous=True)
     except Exception:
         return None
     if not result.realizable or result.explicit is None:

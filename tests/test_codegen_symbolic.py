@@ -62,7 +62,9 @@ Script = list[tuple[str, tuple[int, ...]]]
 
 def _symbolic(spec: GR1Spec, semantics: str = "slugs") -> SymbolicController | None:
     try:
-        result = synthesize(spec, semantics=semantics, explicit=False)
+        # random specs are often vacuous (the vehicle can make the environment break its
+        # assumptions); their controllers are still controllers to generate code from
+        result = synthesize(spec, semantics=semantics, explicit=False, allow_vacuous=True)
     except Exception:
         return None
     if not result.realizable or not isinstance(result.controller, SymbolicController):

@@ -29,7 +29,7 @@ plays:
 
 def _warnings(text: str) -> dict[str, list[str]]:
     playbook = parse_playbook(text, "warn.yaml")
-    result = synthesize(compile_playbook(playbook), explicit=True)
+    result = synthesize(compile_playbook(playbook), explicit=True, allow_vacuous=True)
     assert result.realizable and result.controller is not None and result.explicit is not None
     out: dict[str, list[str]] = {}
     for d in suspicious(result.explicit, playbook):
@@ -54,7 +54,7 @@ def test_isr_is_clean_and_realizable_and_the_paper_literal_form_is_not() -> None
     assert result.controller is not None
     assert suspicious_symbolic(result.controller, loaded.playbook) == ()
     assert loaded.playbook is not None
-    # NOTES.md item 2: separate biconditionals for SearchArea make the demo unrealizable
+    # docs/semantics.md, fix 2: separate biconditionals for SearchArea make the demo unrealizable
     assert not solve(paper_literal(loaded.playbook)).realizable
     from dataclasses import replace
 
@@ -62,7 +62,7 @@ def test_isr_is_clean_and_realizable_and_the_paper_literal_form_is_not() -> None
         loaded.playbook, options=replace(loaded.playbook.options, merge_behaviors=False)
     )
     assert not solve(compile_playbook(unmerged)).realizable
-    # NOTES.md item 5: exclusive behaviors keep the demo realizable
+    # docs/semantics.md, fix 5: exclusive behaviors keep the demo realizable
     exclusive = replace(
         loaded.playbook, options=replace(loaded.playbook.options, exclusive_behaviors=True)
     )

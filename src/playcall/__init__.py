@@ -22,6 +22,7 @@ _EXPORTS = {
     "PlaycallError": "playcall.errors",
     "InputError": "playcall.errors",
     "UnrealizableError": "playcall.errors",
+    "VacuousSpecification": "playcall.errors",
     "Diagnostic": "playcall.errors",
     "SourceLocation": "playcall.errors",
     # formulas
@@ -50,6 +51,7 @@ _EXPORTS = {
     "verify_symbolic": "playcall.verify.symbolic",
     "verify_controller": "playcall.verify.checker",
     "explain": "playcall.verify.explain",
+    "find_vacuity": "playcall.verify.vacuity",
     # running
     "Executor": "playcall.runtime.executor",
     "SymbolicExecutor": "playcall.runtime.symbolic",

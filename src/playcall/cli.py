@@ -122,16 +122,18 @@ SPEC_FORMATS = ["text", "latex", "json", "structuredslugs", "slugsin", "spectra"
 @click.option(
     "--paper-literal",
     is_flag=True,
-    help="Undo the NOTES.md fixes 2 and 3 (unmerged behaviors, printed contingency (7)).",
+    help="Undo fixes 2 and 3 of docs/semantics.md (unmerged behaviors, printed "
+    "contingency (7)).",
 )
 @handle_errors
 def spec_command(playbook: str, fmt: str, output: str | None, paper_literal: bool) -> None:
     """Print the GR(1) specification of PLAYBOOK.
 
-    Deliberate deviations from the printed paper, each documented in docs/playbook.md:
-    exactly-one region instead of a parity (⊻) chain; all uses of a behavior merged into
-    one biconditional; contingency (7) triggered by the failed health sensors
-    (options: merge_behaviors, contingency: paper, or --paper-literal).
+    Deliberate deviations from the printed paper, numbered and explained in
+    docs/semantics.md: exactly-one region instead of a parity (⊻) chain (fix 1); all
+    uses of a behavior merged into one biconditional (fix 2); contingency (7) triggered
+    by the failed health sensors (fix 3). Options merge_behaviors: false and
+    contingency: paper, or --paper-literal, restore the paper's forms.
     """
     from playcall.pipeline import load_spec
     from playcall.spec.render import render_json, render_latex, render_text
@@ -173,6 +175,27 @@ def _print_warnings(loaded: Any) -> None:
         click.echo(render_warning(warning), err=True)
 
 
+def _print_vacuity(name: str, playbook: str, vacuity: Any, *, err: bool = False) -> None:
+    """The headline and core of a vacuous playbook (check, synth, explain)."""
+    click.echo(f"{name} ({playbook}): VACUOUS: {vacuity.headline}", err=err)
+    click.echo(
+        "  every guarantee holds trivially, so a controller would prove nothing about the "
+        "playbook's goals",
+        err=err,
+    )
+    what = {
+        "forced": "assumptions the vehicle can always make fail (with its own rules)",
+        "no-initial-state": "parts whose initial conditions conflict",
+    }.get(vacuity.kind, "conflicting assumptions")
+    qualifier = "a minimal set" if vacuity.minimal else "a set (not minimized)"
+    click.echo(f"  {what}, {qualifier}:", err=err)
+    for element in vacuity.core:
+        click.echo(f"    - {element.render()}", err=err)
+    click.echo(
+        "  fix: remove or weaken one of them; --allow-vacuous synthesizes anyway", err=err
+    )
+
+
 @main.command("check")
 @click.argument("playbook", type=click.Path(dir_okay=False))
 @click.option(
@@ -202,6 +225,12 @@ def _print_warnings(loaded: Any) -> None:
     is_flag=True,
     help="Only decide realizability (no controller, no verification): the fastest answer.",
 )
+@click.option(
+    "--allow-vacuous",
+    is_flag=True,
+    help="Report a playbook whose assumptions can never hold as REALIZABLE (exit 0), as "
+    "before, instead of failing with exit code 1.",
+)
 @handle_errors
 def check_command(
     playbook: str,
@@ -210,12 +239,14 @@ def check_command(
     explicit: bool,
     max_states: int,
     realizability_only: bool,
+    allow_vacuous: bool,
 ) -> None:
     """Validate, synthesize and verify PLAYBOOK; print a one-screen summary.
 
     The controller is symbolic (BDDs) and is verified symbolically; its sizes are BDD
     node counts. PLAYBOOK may also be a slugs file (.structuredslugs, .slugsin). Exit code
-    0 when realizable, 1 when unrealizable, 2 when the input is invalid.
+    0 when realizable, 1 when unrealizable or vacuous (realizable only because the
+    assumptions can never hold; see --allow-vacuous), 2 when the input is invalid.
     """
     t0 = time.perf_counter()
     loaded = _load(playbook)
@@ -235,6 +266,13 @@ def check_command(
                 progress=progress,
             )
         seconds = time.perf_counter() - t0
+        if solution.realizable and not allow_vacuous:
+            from playcall.verify.vacuity import find_vacuity
+
+            vacuity = find_vacuity(spec, semantics, solution=solution)
+            if vacuity is not None:
+                _print_vacuity(spec.name, playbook, vacuity)
+                sys.exit(EXIT_UNREALIZABLE)
         verdict = "REALIZABLE" if solution.realizable else "UNREALIZABLE"
         click.echo(f"{spec.name} ({playbook}): {verdict}")
         click.echo(_variables_line(spec))
@@ -242,19 +280,24 @@ def check_command(
         if not solution.realizable:
             sys.exit(EXIT_UNREALIZABLE)
         return
-    from playcall.pipeline import synthesize
+    from playcall.pipeline import VacuousSpecification, synthesize
 
-    with _progress("synthesizing") as progress:
-        result = synthesize(
-            spec,
-            semantics=semantics,
-            vehicles=vehicles,
-            verify=not no_verify,
-            explicit=explicit,
-            verify_explicit=explicit,
-            max_states=max_states,
-            progress=progress,
-        )
+    try:
+        with _progress("synthesizing") as progress:
+            result = synthesize(
+                spec,
+                semantics=semantics,
+                vehicles=vehicles,
+                verify=not no_verify,
+                explicit=explicit,
+                verify_explicit=explicit,
+                max_states=max_states,
+                allow_vacuous=allow_vacuous,
+                progress=progress,
+            )
+    except VacuousSpecification as error:
+        _print_vacuity(spec.name, playbook, error.vacuity)
+        sys.exit(EXIT_UNREALIZABLE)
     verdict = "REALIZABLE" if result.realizable else "UNREALIZABLE"
     click.echo(f"{spec.name} ({playbook}): {verdict}")
     click.echo(_variables_line(spec))
@@ -350,6 +393,12 @@ def check_command(
     help="Also check the explicit machine with the explicit-state verifier (a cross-check: "
     "it is the verified symbolic controller's reachable part).",
 )
+@click.option(
+    "--allow-vacuous",
+    is_flag=True,
+    help="Write the controller even when the playbook's assumptions can never hold (it "
+    "then proves nothing), as before, instead of failing with exit code 1.",
+)
 @handle_errors
 def synth_command(
     playbook: str,
@@ -362,33 +411,41 @@ def synth_command(
     explicit_below: int,
     max_states: int,
     verify_explicit: bool,
+    allow_vacuous: bool,
 ) -> None:
     """Synthesize PLAYBOOK's controller and write it to a file.
 
     The file holds the symbolic controller (BDDs, format version 2) and, when it was
     enumerated, the explicit machine. Exit code 1 (and no file written) when the playbook
-    is unrealizable.
+    is unrealizable, or vacuous: realizable only because its assumptions can never hold
+    (see --allow-vacuous).
     """
     from playcall.controller.dot import render_dot, to_dot
     from playcall.controller.jsonio import save_controller
-    from playcall.pipeline import synthesize
+    from playcall.pipeline import VacuousSpecification, synthesize
 
     loaded = _load(playbook)
     _print_warnings(loaded)
     vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
     want_explicit: bool | None = True if (explicit or dot_file or aut_file) else None
-    with _progress("synthesizing") as progress:
-        result = synthesize(
-            loaded.spec,
-            semantics=semantics,
-            vehicles=vehicles,
-            verify=not no_verify,
-            explicit=want_explicit,
-            auto_explicit_states=explicit_below,
-            max_states=max_states,
-            verify_explicit=verify_explicit,
-            progress=progress,
-        )
+    try:
+        with _progress("synthesizing") as progress:
+            result = synthesize(
+                loaded.spec,
+                semantics=semantics,
+                vehicles=vehicles,
+                verify=not no_verify,
+                explicit=want_explicit,
+                auto_explicit_states=explicit_below,
+                max_states=max_states,
+                verify_explicit=verify_explicit,
+                allow_vacuous=allow_vacuous,
+                progress=progress,
+            )
+    except VacuousSpecification as error:
+        _print_vacuity(loaded.spec.name, playbook, error.vacuity, err=True)
+        click.echo("  no controller written", err=True)
+        sys.exit(EXIT_UNREALIZABLE)
     if result.controller is None:
         click.echo(
             f"{loaded.spec.name}: UNREALIZABLE, no controller written. "
@@ -565,6 +622,9 @@ def simulate_command(playbook: str, scenario: str, fmt: str, output: str | None)
                 f"{step.step:>4}  {step.play or '-':<24} {on:<22} {step.region:<8} "
                 f"{', '.join(step.behaviors) or '-'}{events}"
             )
+            for event in step.details:
+                for line in event.lines():
+                    click.echo(f"{'':>6}{line}")
     if output:
         from playcall.sim.plots import plot_map, plot_timeline
 
@@ -624,7 +684,9 @@ def explain_command(playbook: str, fmt: str, semantics: str, output: str | None)
 
     Prints a minimal unrealizable core (removing any of its elements makes the playbook
     realizable), a counter-play (how the environment defeats the vehicle, step by step)
-    and suggestions. Exit code 0 when realizable, 1 when unrealizable.
+    and suggestions. For a playbook realizable only because its assumptions can never
+    hold (vacuous), why, and a minimal set of the conflicting assumptions. Exit code 0
+    when realizable, 1 when unrealizable or vacuous.
     """
     from playcall.verify.explain import explain
 
@@ -634,6 +696,8 @@ def explain_command(playbook: str, fmt: str, semantics: str, output: str | None)
         result = explain(loaded.spec, loaded.playbook, semantics=semantics)
     if fmt == "json":
         click.echo(json.dumps(result.to_json(), indent=1))
+    elif result.vacuity is not None:
+        _print_vacuity(result.spec.name, playbook, result.vacuity)
     else:
         _print_explanation(result, playbook)
     if output and result.counterplay is not None:
@@ -649,7 +713,7 @@ def explain_command(playbook: str, fmt: str, semantics: str, output: str | None)
         trace = Trace(f"counter-play: {result.counterplay.summary}", lanes, steps)
         for path in plot_timeline(trace, Path(output) / "counterplay-timeline"):
             click.echo(f"wrote {path}", err=True)
-    if not result.realizable:
+    if not result.realizable or result.vacuity is not None:
         sys.exit(EXIT_UNREALIZABLE)
 
 
@@ -696,6 +760,15 @@ def _print_explanation(result: Any, playbook: str) -> None:
     if cp is not None:
         click.echo("")
         click.echo(f"Counter-play: {cp.summary}")
+        if cp.steps:
+            click.echo(
+                "  (every move keeps the map and all formulas; [core]: the core's parts in the "
+                "vehicle's way)"
+            )
+        if cp.initial_core:
+            click.echo(
+                "  [core] no initial state: " + "; ".join(e.description for e in cp.initial_core)
+            )
         health = {v.name for v in result.spec.variables if v.role == "health"}
         for step in cp.steps:
             on = _sensor_text(step.view.sensors, health)
@@ -705,6 +778,12 @@ def _print_explanation(result: Any, playbook: str) -> None:
                 f"region={step.view.region or '-':<6} "
                 f"behaviors={','.join(step.view.behaviors) or '-'}{note}"
             )
+            if step.core:
+                last = step.step == len(cp.steps) - 1 and cp.reason == "deadlock"
+                what = "no move at all" if last else "no move to the goal"
+                click.echo(
+                    f"         [core] {what}: " + "; ".join(e.description for e in step.core)
+                )
         if cp.reason == "liveness" and cp.loop_start is not None:
             click.echo(f"  ... steps {cp.loop_start}-{len(cp.steps) - 1} repeat forever")
     if result.suggestions:

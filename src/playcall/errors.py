@@ -75,3 +75,14 @@ class BackendError(PlaycallError):
 
 class UnrealizableError(PlaycallError):
     """Raised where a realizable specification was required but it is not."""
+
+
+class VacuousSpecification(PlaycallError):
+    """The specification is realizable only vacuously: the vehicle wins without its goals,
+    because the assumptions can never hold (:mod:`playcall.verify.vacuity`). ``vacuity``
+    (a :class:`~playcall.verify.vacuity.Vacuity`) says why, with a minimal core of the
+    playbook's parts. ``playcall check`` and ``synth`` exit with code 1."""
+
+    def __init__(self, vacuity: Any) -> None:
+        self.vacuity = vacuity
+        super().__init__(vacuity.describe())

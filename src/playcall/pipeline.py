@@ -14,11 +14,12 @@ from typing import Any
 
 from playcall.controller.model import Controller
 from playcall.controller.symbolic import SymbolicController
-from playcall.errors import VerificationFailed
+from playcall.errors import VacuousSpecification, VerificationFailed
 
 __all__ = [
     "LoadedSpec",
     "Synthesis",
+    "VacuousSpecification",
     "VerificationFailed",
     "load_spec",
     "synthesize",
@@ -68,7 +69,9 @@ class Synthesis:
 
     ``controller`` is the symbolic controller (the product); ``explicit`` its explicit
     machine when it was enumerated; ``verification`` the symbolic verifier's result and
-    ``explicit_verification`` the explicit checker's (for the explicit machine)."""
+    ``explicit_verification`` the explicit checker's (for the explicit machine).
+    ``vacuous``: realizable only because the assumptions can never hold (only with
+    ``synthesize(allow_vacuous=True)``; otherwise that raises)."""
 
     spec: GR1Spec
     realizable: bool
@@ -79,6 +82,7 @@ class Synthesis:
     verification: Any = None  # playcall.verify.symbolic.SymbolicVerificationResult
     explicit: Controller | None = None
     explicit_verification: Any = None  # playcall.verify.checker.VerificationResult
+    vacuous: bool = False
 
 
 def synthesize(
@@ -91,6 +95,7 @@ def synthesize(
     auto_explicit_states: int = AUTO_EXPLICIT_STATES,
     verify: bool = True,
     verify_explicit: bool = False,
+    allow_vacuous: bool = False,
     progress: Progress | None = None,
 ) -> Synthesis:
     """Solve the GR(1) game; when realizable, build the symbolic controller and (unless
@@ -105,7 +110,13 @@ def synthesize(
     controller's reachable part, so this is a cross-check; its cost grows with states ×
     input valuations). A
     controller that fails verification is a bug in playcall: :class:`VerificationFailed`
-    is raised."""
+    is raised.
+
+    A realizable specification is then checked for vacuity (a few controllable
+    predecessors, :mod:`playcall.verify.vacuity`): when the vehicle wins without its goals
+    because the assumptions can never hold, :class:`VacuousSpecification` is raised (with
+    why and a minimal core of the conflicting parts), unless ``allow_vacuous`` (then the
+    result has ``vacuous=True``)."""
     from playcall.controller.build import symbolic_controller
     from playcall.synthesis import solve
 
@@ -116,6 +127,15 @@ def synthesize(
     stats: list[tuple[str, str]] = [("semantics", semantics)]
     if not solution.realizable:
         return Synthesis(spec, False, None, tuple(timings), tuple(stats), solution)
+    from playcall.verify.vacuity import find_vacuity, is_vacuous
+
+    t0 = time.perf_counter()
+    vacuous = is_vacuous(solution)
+    timings.append(("vacuity", time.perf_counter() - t0))
+    if vacuous and not allow_vacuous:
+        found = find_vacuity(spec, semantics, solution=solution)
+        assert found is not None
+        raise VacuousSpecification(found)
     t0 = time.perf_counter()
     controller = symbolic_controller(
         solution, vehicles=vehicles, metadata=(("semantics", semantics),), progress=progress
@@ -161,6 +181,7 @@ def synthesize(
         verification,
         machine,
         explicit_verification,
+        vacuous,
     )
 
 
@@ -170,11 +191,14 @@ def synthesized_controller(
     semantics: str = "slugs",
     vehicles: tuple[str, ...] = (),
     cache: bool = True,
+    allow_vacuous: bool = False,
     progress: Progress | None = None,
 ) -> SymbolicController:
     """The verified symbolic controller of ``spec``, from the controller cache
     (:mod:`playcall.controller.cache`) when it holds this spec's, else synthesized (and
-    stored). Raises :class:`~playcall.errors.UnrealizableError` when unrealizable."""
+    stored). Raises :class:`~playcall.errors.UnrealizableError` when unrealizable and
+    :class:`VacuousSpecification` when vacuous (unless ``allow_vacuous``; a vacuous
+    controller is never stored in the cache)."""
     from playcall.controller import cache as controller_cache
     from playcall.errors import UnrealizableError
 
@@ -184,10 +208,14 @@ def synthesized_controller(
         if isinstance(found, SymbolicController):
             return found
     result = synthesize(
-        spec, semantics=semantics, vehicles=vehicles, progress=progress
+        spec,
+        semantics=semantics,
+        vehicles=vehicles,
+        allow_vacuous=allow_vacuous,
+        progress=progress,
     )
     if result.controller is None:
         raise UnrealizableError(f"{spec.name} is unrealizable")
-    if cache:
+    if cache and not result.vacuous:
         controller_cache.store(key, result.controller)
     return result.controller

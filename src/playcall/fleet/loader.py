@@ -1131,12 +1131,12 @@ class _FleetLoader:
         ids = [v.id for v in vehicles]
         out: list[ScriptCall] = []
         items = r.seq(
-            top["script"].value, "script", "script", "[{at: 1, call: TrackTargetBC, team: bc-team}]"
+            top["script"].value, "script", "script", "[{at: 1, call: PLAY, team: TEAM}]"
         )
         for index, item in enumerate(items or []):
             path = f"script[{index}]"
             entries = r.mapping(
-                item, path, "a scripted call", "{at: 1, call: TrackTargetBC, vehicle: uav-1}"
+                item, path, "a scripted call", "{at: 1, call: PLAY, vehicle: VEHICLE}"
             )
             if entries is None:
                 continue
@@ -1158,7 +1158,7 @@ class _FleetLoader:
             if "call" in entries:
                 node = entries["call"].value
                 if not is_null(node):
-                    play = r.string(node, f"{path}.call", "the play", "TrackTargetBC")
+                    play = r.string(node, f"{path}.call", "the play", "PLAY")
             else:
                 r.error(
                     item,

@@ -248,14 +248,16 @@ def check_formula(
         )
         return Checked(None, tuple(diags))
 
+    region = next((n for n, kind in vocabulary.kinds.items() if kind == "region"), "")
     for cmp in (n for n in walk(formula) if isinstance(n, Compare)):
         first = next(iter(sorted(atoms(cmp))), ("", False))[0]
         error(
             _find(text, first) if first else 0,
             "formula-comparison",
             f"{label} uses a comparison ('{_show(cmp)}'), but a playbook has no integer variables",
-            "write propositions: a region's name (R_BC) holds when the vehicle is in it, a "
-            "behavior's name while it is performed",
+            "write propositions: a region's name"
+            + (f" ({region})" if region else "")
+            + " holds when the vehicle is in it, a behavior's name while it is performed",
         )
 
     known: set[str] = set()

@@ -218,6 +218,49 @@ class _Loader(NodeReader):
         self.options = Options()
         self.option_locations: dict[str, SourceLocation] = {}
 
+    # --- examples in fixes ---------------------------------------------------------------
+    # A fix's example uses the playbook's own names when it has declared some of the kind
+    # (so far: the sections are read in order), else a neutral placeholder such as
+    # <region>; never the names of another playbook.
+
+    def names_of(self, kind: str) -> list[str]:
+        if kind == "region":
+            return list(self.regions)
+        if kind == "behavior":
+            return list(self.behaviors)
+        if kind in ("health-sensor", "mission-sensor"):
+            want = kind.split("-")[0]
+            return [n for n, d in self.sensors.items() if d.kind == want]
+        if kind == "play":
+            return list(self.play_entries)
+        return []
+
+    def example(self, kind: str, count: int = 1, *, skip: str = "") -> str:
+        """Up to ``count`` declared names of ``kind`` (region, behavior, health-sensor,
+        mission-sensor, play), comma-separated; ``<kind>`` (``<health sensor>``) if there
+        is none."""
+        names = [n for n in self.names_of(kind) if n != skip][:count]
+        return ", ".join(names) if names else f"<{kind.replace('-', ' ')}>"
+
+    def example_play(self) -> str:
+        """A play body for a fix: ``{behavior_1: B, health: [H]}`` in the playbook's names."""
+        health = self.names_of("health-sensor")
+        return (
+            f"{{behavior_1: {self.example('behavior')}, health: "
+            f"[{', '.join(health[:1]) if health else ''}]}}"
+        )
+
+    def example_contingency(self) -> str:
+        return (
+            f"{{health_false: [{self.example('health-sensor')}], behavior: "
+            f"{self.example('behavior')}, region: {self.example('region')}}}"
+        )
+
+    def example_adjacency(self) -> str:
+        regions = self.names_of("region")
+        a, b = (regions[0], regions[1]) if len(regions) > 1 else ("<region>", "<other region>")
+        return f"{{{a}: [{b}], {b}: [{a}]}}"
+
     # --- reporting ---------------------------------------------------------------------
 
     def loc(self, node: Node, path: str) -> SourceLocation:
@@ -489,7 +532,7 @@ class _Loader(NodeReader):
     def ref(
         self, node: Node, path: str, kind: Literal["region", "behavior"], what: str
     ) -> str | None:
-        name = self.string(node, path, what, "R_o" if kind == "region" else "SearchArea")
+        name = self.string(node, path, what, self.example(kind))
         if name is None:
             return None
         table: dict[str, object] = dict(self.regions) if kind == "region" else dict(self.behaviors)
@@ -517,7 +560,7 @@ class _Loader(NodeReader):
         self.error(node, path, f"unknown-{kind.split()[-1]}", message, fix)
 
     def sensor_ref(self, node: Node, path: str, want: SensorKind, what: str) -> str | None:
-        name = self.string(node, path, what, "Fuel" if want == "health" else "Target")
+        name = self.string(node, path, what, self.example(f"{want}-sensor"))
         if name is None:
             return None
         return self.sensor_name(node, path, name, want, what)
@@ -564,11 +607,14 @@ class _Loader(NodeReader):
                 path,
                 "wrong-type",
                 f"{what} is empty (null); a play must list its health sensors",
-                f"list them, e.g. {path.rsplit('.', 1)[-1]}: [Fuel, Sensor], or write "
+                f"list them, e.g. {path.rsplit('.', 1)[-1]}: "
+                f"[{self.example('health-sensor', 2)}], or write "
                 f"{path.rsplit('.', 1)[-1]}: [] if the play needs none",
             )
             return None
-        items = self.seq(node, path, what, "[Fuel, Sensor]", null_ok=null_ok)
+        items = self.seq(
+            node, path, what, f"[{self.example('health-sensor', 2)}]", null_ok=null_ok
+        )
         if items is None:
             return None
         out: list[str] = []
@@ -592,7 +638,7 @@ class _Loader(NodeReader):
     # --- sections ----------------------------------------------------------------------
 
     def read_vehicles(self, node: Node) -> tuple[str, ...] | None:
-        items = self.seq(node, "vehicles", "vehicles", "[uav-1, uav-2]")
+        items = self.seq(node, "vehicles", "vehicles", "[<vehicle id>, <vehicle id>]")
         if items is None:
             return None
         if not items:
@@ -601,7 +647,7 @@ class _Loader(NodeReader):
                 "vehicles",
                 "no-vehicles",
                 "the vehicles list is empty: no vehicle would load this playbook's controller",
-                "list the vehicle IDs, e.g. vehicles: [uav-1, uav-2]",
+                "list the vehicle IDs: vehicles: [<vehicle id>, <vehicle id>]",
             )
             return None
         out: list[str] = []
@@ -613,7 +659,7 @@ class _Loader(NodeReader):
                 value = scalar_value(item)
                 vid = str(value) if isinstance(value, int) else None
             else:
-                vid = self.string(item, path, "a vehicle ID", "uav-1")
+                vid = self.string(item, path, "a vehicle ID", "<vehicle id>")
                 if vid is None:
                     continue
             if vid is None or not vid.strip():
@@ -622,7 +668,7 @@ class _Loader(NodeReader):
                     path,
                     "invalid-value",
                     "a vehicle ID must not be empty",
-                    "write the vehicle's ID, e.g. uav-1",
+                    "write the vehicle's ID (the name it is known by in the fleet)",
                 )
                 continue
             if vid in seen:
@@ -691,7 +737,7 @@ class _Loader(NodeReader):
         return coords[0], coords[1]
 
     def read_regions(self, node: Node) -> None:
-        entries = self.mapping(node, "regions", "regions", "{R_o: {}, R_CS: {}}")
+        entries = self.mapping(node, "regions", "regions", "{<hub>: {}, <region>: {}}")
         if entries is None:
             return
         if not entries:
@@ -700,7 +746,7 @@ class _Loader(NodeReader):
                 "regions",
                 "no-regions",
                 "the playbook declares no regions; the vehicle must be somewhere",
-                "declare at least the hub, e.g. regions: {R_o: {}}",
+                "declare at least the hub: regions: {<hub>: {}}",
             )
         for key, entry in entries.items():
             path = f"regions.{key}"
@@ -742,7 +788,7 @@ class _Loader(NodeReader):
 
     def read_behaviors(self, node: Node) -> None:
         entries = self.mapping(
-            node, "behaviors", "behaviors", "{SearchArea: {task: AreaSearchTask}}"
+            node, "behaviors", "behaviors", "{<behavior>: {task: AreaSearchTask}}"
         )
         if entries is None:
             return
@@ -859,7 +905,9 @@ class _Loader(NodeReader):
         )
 
     def read_sensors(self, node: Node) -> None:
-        entries = self.mapping(node, "sensors", "sensors", "{Fuel: {kind: health}}", null_ok=True)
+        entries = self.mapping(
+            node, "sensors", "sensors", "{<sensor>: {kind: health}}", null_ok=True
+        )
         if entries is None:
             return
         for key, entry in entries.items():
@@ -970,7 +1018,7 @@ class _Loader(NodeReader):
             entry.value,
             path,
             f"play {command}",
-            "{behavior_1: SearchArea, health: [Fuel]}",
+            self.example_play(),
         )
         if body is None:
             return None
@@ -989,10 +1037,14 @@ class _Loader(NodeReader):
             behavior_1 = self.ref(node, f"{path}.behavior_1", "behavior", "behavior_1")
         elif "behavior_1" in body:
             self.wrong_type(
-                body["behavior_1"].value, f"{path}.behavior_1", "behavior_1", "name", "SearchArea"
+                body["behavior_1"].value,
+                f"{path}.behavior_1",
+                "behavior_1",
+                "name",
+                self.example("behavior"),
             )
         else:
-            self.missing(owner, path, f"play {command}", "behavior_1", "SearchArea")
+            self.missing(owner, path, f"play {command}", "behavior_1", self.example("behavior"))
 
         health: tuple[str, ...] | None = None
         if "health" in body:
@@ -1007,7 +1059,8 @@ class _Loader(NodeReader):
                 path,
                 f"play {command}",
                 "health",
-                "[Fuel, Sensor]  (or [] if the play needs no health sensor)",
+                f"[{self.example('health-sensor', 2)}]  (or [] if the play needs no health "
+                "sensor)",
             )
 
         region_1 = region_2 = behavior_2 = None
@@ -1080,7 +1133,7 @@ class _Loader(NodeReader):
         )
 
     def mission_literal(self, node: Node, path: str) -> SensorLiteral | None:
-        text = self.string(node, path, "mission_sensor", "Target")
+        text = self.string(node, path, "mission_sensor", self.example("mission-sensor"))
         if text is None:
             return None
         raw = text.strip()
@@ -1094,7 +1147,8 @@ class _Loader(NodeReader):
                 path,
                 "invalid-value",
                 f"mission_sensor '{text}' names no sensor",
-                'write a mission sensor, e.g. Target or "!Target"',
+                f'write a mission sensor, e.g. {self.example("mission-sensor")} or '
+                f'"!{self.example("mission-sensor")}"',
             )
             return None
         name = self.sensor_name(node, path, raw, "mission", "mission_sensor")
@@ -1107,7 +1161,7 @@ class _Loader(NodeReader):
             node,
             "contingencies",
             "contingencies",
-            "[{health_false: [Fuel], behavior: Refuel, region: R_CS}]",
+            f"[{self.example_contingency()}]",
             null_ok=True,
         )
         if items is None:
@@ -1120,7 +1174,7 @@ class _Loader(NodeReader):
                 item,
                 path,
                 f"contingency {index + 1}",
-                "{health_false: [Fuel], behavior: Refuel, region: R_CS}",
+                self.example_contingency(),
             )
             if body is None:
                 continue
@@ -1182,7 +1236,8 @@ class _Loader(NodeReader):
                         "empty-contingency",
                         f"{label} lists no health sensor: it would say nothing about when "
                         "to perform its behavior",
-                        "list the sensors whose failure triggers it, e.g. health_false: [Fuel]",
+                        "list the sensors whose failure triggers it, e.g. health_false: "
+                        f"[{self.example('health-sensor')}]",
                     )
                 ht_node = body["health_true"].value if "health_true" in body else None
                 for sensor in hf:
@@ -1230,7 +1285,7 @@ class _Loader(NodeReader):
                 "adjacency",
                 "adjacency",
                 "mapping",
-                "star  (or geometry, or {R_o: [R_CS], R_CS: [R_o]})",
+                f"star  (or geometry, or {self.example_adjacency()})",
             )
             return "star", None
 
@@ -1246,7 +1301,7 @@ class _Loader(NodeReader):
         return mode, self.geometric_adjacency(node, hub)
 
     def explicit_adjacency(self, node: Node) -> dict[str, list[str]] | None:
-        entries = self.mapping(node, "adjacency", "adjacency", "{R_o: [R_CS], R_CS: [R_o]}")
+        entries = self.mapping(node, "adjacency", "adjacency", self.example_adjacency())
         if entries is None:
             return None
         neighbours: dict[str, list[str]] = {r: [] for r in self.regions}
@@ -1258,7 +1313,13 @@ class _Loader(NodeReader):
                 self.unknown(entry.key_node, path, "region", key, list(self.regions), "regions")
                 ok = False
                 continue
-            items = self.seq(entry.value, path, f"the neighbours of {key}", "[R_o]", null_ok=True)
+            items = self.seq(
+                entry.value,
+                path,
+                f"the neighbours of {key}",
+                f"[{self.example('region', skip=key)}]",
+                null_ok=True,
+            )
             if items is None:
                 ok = False
                 continue
@@ -1359,7 +1420,7 @@ class _Loader(NodeReader):
             kinds.setdefault(name, "play command")
         notes = {
             "region": "it is the specification's region variable; write a region's name "
-            "(e.g. R_BC), which holds while the vehicle is in that region",
+            f"(e.g. {self.example('region')}), which holds while the vehicle is in that region",
             "behavior": "it is the specification's behavior variable; write a behavior's "
             "name, which holds while the behavior is performed",
         }
@@ -1374,13 +1435,13 @@ class _Loader(NodeReader):
         role: Literal["assumption", "guarantee"] = (
             "assumption" if key == "assumptions" else "guarantee"
         )
-        items = self.seq(node, key, key, '["G F Fuel"]', null_ok=True)
+        items = self.seq(node, key, key, f'["G F {self.example("region")}"]', null_ok=True)
         if items is None:
             return []
         out: list[UserFormula] = []
         for i, item in enumerate(items):
             path = f"{key}[{i}]"
-            text = self.string(item, path, f"{role} {i + 1}", '"G F Fuel"')
+            text = self.string(item, path, f"{role} {i + 1}", f'"G F {self.example("region")}"')
             if text is None:
                 continue
             assert isinstance(item, ScalarNode)
@@ -1435,11 +1496,11 @@ class _Loader(NodeReader):
         for key in REQUIRED_TOP_KEYS:
             if key not in top:
                 example = {
-                    "playbook": "isr-demo",
-                    "vehicles": "[uav-1]",
-                    "regions": "{R_o: {}, R_CS: {}}",
-                    "behaviors": "{SearchArea: {task: AreaSearchTask}}",
-                    "plays": "{Search: {behavior_1: SearchArea, health: []}}",
+                    "playbook": "<name>",
+                    "vehicles": "[<vehicle id>]",
+                    "regions": "{<hub>: {}, <region>: {}}",
+                    "behaviors": "{<behavior>: {task: AreaSearchTask}}",
+                    "plays": "{<play>: {behavior_1: <behavior>, health: []}}",
                 }[key]
                 self.missing(owner, "", "the playbook", key, example)
         locations: list[tuple[str, SourceLocation]] = [("", owner)]
@@ -1453,14 +1514,14 @@ class _Loader(NodeReader):
 
         name = ""
         if (node := value("playbook")) is not None:
-            name = self.string(node, "playbook", "the playbook name", "isr-demo") or ""
+            name = self.string(node, "playbook", "the playbook name", "<name>") or ""
             if isinstance(node, ScalarNode) and node.tag == STR_TAG and not name.strip():
                 self.error(
                     node,
                     "playbook",
                     "invalid-value",
                     "the playbook name is empty",
-                    "write a name, e.g. playbook: isr-demo",
+                    "write a name: playbook: <name>",
                 )
         description = ""
         if (node := value("description")) is not None:
@@ -1487,7 +1548,7 @@ class _Loader(NodeReader):
                 plays_node,
                 "plays",
                 "plays",
-                "{TrackTargetBC: {behavior_1: SearchArea, health: [Fuel]}}",
+                f"{{<play>: {self.example_play()}}}",
                 null_ok=True,
             )
             if entries is not None:
@@ -1497,7 +1558,7 @@ class _Loader(NodeReader):
                         "plays",
                         "no-plays",
                         "the playbook defines no plays: there would be nothing to call",
-                        "add a play, e.g. plays: {Search: {behavior_1: SearchArea, health: []}}",
+                        f"add a play, e.g. plays: {{<play>: {self.example_play()}}}",
                     )
                 for command, entry in entries.items():
                     self.declare(entry, f"plays.{command}", "play command")

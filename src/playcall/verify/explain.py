@@ -13,7 +13,10 @@ Three answers (``playcall explain``):
    Hildebrandt 2002), and the result is checked to be 1-minimal: removing any one of its
    elements makes the specification realizable.
 2. **A counter-play**: the environment's counter-strategy (Könighofer, Hofferek and
-   Bloem 2009) played against the vehicle on the core, as a short run in playbook terms.
+   Bloem 2009), computed on the whole specification, played against a vehicle that
+   tries, as a short run in playbook terms: every step keeps the map and every safety
+   formula, the environment keeps every assumption, and each step is marked with the
+   core's elements that keep the vehicle from the goal the environment blocks.
 3. **Suggestions** for recognised patterns, each with a concrete change to the playbook.
 """
 
@@ -65,15 +68,26 @@ class CounterPlayStep:
     step: int
     view: StateView
     note: str = ""
+    # the core's elements whose formulas keep the vehicle's next move from the goal the
+    # environment blocks (at a deadlock: from any move)
+    core: tuple[Element, ...] = ()
+    values: tuple[tuple[str, int], ...] = ()  # the full valuation, spec order
 
 
 @dataclass(frozen=True, slots=True)
 class CounterPlay:
+    """A play of the whole playbook won by the environment: every step keeps the map and
+    every safety formula, and the environment's moves keep every assumption."""
+
     reason: str  # initial, deadlock, liveness, ...
     steps: tuple[CounterPlayStep, ...]
     loop_start: int | None
     blocked_goal: str  # the system goal the environment keeps from happening
     summary: str
+    blocked_in_core: bool = False  # the blocked goal is one of the core's
+    initial_core: tuple[Element, ...] = ()  # reason "initial": the core's blocking parts
+    initial_inputs: tuple[tuple[str, int], ...] = ()
+    final_inputs: tuple[tuple[str, int], ...] | None = None  # reason "deadlock"
 
 
 @dataclass(frozen=True)
@@ -87,6 +101,8 @@ class Explanation:
     suggestions: tuple[Suggestion, ...] = ()
     checks: int = 0  # realizability checks made
     core_spec: GR1Spec | None = field(default=None)
+    # realizable only vacuously: why, with a core (playcall.verify.vacuity.Vacuity)
+    vacuity: Any = None
 
     def to_json(self) -> dict[str, Any]:
         def loc(location: SourceLocation | None) -> dict[str, Any] | None:
@@ -126,14 +142,26 @@ class Explanation:
                 for s in self.suggestions
             ],
         }
+        if self.vacuity is not None:
+            out["vacuity"] = self.vacuity.to_json()
         if self.counterplay is not None:
             cp = self.counterplay
             out["counterplay"] = {
                 "reason": cp.reason,
                 "blocked_goal": cp.blocked_goal,
+                "blocked_in_core": cp.blocked_in_core,
                 "loop_start": cp.loop_start,
                 "summary": cp.summary,
-                "steps": [{"step": s.step, **view(s.view), "note": s.note} for s in cp.steps],
+                "initial_core": [{"kind": e.kind, "name": e.name} for e in cp.initial_core],
+                "steps": [
+                    {
+                        "step": s.step,
+                        **view(s.view),
+                        "note": s.note,
+                        "core": [{"kind": e.kind, "name": e.name} for e in s.core],
+                    }
+                    for s in cp.steps
+                ],
             }
         return out
 
@@ -314,27 +342,67 @@ def minimal_core(
 
 
 def counter_play(
-    spec: GR1Spec, semantics: str = "slugs", max_steps: int = 40
+    spec: GR1Spec,
+    semantics: str = "slugs",
+    max_steps: int = 40,
+    *,
+    core: Iterable[Element] = (),
 ) -> CounterPlay | None:
-    solution = solve(spec, semantics=semantics)  # type: ignore[arg-type]
+    """A play of the whole specification that the environment wins (None if realizable).
+
+    The environment plays its counter-strategy computed on ``spec`` (every initial
+    condition, assumption and safety formula), so its moves keep every assumption; the
+    vehicle (:class:`_EagerVehicle`) only makes moves that every safety formula of
+    ``spec`` allows. When the goals of ``core`` alone are enough for the environment to
+    win, the other goals are left out of its game (they do not matter to its win, and
+    its run then blocks a goal of the core); otherwise it plays the game of ``spec`` as
+    it is. Each step is marked with the elements of ``core`` whose formulas keep the
+    vehicle's next move from the goal the environment blocks (at a deadlock: from any
+    move)."""
+    options = SolverOptions(realizability_only=True)
+    core = tuple(core)
+    keys = {e.key for e in core}
+    played = spec
+    other_story = False
+    core_has_goals = False
+    if core:
+        goals = tuple(
+            f for f in spec.sys_liveness if any(k is not None and k in keys for k in _keys(f))
+        )
+        core_has_goals = bool(goals)
+        if len(goals) < len(spec.sys_liveness):
+            reduced = replace(spec, sys_liveness=goals)
+            if not solve(reduced, semantics=semantics, options=options).realizable:  # type: ignore[arg-type]
+                played = reduced
+            else:
+                other_story = True
+    solution = solve(played, semantics=semantics, options=options)  # type: ignore[arg-type]
     if solution.realizable:
         return None
+    marker = _CoreMarker(solution, core)
     strategy = counterstrategy(solution)
-    run = play_counterstrategy(strategy, _EagerVehicle(spec), max_steps=max_steps)
+    vehicle = _EagerVehicle(solution, marker.goal_order)
+    run = play_counterstrategy(strategy, vehicle, max_steps=max_steps)
+    marks = marker.marks(run)
     steps: list[CounterPlayStep] = []
     for index, state in enumerate(run.states):
         values = dict(state)
         note = ""
         if run.loop_start is not None and index == run.loop_start:
             note = "the loop starts here and repeats forever"
-        steps.append(CounterPlayStep(index, view_valuation(spec, values), note))
-    goals = spec.sys_liveness
+        steps.append(
+            CounterPlayStep(
+                index, view_valuation(spec, values), note, marks.get(index, ()), tuple(state)
+            )
+        )
     blocked = ""
+    blocked_in_core = False
     if run.blocked_goal:
         j = run.blocked_goal[-1]
-        if 0 <= j < len(goals):
-            g = goals[j]
+        if 0 <= j < len(played.sys_liveness):
+            g = played.sys_liveness[j]
             blocked = "; ".join(p.describe() for p in g.provenance) or g.label
+            blocked_in_core = j in marker.core_goals
     summaries = {
         "initial": "the vehicle has no initial state that satisfies its initial condition "
         "for the environment's initial inputs",
@@ -346,69 +414,211 @@ def counter_play(
         "max_steps": "the run was cut off",
         "assumption": "the vehicle escapes only by breaking an assumption",
     }
+    summary = summaries.get(run.reason, run.reason)
+    if other_story:
+        summary += (
+            " (with all of the playbook's assumptions the vehicle could "
+            + ("meet the core's own goals" if core_has_goals else "keep its safety")
+            + ", so this play shows another way it loses)"
+        )
     return CounterPlay(
-        run.reason, tuple(steps), run.loop_start, blocked, summaries.get(run.reason, run.reason)
+        run.reason,
+        tuple(steps),
+        run.loop_start,
+        blocked,
+        summary,
+        blocked_in_core,
+        marks.get(-1, ()),
+        run.initial_inputs,
+        run.final_inputs,
     )
 
 
+def _safe_region(solution: Any) -> Any:
+    """The states from which the vehicle can keep its safety formulas forever, whatever
+    the environment does (the greatest fixpoint of cpre)."""
+    trans = solution.transition
+    region = solution.context.true
+    while True:
+        smaller = region & trans.cpre(region)
+        if smaller == region:
+            return region
+        region = smaller
+
+
+class _CoreMarker:
+    """Which elements of the core are at work on each step of a losing run.
+
+    A safety (or initial) formula of the core is marked on a step when it keeps the
+    vehicle's next move from the target: the goal the environment blocks there (or, at a
+    deadlock or a failed initial condition, any move at all). The moves allowed by the
+    formulas outside the core that reach the target are the vehicle's wishes; when the
+    core's formulas together exclude every wish, the marked ones are those without which
+    some wish would be allowed, or, when no single formula is decisive, every core
+    formula that excludes a wish."""
+
+    def __init__(self, solution: Any, core: tuple[Element, ...]) -> None:
+        self.solution = solution
+        self.game = game = solution.game
+        self.ctx = game.context
+        self.core = core
+        self.keys = {e.key for e in core}
+        self.by_key = {e.key: e for e in core}
+        self.core_goals: set[int] = set()
+        for j, c in enumerate(game.sys_liveness):
+            if c.source is not None and any(k in self.keys for k in _keys(c.source)):
+                self.core_goals.add(j)
+        self.goal_order = tuple(
+            sorted(range(len(game.sys_liveness)), key=lambda j: (j not in self.core_goals, j))
+        )
+        spec = solution.spec
+        self.inputs = tuple(v.name for v in spec.variables if v.owner == "env")
+
+    def _split(self, conjuncts: Any) -> tuple[list[Any], list[tuple[Any, tuple[Element, ...]]]]:
+        rest: list[Any] = []
+        core: list[tuple[Any, tuple[Element, ...]]] = []
+        for c in conjuncts:
+            keys = _keys(c.source) if c.source is not None else []
+            mine = tuple(self.by_key[k] for k in dict.fromkeys(keys) if k in self.keys)
+            if mine:
+                core.append((c.node, mine))
+            else:
+                rest.append(c.node)
+        return rest, core
+
+    def _blockers(
+        self,
+        conjuncts: Any,
+        at: Any,
+        target: Any,
+    ) -> tuple[Element, ...]:
+        ctx = self.ctx
+        rest, core = self._split(conjuncts)
+        if not core:
+            return ()
+        wish = ctx.conj(ctx.restrict(n, at) for n in rest) & target
+        if wish == ctx.false:
+            return ()
+        nodes = [ctx.restrict(n, at) for n, _ in core]
+        if wish & ctx.conj(nodes) != ctx.false:
+            return ()  # the core does not stand in the way
+        decisive = [
+            i
+            for i in range(len(core))
+            if wish & ctx.conj(n for k, n in enumerate(nodes) if k != i) != ctx.false
+        ]
+        if not decisive:
+            decisive = [i for i, n in enumerate(nodes) if wish & ~n != ctx.false]
+        chosen = {e.key for i in decisive for e in core[i][1]}
+        return tuple(e for e in self.core if e.key in chosen)
+
+    def marks(self, run: Any) -> dict[int, tuple[Element, ...]]:
+        """Marks per step index (-1: the initial condition of a run without states)."""
+        ctx = self.ctx
+        game = self.game
+        out: dict[int, tuple[Element, ...]] = {}
+        if not self.keys:
+            return out
+        if not run.states:
+            if run.reason == "initial":
+                at = ctx.minterm(dict(run.initial_inputs)) & game.env_init_node
+                found = self._blockers(game.sys_init, at, ctx.true)
+                if found:
+                    out[-1] = found
+            return out
+        states = [dict(s) for s in run.states]
+        count = len(states)
+        for t, current in enumerate(states):
+            if t + 1 < count:
+                nxt_inputs: dict[str, int] | None = {n: states[t + 1][n] for n in self.inputs}
+            elif run.reason == "liveness" and run.loop_start is not None:
+                nxt_inputs = {n: states[run.loop_start][n] for n in self.inputs}
+            elif run.reason == "deadlock" and run.final_inputs is not None:
+                nxt_inputs = dict(run.final_inputs)
+            else:
+                nxt_inputs = None
+            if nxt_inputs is None:
+                continue
+            at = ctx.minterm(current) & ctx.minterm(nxt_inputs, next=True)
+            deadlock = run.reason == "deadlock" and t == count - 1
+            target = ctx.true
+            if not deadlock and t < len(run.blocked_goal):
+                j = run.blocked_goal[t]
+                goal = game.sys_liveness[j]
+                target = (
+                    ctx.restrict(goal.node, at)
+                    if goal.has_next
+                    else ctx.restrict(ctx.prime(goal.node), at)
+                )
+            found = self._blockers(game.sys_safety, at, target)
+            if found:
+                out[t] = found
+        return out
+
+
 class _EagerVehicle:
-    """The vehicle the counter-play is shown against: one that tries. Among the outputs
-    its safety formulas allow, it takes one that meets the most system goals at once, and
-    otherwise moves to the region it has not been to for the longest time, so the
-    counter-play shows the environment defeating a vehicle that explores, not one that
-    waits. Falls back to the engine's default player when the outputs are too many to
-    enumerate."""
+    """The vehicle the counter-play is shown against: one that tries. Among the moves its
+    safety formulas allow it prefers, in this order, one from which it can keep its
+    safety formulas forever, one that meets system goals (the core's goals first, greedily
+    in that order), and one into the region it has not been to for the longest time, so
+    the counter-play shows the environment defeating a vehicle that explores, not one
+    that waits or walks into a dead end. All of it on the specification's BDDs: every
+    move it makes is allowed by every safety formula."""
 
-    LIMIT = 4096
-
-    def __init__(self, spec: GR1Spec) -> None:
-        from playcall.spec.evaluate import EnumTable, compile_formula, compile_safety
-
-        self.spec = spec
-        enums = EnumTable(spec)
-        self.safety = [compile_safety(f.formula, enums) for f in spec.sys_safety]
-        self.init = [compile_formula(f.formula, enums) for f in spec.sys_init]
-        self.goals = [compile_formula(f.formula, enums) for f in spec.sys_liveness]
-        self.outputs = [v for v in spec.variables if v.owner == "sys"]
-        self.region = next((v.name for v in self.outputs if v.role == "region"), None)
+    def __init__(self, solution: Any, goal_order: tuple[int, ...]) -> None:
+        game = solution.game
+        self.ctx = ctx = game.context
+        self.clusters = tuple(c.node for c in solution.transition.clusters)
+        self.theta = game.env_init_node & game.sys_init_node
+        self.safe = _safe_region(solution)
+        self.safe_next = ctx.prime(self.safe)
+        self.goals = tuple(game.sys_liveness[j] for j in goal_order)
+        self.goals_next = tuple(
+            c.node if c.has_next else ctx.prime(c.node) for c in self.goals
+        )
+        spec = solution.spec
+        self.outputs = tuple(v.name for v in spec.variables if v.owner == "sys")
+        region = next(
+            (v for v in spec.variables if v.owner == "sys" and v.role == "region"), None
+        )
+        self.region = region.name if region is not None else None
+        self.region_values = (
+            tuple(range(region.low, region.high + 1)) if region is not None else ()
+        )
         self.last_seen: dict[int, int] = {}
         self.time = 0
-        size = 1
-        for v in self.outputs:
-            size *= v.domain_size
-        self.enumerable = size <= self.LIMIT
 
     def __call__(self, current: Any, inputs: Any) -> dict[str, int] | None:
-        import itertools
-
-        if not self.enumerable:
-            return None
+        ctx = self.ctx
         self.time += 1
-        best: tuple[tuple[int, int], dict[str, int]] | None = None
-        names = [v.name for v in self.outputs]
-        for combo in itertools.product(*(range(v.low, v.high + 1) for v in self.outputs)):
-            nxt = dict(current) if current is not None else {}
-            nxt.update(inputs)
-            nxt.update(zip(names, combo, strict=True))
-            if current is None:
-                if not all(c(nxt, {}) for c in self.init) or not all(
-                    c(nxt, nxt) for c in self.safety
-                ):
-                    continue
-            elif not all(c(current, nxt) for c in self.safety):
-                continue
-            met = sum(1 for g in self.goals if g(nxt, {}))
-            fresh = 0
-            if self.region is not None:
-                fresh = -self.last_seen.get(nxt[self.region], -1)
-            score = (met, fresh)
-            if best is None or score > best[0]:
-                best = (score, {n: nxt[n] for n in names})
-        if best is None:
+        initial = current is None
+        if initial:
+            x_cube = ctx.minterm(dict(inputs))
+            moves = ctx.restrict(self.theta, x_cube)
+            safe = self.safe
+            goals = [ctx.restrict(c.node, x_cube) for c in self.goals if not c.has_next]
+        else:
+            at = ctx.minterm(dict(current)) & ctx.minterm(dict(inputs), next=True)
+            moves = ctx.conj(ctx.restrict(n, at) for n in self.clusters)
+            safe = ctx.restrict(self.safe_next, at)
+            goals = [ctx.restrict(g, at) for g in self.goals_next]
+        if moves == ctx.false:
             return None
+        for wish in (safe, *goals):
+            narrowed = moves & wish
+            if narrowed != ctx.false:
+                moves = narrowed
         if self.region is not None:
-            self.last_seen[best[1][self.region]] = self.time
-        return best[1]
+            for value in sorted(self.region_values, key=lambda v: self.last_seen.get(v, -1)):
+                narrowed = moves & ctx.value_cube(self.region, value, next=not initial)
+                if narrowed != ctx.false:
+                    moves = narrowed
+                    break
+        keep = None if initial else {n: current[n] for n in self.outputs}
+        chosen: dict[str, int] | None = ctx.pick(moves, self.outputs, next=not initial, keep=keep)
+        if chosen is not None and self.region is not None:
+            self.last_seen[chosen[self.region]] = self.time
+        return chosen
 
 
 # --- suggestions -------------------------------------------------------------------------
@@ -505,7 +715,7 @@ def suggest(playbook: Playbook, spec: GR1Spec, core: tuple[Element, ...]) -> tup
                         f"behavior {behavior} is forced by {' and '.join(sources)} with separate "
                         "biconditionals, which requires their conditions to be equal",
                         "set `options: {merge_behaviors: true}` (one merged biconditional per "
-                        "behavior, NOTES.md item 2)",
+                        "behavior, docs/semantics.md, fix 2)",
                         playbook.where("options"),
                         "contradictory-shared-behavior",
                     )
@@ -552,25 +762,24 @@ def suggest(playbook: Playbook, spec: GR1Spec, core: tuple[Element, ...]) -> tup
 def explain(
     spec: GR1Spec, playbook: Playbook | None = None, *, semantics: str = "slugs"
 ) -> Explanation:
-    """Explain an unrealizable specification (a realizable one gets an empty answer)."""
+    """Explain an unrealizable specification (a realizable one gets an empty answer, or,
+    when it is realizable only vacuously, the reason and core of
+    :func:`playcall.verify.vacuity.find_vacuity` in ``vacuity``)."""
     elements = spec_elements(spec)
     core, minimal, checks = minimal_core(spec, semantics)
     if not core:
-        realizable = solve(
+        solution = solve(
             spec,
             semantics=semantics,  # type: ignore[arg-type]
             options=SolverOptions(realizability_only=True),
-        ).realizable
-        if realizable:
-            return Explanation(True, spec, elements, checks=checks)
-    core_keys = {e.key for e in core}
-    core_spec = restrict(spec, core_keys) if core else spec
-    # Tell the counter-play from the vehicle's real start when that still loses.
-    story = restrict(spec, core_keys | {("initial", "env"), ("initial", "sys")})
-    oracle = _Oracle(spec, semantics)
-    if core and not oracle.realizable(core_keys | {("initial", "env"), ("initial", "sys")}):
-        play = counter_play(story, semantics)
-    else:
-        play = counter_play(core_spec, semantics)
+        )
+        if solution.realizable:
+            from playcall.verify.vacuity import find_vacuity
+
+            vacuity = find_vacuity(spec, semantics, solution=solution)
+            return Explanation(True, spec, elements, checks=checks, vacuity=vacuity)
+    core_spec = restrict(spec, {e.key for e in core}) if core else spec
+    # a play of the whole playbook, with the core's formulas marked on it
+    play = counter_play(spec, semantics, core=core)
     suggestions = suggest(playbook, spec, core) if playbook is not None else ()
     return Explanation(False, spec, elements, core, minimal, play, suggestions, checks, core_spec)

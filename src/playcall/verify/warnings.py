@@ -6,7 +6,9 @@
 * ``vacuous-assumptions``: the environment has no admissible initial input, or from some
   reachable state no admissible next input at all. Such assumptions make a controller
   trivially correct (the environment cannot move), which is almost never what the play
-  designer meant.
+  designer meant. (A specification that is vacuous as a whole, where the vehicle wins
+  without its goals, is an error of its own: :mod:`playcall.verify.vacuity`; these
+  warnings remain for the states it leaves, and under ``--allow-vacuous``.)
 
 Regions unreachable from the start are reported by the playbook validator
 (``unreachable-region``).
