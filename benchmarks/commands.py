@@ -100,7 +100,7 @@ EXTENSION_SECTIONS = {
 CORPUS_SUFFIXES = (".slugsin", ".structuredslugs", ".structureslugs")
 CORPUS_TXT = re.compile(r"^(two_customer_waiter|unrealizable_waiter\d*)\.txt$")
 VERDICT = re.compile(r"RESULT:\s*Specification is (realizable|unrealizable)\.")
-VARIABLES = re.compile(r"variables: \d+ inputs \((\d+) bits\), \d+ outputs \((\d+) bits\)")
+VARIABLES = re.compile(r"variables: \d+ inputs? \((\d+) bits?\), \d+ outputs? \((\d+) bits?\)")
 MOVING_OBSTACLE = ((8, 8, 0), (8, 8, 1))
 
 

@@ -78,18 +78,18 @@ def run_playcall(
     * ``realizability_s``: ``solve`` with ``SolverOptions(realizability_only=True)`` (the
       fixpoint may stop as soon as an initial state is lost; no rings kept);
     * ``strategy_s``: spec to a runnable strategy: ``solve`` keeping the rings, then
-      ``Solution.strategy()`` (the symbolic strategy, stepped lazily);
+      ``SymbolicStrategy(solution)`` (the symbolic strategy, stepped lazily);
     * ``explicit_s`` / ``explicit_states``: enumerating the explicit controller
       (``explicit_machine``) up to ``explicit_states`` states and ``explicit_budget_s``
       seconds (skipped when ``explicit_states`` is 0).
     """
-    from playcall.synthesis import SolverOptions, solve
+    from playcall.synthesis import SolverOptions, SymbolicStrategy, solve
 
     t0 = time.perf_counter()
     quick = solve(spec, semantics="slugs", options=SolverOptions(realizability_only=True))
     t1 = time.perf_counter()
     solution = solve(spec, semantics="slugs")
-    strategy = solution.strategy() if solution.realizable else None
+    strategy = SymbolicStrategy(solution) if solution.realizable else None
     t2 = time.perf_counter()
     out: dict[str, Any] = {
         "realizable": bool(solution.realizable),

@@ -24,7 +24,7 @@ Columns (both engines start from the same GR1Spec; BDD construction is included)
   ``realizability_only`` (may stop early, keeps no rings); omega: ``solve_streett_game``
   and the initial-condition check.
 * "strategy": the time from the spec to a runnable strategy. playcall: ``solve`` keeping
-  the rings plus ``Solution.strategy()`` (a symbolic strategy, stepped lazily); omega: the
+  the rings plus ``SymbolicStrategy(solution)`` (a symbolic strategy, stepped lazily); omega: the
   same solve plus ``make_streett_transducer`` (a symbolic transducer relation).
 * "explicit states": playcall's explicit controller (``explicit_machine``), enumerated up
   to ``--explicit-states`` states and ``--explicit-budget`` seconds ("> N" / "> T s" when

@@ -180,6 +180,9 @@ def test_interpret_exit_codes() -> None:
     out = "x: REALIZABLE\n  variables: 7 inputs (7 bits), 6 outputs (8 bits)\n"
     ok = interpret("playcall", {"status": "done", "wall_s": 1.5, "rc": 0, "stdout": out})
     assert ok["status"] == "ok" and ok["realizable"] is True and ok["bits"] == "7/8"
+    one = "x: REALIZABLE\n  variables: 1 input (1 bit), 2 outputs (3 bits)\n"
+    single = interpret("playcall", {"status": "done", "wall_s": 1.0, "rc": 0, "stdout": one})
+    assert single["bits"] == "1/3"  # counts of one are singular
     no = interpret("playcall", {"status": "done", "wall_s": 1.0, "rc": 1, "stdout": ""})
     assert no["status"] == "ok" and no["realizable"] is False
     bad = interpret(

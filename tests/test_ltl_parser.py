@@ -259,7 +259,10 @@ def test_error_fix_hints() -> None:
 
 def test_deep_nesting_is_a_syntax_error_not_a_crash() -> None:
     err = _error("!" * 5000 + "a")
-    assert "nested too deeply" in err.message
+    assert "nests operators more than 100 deep" in err.message
+    assert err.location.column == 101  # the operator 101 levels down
+    parse("!" * 99 + "a")  # 100 levels: the limit (docs/playbook.md, Limits)
+    assert "5000 digits" in _error("x = " + "1" * 5000).message
 
 
 def test_error_pickles() -> None:

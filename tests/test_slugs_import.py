@@ -396,7 +396,6 @@ def test_unknown_section_and_stray_lines() -> None:
         ("SYS_INIT", "X d", "cannot mention the next value"),
         ("ENV_INIT", "d", "may only mention inputs"),
         ("ENV_TRANS", "a -> d'", "cannot mention the next value of output 'd'"),
-        ("ENV_LIVENESS", "X d", "cannot mention the next value of output 'd'"),
         ("SYS_TRANS", "G a", "LTL operator 'G'"),
         ("SYS_TRANS", "a & [] b", "LTL operator '[]'"),
         ("SYS_LIVENESS", "a U b", "LTL operator 'U'"),
@@ -419,6 +418,40 @@ def test_semantic_errors(section: str, body: str, needle: str) -> None:
     assert "fix:" in msg
 
 
+ENV_GOAL_OVER_NEXT_OUTPUT = """[INPUT]
+a
+[OUTPUT]
+d
+[ENV_LIVENESS]
+a' & d'
+[SYS_LIVENESS]
+FALSE
+"""
+
+
+def test_env_liveness_over_next_outputs_is_a_goal_on_the_step() -> None:
+    """As in slugs, [ENV_LIVENESS] may mention next outputs: the goal a' & d' is kept or
+    broken by the step, whose d' the system picks, so the system wins the impossible goal
+    FALSE by never setting d (the assumption fails), unless its safety forces d on."""
+    from playcall.pipeline import synthesize
+    from playcall.synthesis import solve
+
+    spec = parse_structuredslugs(ENV_GOAL_OVER_NEXT_OUTPUT, "<step goal>")
+    (goal,) = spec.env_liveness
+    assert goal.formula == And((x("a"), x("d")))
+    solution = solve(spec)
+    assert solution.realizable and solution.stats.form == "combined"
+    # realizable only by breaking the assumption: vacuous, and the controller (which
+    # keeps d off) is proved by the independent verifier
+    result = synthesize(spec, allow_vacuous=True)
+    assert result.vacuous and result.verification is not None and result.verification.ok
+    forced = parse_structuredslugs(
+        ENV_GOAL_OVER_NEXT_OUTPUT + "[SYS_TRANS]\nd'\n", "<step goal, d forced>"
+    )
+    assert not solve(forced).realizable
+    assert not solve(forced, semantics="robotics").realizable
+
+
 def test_all_problems_are_reported_at_once() -> None:
     msgs = errors("[INPUT]\na\na\n[SYS_TRANS]\nq\na &\n[FOO]\n")
     assert len(msgs) == 4
@@ -431,12 +464,13 @@ def test_all_problems_are_reported_at_once() -> None:
 def test_load_errors(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="unknown slugs file extension"):
         load_slugs(tmp_path / "spec.txt")
-    with pytest.raises(InputError, match="no such file"):
+    with pytest.raises(InputError, match="slugs file not found"):
         load_slugs(tmp_path / "missing.structuredslugs")
     bad = tmp_path / "bad.structuredslugs"
     bad.write_bytes(b"[INPUT]\n\xff\n")
-    with pytest.raises(InputError, match="cannot read the file"):
+    with pytest.raises(InputError, match="not UTF-8 text") as info:
         load_slugs(bad)
+    assert info.value.diagnostics[0].location.line == 2
 
 
 def test_empty_spec() -> None:

@@ -26,14 +26,8 @@ from playcall.ltl.ast import (
     neg,
 )
 from playcall.spec.model import GR1Spec, SpecFormula, Variable
-from playcall.synthesis import (
-    CuddEngine,
-    GR1Engine,
-    explicit_machine,
-    play_counterstrategy,
-    solve,
-)
 from playcall.synthesis import counterstrategy as counter
+from playcall.synthesis import explicit_machine, play_counterstrategy, solve
 
 from .support.checks import check_losing_run, check_machine
 
@@ -119,11 +113,9 @@ def patrol(with_assumption: bool) -> GR1Spec:
     )
 
 
-def test_engine_protocol_and_realizable_arbiter() -> None:
-    engine: GR1Engine = CuddEngine()
-    assert engine.name == "cudd"
-    sol = solve(arbiter(), engine=engine)
-    assert sol.realizable
+def test_realizable_arbiter() -> None:
+    sol = solve(arbiter())
+    assert sol.realizable and sol.stats.form == "separate"
     assert sol.stats.y_iterations and sol.stats.cpre_calls > 0
     assert {name for name, _ in sol.stats.seconds} >= {"encode", "fixpoint", "initial"}
     machine = explicit_machine(sol)

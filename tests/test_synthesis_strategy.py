@@ -15,6 +15,7 @@ from playcall.synthesis import (
     SolverOptions,
     StateLimitExceeded,
     StrategyError,
+    SymbolicStrategy,
     counterstrategy,
     explicit_machine,
     play_counterstrategy,
@@ -46,7 +47,7 @@ def test_symbolic_strategy_random_runs() -> None:
         spec = random_spec(seed)
         sol = solve(spec)
         if sol.realizable:
-            steps += random_runs(spec, sol.strategy(), rng, runs=4, steps=25)
+            steps += random_runs(spec, SymbolicStrategy(sol), rng, runs=4, steps=25)
     assert steps > 2000
 
 
@@ -132,7 +133,7 @@ def test_step_api_validates_inputs() -> None:
     seed = next(s for s in range(200) if solve(random_spec(s)).realizable
                 and any(v.owner == "env" for v in random_spec(s).variables))
     sol = solve(random_spec(seed))
-    strategy = sol.strategy()
+    strategy = SymbolicStrategy(sol)
     state = next(iter(strategy.initial_states()))
     assert strategy.initial(dict(state.valuation)) == state
     assert strategy.initial(

@@ -35,6 +35,7 @@ ignored on load). A file is self-contained: running it needs no solver.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +43,14 @@ from playcall import __version__
 from playcall.controller.model import Controller, ControllerState
 from playcall.controller.symbolic import AnyController, SymbolicController
 from playcall.errors import Diagnostic, InputError, SourceLocation
+from playcall.limits import (
+    LIMITS_DOC,
+    MAX_CONTROLLER_BYTES,
+    MAX_INT_DIGITS,
+    limit_error,
+    long_digits,
+    read_text,
+)
 from playcall.spec.jsonio import spec_from_json
 from playcall.spec.model import GR1Spec
 from playcall.spec.render import spec_to_json
@@ -144,8 +153,12 @@ def save_controller(controller: AnyController, path: str | Path) -> Path:
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.with_name(f".{target.name}.tmp{os.getpid()}")
-    tmp.write_text(dumps(controller), encoding="utf-8")
-    os.replace(tmp, target)
+    try:
+        tmp.write_text(dumps(controller), encoding="utf-8")
+        os.replace(tmp, target)
+    except BaseException:  # a full disk, an interrupt: no half-written file is left behind
+        tmp.unlink(missing_ok=True)
+        raise
     return target
 
 
@@ -279,24 +292,62 @@ def explicit_of(controller: AnyController) -> Controller | None:
 
 
 def load_controller(path: str | Path) -> AnyController:
+    """Read the controller file at ``path`` (either format version). A file that is not
+    a regular file, larger than MAX_CONTROLLER_BYTES, not UTF-8, not JSON, nested too
+    deeply, with an integer of more than MAX_INT_DIGITS digits or not a controller is an
+    :class:`InputError` (exit code 2) naming the file."""
     file = Path(path)
+    text = read_text(
+        file, "controller", MAX_CONTROLLER_BYTES, fix="regenerate it with `playcall synth`"
+    )
+    return controller_from_json(_parse_json(text, str(file)), str(file))
+
+
+_LONG_DIGITS = re.compile(rf"\d{{{MAX_INT_DIGITS + 1},}}")
+
+
+def _parse_json(text: str, source: str) -> Any:
+    """``json.loads`` with InputErrors for what the decoder refuses, nesting deeper than
+    its recursion allows, and integers longer than MAX_INT_DIGITS digits (checked by a
+    slower second parse only when the text has such a run of digits somewhere)."""
+
+    def bounded_int(digits: str) -> int:
+        if long_digits(digits):
+            raise _LongInteger(digits)
+        return int(digits)
+
     try:
-        text = file.read_text(encoding="utf-8")
-    except OSError as error:
-        raise _bad(
-            str(file), f"cannot read the controller: {error.strerror}", "check the path"
-        ) from None
-    try:
-        data = json.loads(text)
+        if _LONG_DIGITS.search(text) is None:
+            return json.loads(text)
+        return json.loads(text, parse_int=bounded_int)
     except json.JSONDecodeError as error:
         raise InputError(
             [
                 Diagnostic(
-                    SourceLocation(str(file), error.lineno, error.colno),
+                    SourceLocation(source, error.lineno, error.colno),
                     f"invalid JSON: {error.msg}",
                     "regenerate it with `playcall synth`",
                     "bad-controller",
                 )
             ]
         ) from None
-    return controller_from_json(data, str(file))
+    except RecursionError:
+        raise _bad(source, "the JSON is nested too deeply to be a controller file") from None
+    except _LongInteger as error:
+        index = text.find(error.digits)
+        line = text.count("\n", 0, index) + 1
+        column = index - text.rfind("\n", 0, index)
+        raise limit_error(
+            SourceLocation(source, line, column),
+            f"an integer with {len(error.digits.lstrip('-'))} digits; playcall reads "
+            f"integers of at most {MAX_INT_DIGITS} digits ({LIMITS_DOC})",
+            "regenerate it with `playcall synth`",
+        ) from None
+    except ValueError as error:  # e.g. Python's own limit on integer digits
+        raise _bad(source, f"invalid JSON: {error}") from None
+
+
+class _LongInteger(ValueError):
+    def __init__(self, digits: str) -> None:
+        super().__init__(digits)
+        self.digits = digits

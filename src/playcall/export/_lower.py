@@ -219,22 +219,30 @@ def owner_of(spec: GR1Spec, name: str) -> Literal["env", "sys"] | None:
     return found[0].owner if found is not None else None
 
 
-def check_slugs_rules(spec: GR1Spec, items: Sequence[Item], target: str) -> None:
+def check_slugs_rules(
+    spec: GR1Spec,
+    items: Sequence[Item],
+    target: str,
+    *,
+    liveness_next_outputs: bool = False,
+) -> None:
     """The variable-use rules every target shares with slugs (``[ENV_INIT]`` over inputs
     only, environment safety never over next outputs, environment invariants over inputs
-    only, environment liveness never over next outputs). Raises :class:`InputError`."""
+    only). Environment liveness over next outputs (a goal on the step, which slugs reads
+    and solves) is accepted with ``liveness_next_outputs`` (the slugs targets) and refused
+    otherwise. Raises :class:`InputError`."""
     problems: list[Diagnostic] = []
     for item in items:
         try:
-            _check_uses(spec, item)
+            _check_uses(spec, item, liveness_next_outputs)
         except ExportError as err:
             problems.append(diagnostic(spec, item, err, target))
     if problems:
         raise InputError(problems)
 
 
-def _check_uses(spec: GR1Spec, item: Item) -> None:
-    if item.owner == "sys":
+def _check_uses(spec: GR1Spec, item: Item, liveness_next_outputs: bool) -> None:
+    if item.owner == "sys" or (item.kind == "liveness" and liveness_next_outputs):
         return
     for name, primed in sorted(atoms(item.body)):
         if owner_of(spec, name) != "sys":

@@ -24,10 +24,15 @@ Two formats, both from the slugs GR(1) synthesizer (Ehlers and Raman):
 
 Which values each section may mention follows slugs (``synthesisContextBasics.cpp``):
 ``[ENV_INIT]`` current inputs only; ``[SYS_INIT]`` current inputs and outputs;
-``[ENV_TRANS]`` and ``[ENV_LIVENESS]`` anything but next outputs; ``[SYS_TRANS]`` and
-``[SYS_LIVENESS]`` anything. Integer arithmetic is exact (as slugs' bit-vector encoding:
-``x' = x + 1`` is false when ``x`` is at its maximum), and integer variables get their
-declared range, which slugs enforces with "variable limits" in the owner's INIT and TRANS.
+``[ENV_TRANS]`` anything but next outputs; ``[SYS_TRANS]``, ``[ENV_LIVENESS]`` and
+``[SYS_LIVENESS]`` anything. A liveness line with next values is a predicate on the step
+(current values, next inputs, next outputs): □◇ of it holds when infinitely many steps
+satisfy it, and an ``[ENV_LIVENESS]`` line over next outputs is one the system's own moves
+can keep or break (the solver handles it, see :mod:`playcall.synthesis.gr1`; playbooks
+have no liveness over next values at all). Integer arithmetic is exact (as slugs'
+bit-vector encoding: ``x' = x + 1`` is false when ``x`` is at its maximum), and integer
+variables get their declared range, which slugs enforces with "variable limits" in the
+owner's INIT and TRANS.
 
 Transition lines without a next value ("current-state" TRANS lines)
 ------------------------------------------------------------------------
@@ -78,13 +83,24 @@ import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal, TypeAlias
+from typing import Any, Literal, TypeAlias
 
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedEOF, UnexpectedInput, UnexpectedToken
 from lark.lexer import Lexer
 
 from playcall.errors import Diagnostic, InputError, SourceLocation
+from playcall.limits import CODE as LIMIT_CODE
+from playcall.limits import (
+    LIMITS_DOC,
+    MAX_FORMULA_DEPTH,
+    MAX_FORMULA_NODES,
+    MAX_INT_DIGITS,
+    MAX_SLUGS_BYTES,
+    long_digits,
+    read_text,
+    tree_depth,
+)
 from playcall.ltl.ast import (
     FALSE,
     TRUE,
@@ -100,6 +116,7 @@ from playcall.ltl.ast import (
     IntVar,
     Next,
     Not,
+    Or,
     Term,
     Var,
     conj,
@@ -290,7 +307,7 @@ def _check_use(section: Section, var: Variable, is_next: bool, column: int) -> N
             "move the formula to [SYS_INIT]",
             "output-in-env-init",
         )
-    if section in ("ENV_TRANS", "ENV_LIVENESS") and var.owner == "sys" and is_next:
+    if section == "ENV_TRANS" and var.owner == "sys" and is_next:
         raise _LineError(
             column,
             f"[{section}] is an assumption; it cannot mention the next value of {owner} "
@@ -398,44 +415,124 @@ class _Prefix:
             raise _LineError(
                 tcol, f"{op!r} must be followed by a number, found {token!r}", "", "syntax"
             )
+        if long_digits(token):
+            raise _LineError(
+                tcol,
+                f"{op!r} is followed by a number of {len(token)} digits; playcall reads "
+                f"integers of at most {MAX_INT_DIGITS} digits ({LIMITS_DOC})",
+                "write a smaller number",
+                LIMIT_CODE,
+            )
         del col
         return int(token)
 
     def expr(self, memory: list[Formula]) -> Formula:
-        token, col = self.take("an operand")
-        if token == "!":
-            return Not(self.expr(memory))
-        if token in ("&", "|", "^"):
-            left = self.expr(memory)
-            right = self.expr(memory)
-            if token == "&":
-                return conj([left, right])
-            if token == "|":
-                return disj([left, right])
-            return Not(Iff(left, right))
-        if token == "1":
-            return TRUE
-        if token == "0":
-            return FALSE
-        if token == "$":
-            size = self.count("$", col)
-            if size == 0:
-                raise _LineError(col, "a memory buffer '$ 0' is empty", "use '$ N' with N > 0")
-            buffer: list[Formula] = []
-            for _ in range(size):
-                buffer.append(self.expr(buffer))
-            return buffer[-1]
-        if token == "?":
-            index = self.count("?", col)
-            if index >= len(memory):
-                where = "outside a memory buffer" if not memory else f"{len(memory)} formulas"
+        """One formula in prefix notation, read with an explicit stack, so that a line of
+        any nesting parses without recursion. Every formula built is measured: its depth
+        (``& a & b c`` flattens into one And of depth 2) must stay within
+        MAX_FORMULA_DEPTH and its size written out in full (``? i`` repeats a whole
+        formula) within MAX_FORMULA_NODES."""
+        # frames: ["!", col], [op, col, left or None], ["$", count, members]
+        stack: list[list[Any]] = []
+        buffers: list[list[Formula]] = [memory]  # the innermost is what '? i' refers to
+        # id -> (formula, depth, size); holding the formula keeps its id from being reused
+        measured: dict[int, tuple[Formula, int, int]] = {}
+
+        def measure(formula: Formula) -> tuple[int, int]:
+            entry = measured.get(id(formula))
+            return (entry[1], entry[2]) if entry is not None else (1, 1)
+
+        def store(formula: Formula, depth: int, size: int, col: int) -> Formula:
+            if depth > MAX_FORMULA_DEPTH:
                 raise _LineError(
                     col,
-                    f"'? {index}' refers to a formula that is not defined yet ({where})",
-                    "'? i' may only refer to an earlier member of the enclosing '$ N' buffer",
-                    "bad-memory-reference",
+                    f"the formula nests operators more than {MAX_FORMULA_DEPTH} deep, the "
+                    f"limit ({LIMITS_DOC})",
+                    "split it into several lines of the section",
+                    LIMIT_CODE,
                 )
-            return memory[index]
+            if size > MAX_FORMULA_NODES:
+                raise _LineError(
+                    col,
+                    f"the formula stands for more than {MAX_FORMULA_NODES:,} operators and "
+                    f"variables when written out ('? i' repeats a whole formula), the limit "
+                    f"({LIMITS_DOC})",
+                    "split it into several lines of the section",
+                    LIMIT_CODE,
+                )
+            measured[id(formula)] = (formula, depth, size)
+            return formula
+
+        def combine(op: str, left: Formula, right: Formula, col: int) -> Formula:
+            (ld, ln), (rd, rn) = measure(left), measure(right)
+            if op == "^":
+                iff = store(Iff(left, right), 1 + max(ld, rd), 1 + ln + rn, col)
+                return store(Not(iff), 2 + max(ld, rd), 2 + ln + rn, col)
+            kind: type[And | Or] = And if op == "&" else Or
+            value = conj([left, right]) if op == "&" else disj([left, right])
+            if value is left or value is right or not isinstance(value, kind):
+                return value  # a constant dropped out: nothing new was built
+            # flattening lifts the arguments of a left or right operand of the same kind
+            ld, ln = (ld - 1, ln - 1) if isinstance(left, kind) else (ld, ln)
+            rd, rn = (rd - 1, rn - 1) if isinstance(right, kind) else (rd, rn)
+            return store(value, 1 + max(ld, rd), 1 + ln + rn, col)
+
+        while True:
+            current = buffers[-1]
+            token, col = self.take("an operand")
+            value: Formula
+            if token == "!":
+                stack.append(["!", col])
+                continue
+            if token in ("&", "|", "^"):
+                stack.append([token, col, None])
+                continue
+            if token == "$":
+                count = self.count("$", col)
+                if count == 0:
+                    raise _LineError(col, "a memory buffer '$ 0' is empty", "use '$ N' with N > 0")
+                buffers.append([])
+                stack.append(["$", count, buffers[-1]])
+                continue
+            if token == "1":
+                value = TRUE
+            elif token == "0":
+                value = FALSE
+            elif token == "?":
+                index = self.count("?", col)
+                if index >= len(current):
+                    where = "outside a memory buffer" if not current else f"{len(current)} formulas"
+                    raise _LineError(
+                        col,
+                        f"'? {index}' refers to a formula that is not defined yet ({where})",
+                        "'? i' may only refer to an earlier member of the enclosing '$ N' buffer",
+                        "bad-memory-reference",
+                    )
+                value = current[index]
+            else:
+                value = self.variable(token, col)
+            while stack:  # hand the finished operand to the operators waiting for it
+                frame = stack[-1]
+                if frame[0] == "!":
+                    stack.pop()
+                    depth, size = measure(value)
+                    value = store(Not(value), depth + 1, size + 1, frame[1])
+                elif frame[0] == "$":
+                    frame[2].append(value)
+                    if len(frame[2]) < frame[1]:
+                        break
+                    stack.pop()  # the buffer stands for its last member: value as it is
+                    buffers.pop()
+                elif frame[2] is None:
+                    frame[2] = value
+                    break
+                else:
+                    stack.pop()
+                    value = combine(frame[0], frame[2], value, frame[1])
+            else:
+                return value
+
+    def variable(self, token: str, col: int) -> Formula:
         primed = token.endswith("'")
         name = token[:-1] if primed else token
         var = self.reader.by_name.get(name)
@@ -624,6 +721,14 @@ def _tokenize(text: str, column: int, reader: _Reader) -> list[Token]:
             continue
         number = _NUMBER.match(text, i)
         if number:
+            if long_digits(number.group(0)):
+                raise _LineError(
+                    col,
+                    f"a number of {len(number.group(0))} digits; playcall reads integers of "
+                    f"at most {MAX_INT_DIGITS} digits ({LIMITS_DOC})",
+                    "write a smaller number",
+                    LIMIT_CODE,
+                )
             tokens.append(Token("NUMBER", number.group(0), i, 1, col))
             i = number.end()
             continue
@@ -844,6 +949,10 @@ def _syntax_error(exc: UnexpectedInput, tokens: list[Token], text: str, column: 
     return _LineError(col, found, hint, "syntax")
 
 
+def _subtrees(tree: Tree[Token]) -> list[Tree[Token]]:
+    return [c for c in tree.children if isinstance(c, Tree)]
+
+
 def _parse_infix(reader: _Reader, section: Section, text: str, column: int) -> Formula:
     tokens = _tokenize(text, column, reader)
     if not tokens:
@@ -852,6 +961,14 @@ def _parse_infix(reader: _Reader, section: Section, text: str, column: int) -> F
         tree = _parser().parse(tokens)
     except UnexpectedInput as exc:
         raise _syntax_error(exc, tokens, text, column) from None
+    if tree_depth(tree, _subtrees, MAX_FORMULA_DEPTH) is not None:
+        raise _LineError(
+            column,
+            f"the formula nests operators more than {MAX_FORMULA_DEPTH} deep, the limit "
+            f"({LIMITS_DOC})",
+            "split it into several lines of the section",
+            LIMIT_CODE,
+        )
     return _Infix(reader, section, column).formula(tree, False)
 
 
@@ -894,6 +1011,15 @@ def _declare_structured(reader: _Reader, section: Section, line: int, col: int, 
             f"bad range {domain.strip()!r} for {name!r}",
             f"write {name}:LOW...HIGH with integer bounds, e.g. {name}:0...7",
             "bad-range",
+        )
+        return
+    if any(long_digits(b) for b in bounds):
+        reader.error(
+            line,
+            col + len(text) - len(domain),
+            f"a bound of {name!r} has more than {MAX_INT_DIGITS} digits, the limit ({LIMITS_DOC})",
+            f"write {name}:LOW...HIGH with smaller bounds, e.g. {name}:0...7",
+            LIMIT_CODE,
         )
         return
     try:
@@ -1004,21 +1130,5 @@ def load_slugs(
                 )
             ]
         )
-    try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(
-            [Diagnostic(SourceLocation(str(file)), "no such file", "check the path", "io")]
-        ) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(
-            [
-                Diagnostic(
-                    SourceLocation(str(file)),
-                    f"cannot read the file: {exc}",
-                    "slugs files are UTF-8 (ASCII) text",
-                    "io",
-                )
-            ]
-        ) from None
+    text = read_text(file, "slugs", MAX_SLUGS_BYTES, fix="slugs files are UTF-8 (ASCII) text")
     return _parse(text, str(file), fmt, current_state, name)

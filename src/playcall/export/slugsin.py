@@ -169,7 +169,7 @@ def to_slugsin(spec: GR1Spec, *, header: bool = True) -> str:
     """The spec as ``.slugsin`` text. Raises :class:`~playcall.errors.InputError` for
     formulas slugs cannot express."""
     items = classify(spec, "slugsin")
-    check_slugs_rules(spec, items, "slugsin")
+    check_slugs_rules(spec, items, "slugsin", liveness_next_outputs=True)
     bits = _Bits(spec)
     names = NameTable(SCHEME, spec.source or spec.name)
     for var in spec.variables:

@@ -203,7 +203,7 @@ def to_structuredslugs(spec: GR1Spec, *, header: bool = True) -> str:
     (``header=False`` prints the bare sections, as in the reference benchmark files).
     Raises :class:`~playcall.errors.InputError` for formulas slugs cannot express."""
     items = classify(spec, "structuredslugs")
-    check_slugs_rules(spec, items, "structuredslugs")
+    check_slugs_rules(spec, items, "structuredslugs", liveness_next_outputs=True)
     names = NameTable(SCHEME, spec.source or spec.name)
     names.add_all(v.name for v in spec.variables)
     d = dialect(names)

@@ -32,6 +32,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
 from playcall.errors import Diagnostic, PlaycallError, SourceLocation
+from playcall.limits import LIMITS_DOC, MAX_FORMULA_DEPTH, MAX_INT_DIGITS
 from playcall.ltl.ast import (
     Always,
     And,
@@ -113,12 +114,42 @@ def parse(text: str, *, source: str = "<formula>", line: int = 1, column: int = 
         raise FormulaSyntaxError(str(exc), where.at(1, 1), fix=_DOCS) from None
     (root,) = tree.children
     assert isinstance(root, Tree)
+    _check_limits(root, where)
     try:
         return _Builder(where).formula(root)
     except RecursionError:
         raise FormulaSyntaxError(
             "the formula is nested too deeply", where.at(1, 1), fix="split it into parts"
         ) from None
+
+
+def _check_limits(root: Tree[Token], where: _Where) -> None:
+    """Refuse a parse tree deeper than MAX_FORMULA_DEPTH (every later stage recurses over
+    formulas) or an integer literal of more than MAX_INT_DIGITS digits (Python refuses to
+    convert more than 4300), before anything walks the tree recursively."""
+    stack: list[tuple[Tree[Token], int]] = [(root, 1)]
+    while stack:
+        tree, depth = stack.pop()
+        if depth > MAX_FORMULA_DEPTH:
+            meta = tree.meta
+            raise FormulaSyntaxError(
+                f"the formula nests operators more than {MAX_FORMULA_DEPTH} deep, the limit "
+                f"({LIMITS_DOC})",
+                where.at(getattr(meta, "line", 1), getattr(meta, "column", 1)),
+                fix="split it into several formulas, or write long chains without "
+                "parentheses (a & b & c is one level, not three)",
+            )
+        for child in tree.children:
+            if isinstance(child, Tree):
+                stack.append((child, depth + 1))
+            elif child.type == "INT" and len(child) > MAX_INT_DIGITS:
+                raise FormulaSyntaxError(
+                    f"an integer with {len(child)} digits; playcall reads integers of at "
+                    f"most {MAX_INT_DIGITS} digits ({LIMITS_DOC})",
+                    where.at(child.line or 1, child.column or 1),
+                    str(child)[:20],
+                    "write a smaller number",
+                )
 
 
 # --- positions ----------------------------------------------------------------------

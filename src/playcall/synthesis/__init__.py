@@ -2,18 +2,18 @@
 
 Typical use::
 
-    from playcall.synthesis import solve, explicit_machine
+    from playcall.synthesis import SymbolicStrategy, explicit_machine, solve
 
     solution = solve(spec)                      # semantics="slugs" | "robotics"
     if solution.realizable:
         machine = explicit_machine(solution, max_states=100_000)
-        strategy = solution.strategy()          # or step symbolically
+        strategy = SymbolicStrategy(solution)   # or step symbolically
         state = strategy.initial({"Fuel": 1, ...})
         state = strategy.step(state, {"Fuel": 0, ...})
     else:
         run = play_counterstrategy(counterstrategy(solution))
 
-Modules: :mod:`~.gr1` (the fixpoint, :class:`Solution`, :class:`GR1Engine`),
+Modules: :mod:`~.gr1` (the fixpoint, :class:`Solution`),
 :mod:`~.cpre` (partitioned controllable predecessors), :mod:`~.strategy` (the symbolic
 strategy and its tie-breaks), :mod:`~.explicit` (the Mealy machine),
 :mod:`~.counter` (the environment's counter-strategy and losing runs).
@@ -37,9 +37,7 @@ from playcall.synthesis.explicit import (
     explicit_machine,
 )
 from playcall.synthesis.gr1 import (
-    CuddEngine,
     GoalRings,
-    GR1Engine,
     Solution,
     SolveStats,
     initial_condition_holds,
@@ -55,11 +53,9 @@ __all__ = [
     "AssumptionViolation",
     "Cluster",
     "CounterStrategy",
-    "CuddEngine",
     "EnvRing",
     "ExplicitMachine",
     "FixpointForm",
-    "GR1Engine",
     "GoalRings",
     "LosingReason",
     "LosingRun",

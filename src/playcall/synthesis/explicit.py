@@ -78,7 +78,7 @@ def explicit_machine(
 
     Raises :class:`~playcall.synthesis.errors.StateLimitExceeded` beyond ``max_states``
     states and :class:`~playcall.errors.UnrealizableError` for unrealizable solutions."""
-    strategy = source if isinstance(source, SymbolicStrategy) else source.strategy()
+    strategy = source if isinstance(source, SymbolicStrategy) else SymbolicStrategy(source)
     ids: dict[tuple[tuple[tuple[str, int], ...], int], int] = {}
     states: list[MachineState] = []
     pending: deque[StrategyState] = deque()

@@ -1,32 +1,57 @@
-"""The GR(1) game solver.
+"""The GR(1) game solver: the fixpoint of Bloem, Jobstmann, Piterman, Pnueli and Sa'ar.
 
-The winning region of the system in the game of a GR(1) specification is the fixpoint of
-Piterman, Pnueli and Sa'ar ("Synthesis of Reactive(1) Designs", VMCAI 2006) and Bloem,
-Jobstmann, Piterman, Pnueli and Sa'ar ("Synthesis of Reactive(1) designs", JCSS 78(3),
-2012), over n system goals J_j^s and m environment goals J_i^e:
+Reference: R. Bloem, B. Jobstmann, N. Piterman, A. Pnueli, Y. Sa'ar, "Synthesis of
+Reactive(1) designs", Journal of Computer and System Sciences 78(3):911–938, 2012
+(after Piterman, Pnueli and Sa'ar, VMCAI 2006).
+
+The math
+--------
+A GR(1) specification (θe ∧ □ρe ∧ ⋀_{i<m} □◇J_i^e) → (θs ∧ □ρs ∧ ⋀_{j<n} □◇J_j^s) is
+played in Mealy steps: the environment picks the next inputs x', then the system, knowing
+them, the next outputs y'. The system's winning region is
 
     W = νZ. ⋀_{j<n} μY. ⋁_{i<m} νX. (J_j^s ∧ cpre(Z)) ∨ cpre(Y) ∨ (¬J_i^e ∧ cpre(X))
 
-with the Mealy controllable predecessor ``cpre`` of :mod:`playcall.synthesis.cpre`. Read
-inside out: X are the states from which the system can stay in ¬J_i^e forever (so the
-environment violates its liveness) unless it reaches the next ring; Y is the attractor
-of goal j in rings Y^1 ⊆ Y^2 ⊆ …; Z is the set of states from which every goal is
-reachable again and again.
+with the controllable predecessor cpre(T) = ∀x'. ∃y'. ρe → ρs ∧ T' of
+:mod:`playcall.synthesis.cpre`. Read inside out: νX is the set of states from which the
+system can force the play into the goal step or the previous ring, or else keep J_i^e
+false forever (the environment then breaks its liveness, and the system wins); μY is the
+attractor of goal j, computed in rings Y^1 ⊆ Y^2 ⊆ …; νZ is the set of states from which
+every goal can be reached again and again. The specification is realizable when the
+initial condition is won from W (:data:`~playcall.synthesis.options.Semantics`).
 
-Implementation notes (the fixpoint variables keep the paper's names Z, Y, X only here):
+**Goals over steps.** A liveness formula may mention next values (slugs allows it; slugs
+files use it). Such a goal is a predicate on the *transition* (s, x', y'): □◇J holds on
+a run when infinitely many of its steps satisfy J. A system goal over a step is reached
+by a step, and an environment goal over a step is kept or broken by the step, whose y'
+the system chooses: an environment goal that mentions next outputs can be broken by the
+system alone. The fixpoint then uses one controllable predecessor of a step target, as
+slugs does (its ``computeWinningPositions``):
 
-* **Separate form** (default): per Y iteration, ``J_j ∧ cpre(Z)`` (once per goal and
-  outer iteration) and ``cpre(Y)`` are computed once; an X iteration is then
-  ``X := G ∨ (¬J_i^e ∧ cpre(X))``, one cpre. With liveness formulas that mention next
-  values the *combined* form of slugs is used, ``X := cpre((J_j ∧ Z') ∨ Y' ∨ (¬J_i ∧ X'))``
-  (the same winning region for state liveness; see :data:`~.options.FixpointForm`).
-* **Gauss–Seidel outer iteration**: Z is intersected with Y_j as soon as goal j is done,
-  and goal j+1 uses the smaller Z. The outer loop stops after n consecutive goals left Z
-  unchanged, so the stored rings were all computed from the final Z = W.
-* **Recycling**: the greatest fixpoint X for (goal j, ring r, assumption i) starts from its
-  value in the previous computation of goal j instead of ``true``. Z only shrinks, hence
-  so do all iterates, and a gfp iteration started from a post-fixpoint above the new gfp
-  converges to it (Firman, Maoz, Ringert, Acta Informatica 2020).
+    W = νZ. ⋀_j μY. ⋁_i νX. cpre_step((J_j^s ∧ Z') ∨ Y' ∨ (¬J_i^e ∧ X'))
+
+with cpre_step(S) = ∀x'. ∃y'. ρe → ρs ∧ S for a step predicate S; ¬J_i^e ∧ X' is a step
+that breaks J_i^e and lands in X, so νX is the set of states from which the system can
+force, step after step, either progress or a step that breaks J_i^e. For goals over
+current values both forms compute the same W (cpre distributes over the disjunction);
+the first, *separate* form costs one cpre per X iteration because J_j ∧ cpre(Z) and
+cpre(Y) are computed once per Y iteration. The form is chosen once, before the fixpoint
+(:data:`~playcall.synthesis.options.FixpointForm`): separate unless a liveness formula
+mentions next values.
+
+Implementation
+--------------
+One function per fixpoint: :func:`_nu_z`, :func:`_mu_y`, :func:`_nu_x`; the form is an
+object with the three terms of the fixpoint body (:class:`_Separate`, :class:`_Combined`).
+The paper's names Z, Y, X are used only in these functions.
+
+* **Gauss–Seidel outer iteration**: Z is intersected with goal j's attractor as soon as
+  it is computed, and goal j+1 uses the smaller Z. νZ stops after n consecutive goals left
+  Z unchanged, so the stored rings were all computed from the final Z = W.
+* **Recycling**: νX for (goal j, ring r, environment goal i) starts from its value in the
+  previous computation of goal j instead of ``true``. Z only shrinks, hence so do all
+  iterates, and a greatest fixpoint iteration started from a post-fixpoint above the new
+  one converges to it (Firman, Maoz and Ringert, Acta Informatica 2020).
 * **Early exit** (``realizability_only``): the initial-condition check is monotone in Z,
   so as soon as it fails for the current Z ⊇ W the specification is unrealizable.
 """
@@ -35,24 +60,18 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol
+from dataclasses import dataclass
 
 from playcall.spec.model import GR1Spec
 from playcall.symbolic.backend import Node
 from playcall.symbolic.context import SymbolicContext
 from playcall.symbolic.game import SymbolicGame, build_game
 from playcall.synthesis.cpre import TransitionRelation
-from playcall.synthesis.options import Semantics, SolverOptions
-
-if TYPE_CHECKING:
-    from playcall.synthesis.strategy import SymbolicStrategy
+from playcall.synthesis.options import FixpointForm, Semantics, SolverOptions
 
 Progress = Callable[[str], None]
 
 __all__ = [
-    "CuddEngine",
-    "GR1Engine",
     "GoalRings",
     "Solution",
     "SolveStats",
@@ -131,7 +150,10 @@ class Solution:
     ``winning`` is the system's winning region W (exact unless ``stats.early_exit``);
     ``rings`` the per-goal attractors for strategy extraction (``None`` when solved with
     ``realizability_only``). ``game`` holds the context and the compiled spec;
-    ``transition`` the clustered relation used by strategies and counter-strategies.
+    ``transition`` the clustered relation used by strategies and counter-strategies
+    (:class:`~playcall.synthesis.strategy.SymbolicStrategy`,
+    :func:`~playcall.synthesis.relation.build_strategy_relation`,
+    :func:`~playcall.synthesis.counter.counterstrategy` take a solution).
     """
 
     spec: GR1Spec
@@ -143,36 +165,10 @@ class Solution:
     game: SymbolicGame
     transition: TransitionRelation
     options: SolverOptions
-    _strategy: list[SymbolicStrategy] = field(default_factory=list, repr=False)
 
     @property
     def context(self) -> SymbolicContext:
         return self.game.context
-
-    def strategy(self) -> SymbolicStrategy:
-        """The symbolic strategy (made once, then shared; requires a realizable solution
-        with rings)."""
-        if not self._strategy:
-            from playcall.synthesis.strategy import SymbolicStrategy
-
-            self._strategy.append(SymbolicStrategy(self))
-        return self._strategy[0]
-
-
-class GR1Engine(Protocol):
-    """A GR(1) solver backend."""
-
-    @property
-    def name(self) -> str: ...
-
-    def solve(
-        self,
-        spec: GR1Spec,
-        *,
-        semantics: Semantics = "slugs",
-        options: SolverOptions | None = None,
-        progress: Progress | None = None,
-    ) -> Solution: ...
 
 
 def initial_condition_holds(game: SymbolicGame, region: Node, semantics: Semantics) -> bool:
@@ -200,121 +196,194 @@ def losing_initial(game: SymbolicGame, region: Node, semantics: Semantics) -> No
     return possible & ~good
 
 
-class _Fixpoint:
-    """One run of the GR(1) fixpoint over a transition relation."""
+# --- the two forms of the fixpoint body --------------------------------------------------
+
+
+class _Separate:
+    """The body (J_j ∧ cpre Z) ∨ cpre Y ∨ (¬J_i^e ∧ cpre X), over states: ``goal`` and
+    ``ring`` are sets of states, so a ring's target is computed once per Y iteration and
+    an X iteration costs one cpre. Liveness formulas over current values only."""
+
+    name = "separate"
+
+    def __init__(self, trans: TransitionRelation) -> None:
+        self.trans = trans
+
+    def goal(self, goal: Node, Z: Node) -> Node:
+        """J_j ∧ cpre(Z)."""
+        return goal & self.trans.cpre(Z)
+
+    def ring(self, goal_term: Node, Y: Node) -> Node:
+        """(J_j ∧ cpre Z) ∨ cpre(Y): the states that progress."""
+        return goal_term | self.trans.cpre(Y)
+
+    def hold(self, progress: Node, not_assumption: Node, X: Node) -> Node:
+        """progress ∨ (¬J_i^e ∧ cpre(X))."""
+        return progress | (not_assumption & self.trans.cpre(X))
+
+    def progress_only(self, progress: Node) -> Node:
+        """νX when ¬J_i^e is false: the states that progress."""
+        return progress
+
+
+class _Combined:
+    """The body cpre_step((J_j ∧ Z') ∨ Y' ∨ (¬J_i^e ∧ X')), one cpre of a step target
+    (slugs' form): ``goal`` and ``ring`` are predicates on steps, so liveness formulas may
+    mention next values."""
+
+    name = "combined"
+
+    def __init__(self, trans: TransitionRelation) -> None:
+        self.trans = trans
+        self.ctx = trans.ctx
+
+    def goal(self, goal: Node, Z: Node) -> Node:
+        """J_j ∧ Z' (a step)."""
+        return goal & self.ctx.prime(Z)
+
+    def ring(self, goal_term: Node, Y: Node) -> Node:
+        """(J_j ∧ Z') ∨ Y': the steps that progress."""
+        return goal_term | self.ctx.prime(Y)
+
+    def hold(self, progress: Node, not_assumption: Node, X: Node) -> Node:
+        """cpre_step(progress ∨ (¬J_i^e ∧ X'))."""
+        return self.trans.cpre_next(progress | (not_assumption & self.ctx.prime(X)))
+
+    def progress_only(self, progress: Node) -> Node:
+        """νX when ¬J_i^e is false: cpre_step(progress)."""
+        return self.trans.cpre_next(progress)
+
+
+_Form = _Separate | _Combined
+
+
+def _form(game: SymbolicGame, trans: TransitionRelation, wanted: FixpointForm) -> _Form:
+    """The form of the fixpoint body, chosen once (see the module docstring)."""
+    if wanted == "auto":
+        wanted = "combined" if game.liveness_has_next else "separate"
+    if wanted == "separate":
+        if game.liveness_has_next:
+            raise ValueError("the separate fixpoint form needs liveness over current values")
+        return _Separate(trans)
+    if wanted == "combined":
+        return _Combined(trans)
+    raise ValueError(f"unknown fixpoint form {wanted!r}; use 'auto', 'separate' or 'combined'")
+
+
+# --- the fixpoint ----------------------------------------------------------------------
+
+
+class _Run:
+    """What one solve shares between the three fixpoints: the game, the chosen form, the
+    options, the recycled greatest fixpoints and the counters for :class:`SolveStats`."""
 
     def __init__(
         self,
         game: SymbolicGame,
-        trans: TransitionRelation,
+        form: _Form,
         options: SolverOptions,
         semantics: Semantics,
-        progress: Progress | None = None,
+        progress: Progress | None,
     ) -> None:
         self.game = game
-        self.progress = progress
-        self.trans = trans
+        self.ctx = game.context
+        self.form = form
         self.options = options
         self.semantics = semantics
-        self.ctx = game.context
-        form = options.form
-        if form == "auto":
-            form = "combined" if game.liveness_has_next else "separate"
-        elif form == "separate" and game.liveness_has_next:
-            raise ValueError("the separate fixpoint form needs liveness over current values")
-        self.form = form
+        self.progress = progress
         self.goals = game.sys_goals
         self.goal_has_next = tuple(c.has_next for c in game.sys_liveness)
         self.not_assumptions = tuple(~g for g in game.env_goals)
-        self.prev: dict[tuple[int, int, int], Node] = {}
+        self.keep_rings = not options.realizability_only
+        self.adaptive = self.ctx.options.reordering == "adaptive"
+        self.recycled: dict[tuple[int, int, int], Node] = {}
         self.x_iterations = 0
         self.goal_computations = 0
         self.early_exit = False
 
-    def run(self) -> tuple[Node, list[GoalRings | None], list[int]]:
-        ctx = self.ctx
-        n = len(self.goals)
-        Z = ctx.true
-        rings: list[GoalRings | None] = [None] * n
-        y_counts = [0] * n
-        unchanged = 0
-        j = 0
-        while unchanged < n:
-            if self.progress is not None:
-                self.progress(
-                    f"fixpoint: pass {self.goal_computations // n + 1}, goal {j + 1} of {n}"
-                )
-            Y, goal_rings, y_count = self._goal(j, Z)
-            self.goal_computations += 1
-            rings[j] = goal_rings
-            y_counts[j] = y_count
-            Z_new = Z & Y
-            if Z_new == Z:
-                unchanged += 1
-            else:
-                unchanged = 0
-                Z = Z_new
-                if self.options.realizability_only and not initial_condition_holds(
-                    self.game, Z, self.semantics
-                ):
-                    self.early_exit = True
-                    break
-            j = (j + 1) % n
-        return Z, rings, y_counts
 
-    def _goal(self, j: int, Z: Node) -> tuple[Node, GoalRings, int]:
-        ctx = self.ctx
-        trans = self.trans
-        combined = self.form == "combined"
-        J = self.goals[j]
-        recycle = self.options.recycle
-        keep = not self.options.realizability_only
-        adaptive = ctx.options.reordering == "adaptive"
-        # J_j ∧ Z' (a step target) in the combined form, J_j ∧ cpre(Z) in the separate one.
-        reach_goal = J & (ctx.prime(Z) if combined else trans.cpre(Z))
-        Y = ctx.false
-        rings: list[Node] = []
-        layers: list[tuple[Node, ...]] = []
-        r = 0
-        while True:
-            r += 1
-            if combined:
-                base = reach_goal | ctx.prime(Y)
-                Y_new = ctx.false
-            else:
-                base = reach_goal | trans.cpre(Y)
-                Y_new = base
-            layer: list[Node] = []
-            for i, not_je in enumerate(self.not_assumptions):
-                key = (j, r, i)
-                if not_je == ctx.false:
-                    X = trans.cpre_next(base) if combined else base
-                    self.x_iterations += 1
-                else:
-                    X = self.prev.get(key, ctx.true) if recycle else ctx.true
-                    while True:
-                        self.x_iterations += 1
-                        if adaptive:
-                            ctx.check_adaptive_reordering()
-                        if combined:
-                            X_new = trans.cpre_next(base | (not_je & ctx.prime(X)))
-                        else:
-                            X_new = base | (not_je & trans.cpre(X))
-                        if X_new == X:
-                            break
-                        X = X_new
-                    if recycle:
-                        self.prev[key] = X
-                if keep:
-                    layer.append(X)
-                Y_new = Y_new | X
-            if Y_new == Y:
+def _nu_z(run: _Run) -> tuple[Node, list[GoalRings | None], list[int]]:
+    """νZ. ⋀_j μY. …: the winning region, each goal's rings and Y iteration count
+    (Gauss–Seidel: Z shrinks after every goal; stops when n goals in a row leave it)."""
+    n = len(run.goals)
+    Z = run.ctx.true
+    rings: list[GoalRings | None] = [None] * n
+    y_counts = [0] * n
+    unchanged = 0
+    j = 0
+    while unchanged < n:
+        if run.progress is not None:
+            run.progress(f"fixpoint: pass {run.goal_computations // n + 1}, goal {j + 1} of {n}")
+        Y, rings[j], y_counts[j] = _mu_y(run, j, Z)
+        run.goal_computations += 1
+        Z_new = Z & Y
+        if Z_new == Z:
+            unchanged += 1
+        else:
+            unchanged = 0
+            Z = Z_new
+            if run.options.realizability_only and not initial_condition_holds(
+                run.game, Z, run.semantics
+            ):
+                run.early_exit = True
                 break
-            Y = Y_new
-            if keep:
-                rings.append(Y)
-                layers.append(tuple(layer))
-        return Y, GoalRings(j, tuple(rings), tuple(layers), self.goal_has_next[j]), r - 1
+        j = (j + 1) % n
+    return Z, rings, y_counts
+
+
+def _mu_y(run: _Run, j: int, Z: Node) -> tuple[Node, GoalRings, int]:
+    """μY. ⋁_i νX. …: the attractor of goal j inside Z, its rings Y^1 ⊆ Y^2 ⊆ … and the
+    layers (one νX per environment goal) of each ring, and the number of rings."""
+    ctx = run.ctx
+    form = run.form
+    goal_term = form.goal(run.goals[j], Z)
+    Y = ctx.false
+    rings: list[Node] = []
+    layers: list[tuple[Node, ...]] = []
+    r = 0
+    while True:
+        r += 1
+        progress = form.ring(goal_term, Y)
+        layer: list[Node] = []
+        Y_new = ctx.false
+        for i, not_assumption in enumerate(run.not_assumptions):
+            X = _nu_x(run, progress, not_assumption, (j, r, i))
+            if run.keep_rings:
+                layer.append(X)
+            Y_new = Y_new | X
+        if Y_new == Y:
+            break
+        Y = Y_new
+        if run.keep_rings:
+            rings.append(Y)
+            layers.append(tuple(layer))
+    return Y, GoalRings(j, tuple(rings), tuple(layers), run.goal_has_next[j]), r - 1
+
+
+def _nu_x(run: _Run, progress: Node, not_assumption: Node, key: tuple[int, int, int]) -> Node:
+    """νX. progress ∨ (¬J_i^e ∧ cpre X) (in the chosen form), started from its value for
+    the same (goal, ring, environment goal) in the previous pass when recycling."""
+    ctx = run.ctx
+    form = run.form
+    run.x_iterations += 1
+    if not_assumption == ctx.false:
+        return form.progress_only(progress)
+    recycle = run.options.recycle
+    X = run.recycled.get(key, ctx.true) if recycle else ctx.true
+    while True:
+        if run.adaptive:
+            ctx.check_adaptive_reordering()
+        X_new = form.hold(progress, not_assumption, X)
+        if X_new == X:
+            break
+        X = X_new
+        run.x_iterations += 1
+    if recycle:
+        run.recycled[key] = X
+    return X
+
+
+# --- entry points -------------------------------------------------------------------------
 
 
 def solve_game(
@@ -333,15 +402,16 @@ def solve_game(
     start = time.perf_counter()
     trans = TransitionRelation(game, options.cluster_nodes)
     seconds.append(("transition", time.perf_counter() - start))
+    form = _form(game, trans, options.form)
     before = ctx.reorder_seconds
     ctx.enter_fixpoint_phase()
     seconds.append(("reorder", ctx.reorder_seconds - before))
     start = time.perf_counter()
-    fixpoint = _Fixpoint(game, trans, options, semantics, progress)
-    Z, rings, y_counts = fixpoint.run()
+    run = _Run(game, form, options, semantics, progress)
+    winning, rings, y_counts = _nu_z(run)
     seconds.append(("fixpoint", time.perf_counter() - start))
     start = time.perf_counter()
-    realizable = initial_condition_holds(game, Z, semantics)
+    realizable = initial_condition_holds(game, winning, semantics)
     seconds.append(("initial", time.perf_counter() - start))
     stats_raw = ctx.statistics()
     all_rings: tuple[GoalRings, ...] | None = None
@@ -350,7 +420,7 @@ def solve_game(
         all_rings = tuple(r for r in rings if r is not None)
         ring_nodes = sum(len(y) for g in all_rings for y in g.rings)
     nodes = (
-        ("winning", len(Z)),
+        ("winning", len(winning)),
         ("rings", ring_nodes),
         ("env_transition", len(trans.env_transition)),
         ("sys_clusters", sum(trans.cluster_sizes)),
@@ -359,23 +429,23 @@ def solve_game(
     )
     stats = SolveStats(
         seconds=tuple(seconds),
-        outer_iterations=-(-fixpoint.goal_computations // max(1, len(fixpoint.goals))),
-        goal_computations=fixpoint.goal_computations,
+        outer_iterations=-(-run.goal_computations // max(1, len(run.goals))),
+        goal_computations=run.goal_computations,
         y_iterations=tuple(y_counts),
-        x_iterations=fixpoint.x_iterations,
+        x_iterations=run.x_iterations,
         cpre_calls=trans.cpre_calls,
         cpre_seconds=trans.cpre_seconds,
         nodes=nodes,
         clusters=trans.cluster_sizes,
         reorderings=int(stats_raw.get("n_reorderings", 0)),
-        early_exit=fixpoint.early_exit,
-        form=fixpoint.form,
+        early_exit=run.early_exit,
+        form=form.name,
     )
     return Solution(
         spec=game.spec,
         semantics=semantics,
         realizable=realizable,
-        winning=Z,
+        winning=winning,
         rings=all_rings,
         stats=stats,
         game=game,
@@ -384,34 +454,16 @@ def solve_game(
     )
 
 
-class CuddEngine:
-    """playcall's engine: the fixpoint above over CUDD (``dd.cudd``)."""
-
-    name = "cudd"
-
-    def solve(
-        self,
-        spec: GR1Spec,
-        *,
-        semantics: Semantics = "slugs",
-        options: SolverOptions | None = None,
-        progress: Progress | None = None,
-    ) -> Solution:
-        options = options if options is not None else SolverOptions()
-        game = build_game(spec, options.context)
-        return solve_game(game, semantics=semantics, options=options, progress=progress)
-
-
 def solve(
     spec: GR1Spec,
     *,
     semantics: Semantics = "slugs",
     options: SolverOptions | None = None,
-    engine: GR1Engine | None = None,
     progress: Progress | None = None,
 ) -> Solution:
     """Solve the GR(1) game of ``spec``: realizability under ``semantics``, the winning
     region and (unless ``options.realizability_only``) the rings for strategies.
     ``progress`` is called with a short note at each step of the outer fixpoint."""
-    chosen: GR1Engine = engine if engine is not None else CuddEngine()
-    return chosen.solve(spec, semantics=semantics, options=options, progress=progress)
+    options = options if options is not None else SolverOptions()
+    game = build_game(spec, options.context)
+    return solve_game(game, semantics=semantics, options=options, progress=progress)
