@@ -146,6 +146,15 @@ def test_the_link_checker_sees_links() -> None:
 def test_semantics_numbers_every_fix() -> None:
     text = (ROOT / "docs" / "semantics.md").read_text("utf-8")
     numbers = [int(n) for n in re.findall(r"^### Fix (\d+):", text, re.MULTILINE)]
-    assert numbers == [1, 2, 3, 4, 5, 6]
+    assert numbers == [1, 2, 3, 4, 5, 6, 7]
     for template in ("(1)", "(2)", "(3)", "(4)", "(5)", "(6)", "(7)", "(8)"):
         assert template in text
+
+
+def test_the_complete_example_is_the_shipped_example() -> None:
+    """docs/playbook.md's complete example is examples/isr/playbook.yaml, verbatim."""
+    text = (ROOT / "docs" / "playbook.md").read_text(encoding="utf-8")
+    section = text[text.index("## A complete example") :]
+    block = section[section.index("```yaml\n") + len("```yaml\n") :]
+    block = block[: block.index("```\n")]
+    assert block == (ROOT / "examples" / "isr" / "playbook.yaml").read_text(encoding="utf-8")

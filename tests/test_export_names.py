@@ -228,7 +228,9 @@ def test_nested_temporal_operators_are_rejected() -> None:
         to_structuredslugs(spec)
 
 
-def test_env_liveness_over_next_outputs_is_rejected() -> None:
+def test_env_liveness_over_next_outputs_only_in_the_slugs_formats() -> None:
+    """slugs reads an environment goal over next outputs (a goal on the step); the other
+    targets do not get one."""
     spec = GR1Spec(
         "live",
         (Variable("a", "env"), Variable("b", "sys")),
@@ -236,3 +238,7 @@ def test_env_liveness_over_next_outputs_is_rejected() -> None:
     )
     with pytest.raises(InputError, match="next value of the output"):
         to_tlsf(spec)
+    assert "[ENV_LIVENESS]\nb'" in to_structuredslugs(spec, header=False)
+    back = parse_structuredslugs(to_structuredslugs(spec), "<live>")
+    assert back.env_liveness[0].formula == Next(Var("b"))
+    assert solve(back).realizable == solve(spec).realizable

@@ -61,7 +61,7 @@ def test_check_synth_simulate_on_a_10x10_grid_with_32_plays(grid: Path) -> None:
     for source in (str(grid), str(out)):
         result = runner.invoke(main, ["simulate", source, str(scenario), "--format", "json"])
         assert result.exit_code == 0, result.output
-        steps = json.loads(result.output)
+        steps = json.loads(result.output)["steps"]
         assert len(steps) == 40 and not any(s["events"] for s in steps)
         regions = [s["region"] for s in steps]
         play_1 = next(p for p in ("R_9_4",) if p in regions)  # P1's region, reached

@@ -488,6 +488,26 @@ CASES: list[tuple[str, str, str, int, str, tuple[str, ...]]] = [
         (),
     ),
     (
+        "duplicate-priority",
+        mutate(
+            "region: R_CS}\n",
+            "region: R_CS, priority: 1}\n"
+            "  - {health_false: [Fuel], behavior: SearchArea, region: R_o, priority: 1}\n",
+        ),
+        "duplicate-priority",
+        20,
+        "contingencies[1].priority",
+        ("same priority 1 as contingency 1 (line 19)", "different regions (R_CS and R_o)"),
+    ),
+    (
+        "priority-not-an-integer",
+        mutate("region: R_CS}", "region: R_CS, priority: high}"),
+        "wrong-type",
+        19,
+        "contingencies[0].priority",
+        ("must be an integer, not the string 'high'", "priority: 1"),
+    ),
+    (
         "asymmetric-adjacency",
         mutate("hub: R_o", "adjacency: {R_o: [R_CS], R_CS: []}"),
         "asymmetric-adjacency",
@@ -689,6 +709,7 @@ def test_every_error_code_is_exercised() -> None:
     """Each error class (except the file-level ones, tested below) has a case."""
     covered = {c[2] for c in CASES} | {"file-not-found", "file-unreadable"}
     covered |= {"overlapping-regions"}  # tests/playbooks/bad/overlap.yaml
+    covered |= {"file-too-large", "limit-exceeded"}  # tests/test_limits.py
     assert set(ERRORS) <= covered, set(ERRORS) - covered
 
 
@@ -1027,7 +1048,7 @@ DOCS = HERE.parent / "docs" / "playbook.md"
 def test_docs_example_loads() -> None:
     text = DOCS.read_text(encoding="utf-8")
     blocks = re.findall(r"```yaml\n(.*?)```", text, re.S)
-    example = next(b for b in blocks if b.startswith("playbook: isr-demo"))
+    example = next(b for b in blocks if "\nplaybook: isr-demo\n" in "\n" + b)
     pb = parse_playbook(example, "docs/playbook.md")
     assert pb.warnings == ()
     assert pb.adjacency == load_playbook(ISR).adjacency

@@ -116,6 +116,7 @@ contingencies = st.lists(
             "behavior": names,
             "region": names,
             "name": names,
+            "priority": scalars,
         },
     )
     | values,
@@ -231,7 +232,9 @@ def coherent_playbooks(draw: st.DrawFn) -> dict[str, Any]:
                 "health_false": [ref(health)],
                 "behavior": ref(behavior_names),
                 "region": ref(region_names),
+                **({"priority": draw(st.integers(-2, 2) | scalars)} if draw(st.booleans()) else {}),
             }
+            for _ in range(draw(st.integers(1, 2)))
         ]
     env = command_names + sensor_names
     every = env + region_names + behavior_names

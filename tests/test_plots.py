@@ -260,7 +260,17 @@ def test_map_with_polygons_and_path(tmp_path: Path) -> None:
         assert r.description in texts.replace("\n", " ")
     # Legs are labelled with the steps of arrival; R_o -> R_BC is flown at 2 and 10.
     assert "2, 10" in texts
-    assert "7" in texts and "start (step 0)" in texts
+    assert "7" in texts and "start (R_o)" in texts
+
+
+def test_map_starts_at_the_playbooks_start_not_the_step_0_output(tmp_path: Path) -> None:
+    """A vehicle in R_o called to R_BC at step 0 is in R_BC at step 0: the path starts in
+    R_o (the playbook's `start`) and its first leg, to R_BC, is labelled 0."""
+    called = Trace("called at once", LANES, (step(0, "R_BC"), step(1, "R_BC", ("SearchArea",))))
+    (svg,) = plot_map(playbook(), called, tmp_path / "m", formats=("svg",))
+    texts = svg_texts(svg)
+    assert "start (R_o)" in texts
+    assert "0" in texts.split()
 
 
 def test_map_without_trace(tmp_path: Path) -> None:

@@ -8,6 +8,7 @@ import pty
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from .conftest import ROOT
 
@@ -39,14 +40,29 @@ def _run_on_a_terminal(args: list[str], env: dict[str, str]) -> tuple[int, str, 
     return process.returncode, out.decode(), b"".join(chunks).decode(errors="replace")
 
 
-def test_progress_shows_on_a_terminal_and_never_elsewhere() -> None:
+def _slow_playbook(tmp_path: Path) -> Path:
+    """A 14x14 grid with 32 plays: its check takes about a second, long enough for the
+    ticker (the shipped examples check in tens of milliseconds). The contingencies get
+    priorities so that the check prints no warning on stderr."""
+    from benchmarks.generators import grid_playbook_yaml
+
+    text = grid_playbook_yaml(14, 14, 32, seed=0)
+    text = text.replace("behavior: Refuel,", "priority: 2, behavior: Refuel,")
+    text = text.replace("behavior: Recalibrate,", "priority: 1, behavior: Recalibrate,")
+    path = tmp_path / "grid.yaml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_progress_shows_on_a_terminal_and_never_elsewhere(tmp_path: Path) -> None:
     env = dict(os.environ, PLAYCALL_PROGRESS_AFTER="0", PLAYCALL_CACHE="off")
-    code, out, terminal = _run_on_a_terminal(["check", str(HARBOR)], env)
+    slow = _slow_playbook(tmp_path)
+    code, out, terminal = _run_on_a_terminal(["check", str(slow)], env)
     assert code == 0 and "REALIZABLE" in out
     assert "synthesizing: " in terminal and ("fixpoint: pass" in terminal or "strategy" in terminal)
     assert "\r" in terminal and "\n" not in terminal  # one line, rewritten in place
     plain = subprocess.run(
-        [sys.executable, "-m", "playcall.cli", "check", str(HARBOR)],
+        [sys.executable, "-m", "playcall.cli", "check", str(slow)],
         cwd=ROOT,
         capture_output=True,
         text=True,

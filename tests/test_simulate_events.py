@@ -178,9 +178,9 @@ def test_cli_table_names_the_broken_user_assumption(
 def test_cli_json_carries_goal_and_event_details(
     kind: str, scenarios: dict[str, Path], controller_files: dict[str, Path]
 ) -> None:
-    steps: list[dict[str, Any]] = json.loads(
-        run_cli(controller_files[kind], scenarios["storage"], "--format", "json")
-    )
+    document = json.loads(run_cli(controller_files[kind], scenarios["storage"], "--format", "json"))
+    assert document["expectations"] == [] and document["passed"] is True
+    steps: list[dict[str, Any]] = document["steps"]
     keys = {"step", "play", "sensors", "region", "behaviors", "state", "goal", "events"}
     for step in steps:
         assert keys | {"event_details"} == set(step)

@@ -12,7 +12,7 @@ import os
 import sys
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -26,6 +26,7 @@ from playcall.errors import (
     SourceLocation,
     UnrealizableError,
     VerificationFailed,
+    plural,
 )
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -60,6 +61,10 @@ def handle_errors(func: F) -> F:
             _fail(f"error: {error}", EXIT_INVALID)
         except KeyboardInterrupt:
             _fail("interrupted", 130)
+        except BrokenPipeError:  # the reader went away (`playcall ... | head`): stop quietly
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            sys.exit(141)
         except (click.exceptions.Exit, click.ClickException, SystemExit):
             raise
         except Exception as error:  # a bug: say so plainly
@@ -77,11 +82,59 @@ def handle_errors(func: F) -> F:
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write a file so that readers never see half of it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write a file so that readers never see half of it: a temporary file beside it,
+    renamed over it. On failure the temporary file is removed and the error is an
+    InputError naming the path (exit code 2)."""
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as error:
+        tmp.unlink(missing_ok=True)
+        raise _output_error(str(path), f"cannot write {path}: {error.strerror or error}") from None
+
+
+def _output_error(path: str, message: str) -> InputError:
+    return InputError(
+        [
+            Diagnostic(
+                SourceLocation(path),
+                message,
+                "choose another output path (its folder must be writable; missing folders "
+                "are created)",
+                "bad-output",
+            )
+        ]
+    )
+
+
+def check_output(path: str | None, *, directory: bool = False) -> None:
+    """Refuse, before any work is done, an output path that cannot be written: a folder
+    where a file should go or the reverse, a device or FIFO (which an atomic write would
+    replace), or a place where a missing folder cannot be created (under a file, or in a
+    folder without write permission). ``directory``: the path is a folder to write
+    into. Raises InputError (exit code 2); ``None`` (no output) is fine."""
+    if path is None:
+        return
+    target = Path(path)
+    if target.exists():
+        if directory and not target.is_dir():
+            raise _output_error(path, f"the output folder {path} exists and is not a folder")
+        if not directory and target.is_dir():
+            raise _output_error(path, f"the output file {path} is a folder")
+        if not directory and not target.is_file():
+            raise _output_error(
+                path, f"the output file {path} is not a regular file (a device or a FIFO?)"
+            )
+    folder = target if directory else target.parent
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise _output_error(path, f"cannot create the folder {folder}: {existing} is a file")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise _output_error(path, f"cannot write into the folder {existing}: permission denied")
 
 
 def _emit(text: str, output: str | None) -> None:
@@ -91,7 +144,75 @@ def _emit(text: str, output: str | None) -> None:
         click.echo(text, nl=False)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+# The top-level command list, in the order a play designer and an operator meet them, with
+# one-line summaries that fit an 80-column terminal (click would cut the docstrings short).
+COMMAND_SECTIONS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
+    (
+        "Design a playbook",
+        (
+            ("check", "Validate, synthesize and verify a playbook (the summary)"),
+            ("explain", "Why a playbook is unrealizable or vacuous, in its own terms"),
+            ("spec", "Print the GR(1) specification: text, LaTeX, JSON, slugs, Spectra"),
+            ("simulate", "Run a controller through a scenario; check its expectations"),
+            ("test", "Run every scenario beside the playbooks; pass/fail summary"),
+            ("step", "Step the controller by hand; ask why, see the options"),
+            ("schema", "Print the playbook JSON Schema (for editors)"),
+        ),
+    ),
+    (
+        "Build a controller",
+        (
+            ("synth", "Synthesize the controller and write it to a file"),
+            ("verify", "Independently verify a controller file"),
+            ("codegen", "Generate C99 or Python from a controller"),
+        ),
+    ),
+    (
+        "Run a fleet",
+        (
+            ("fleet", "Run the whole fleet of a fleet file on this machine"),
+            ("team", "Team constraints: joint synthesis, explain, simulate"),
+            ("vehicle", "Run one vehicle's agent on the fleet's bus"),
+            ("console", "Serve the web operator console"),
+            ("call", "Call a play on a vehicle or a team"),
+            ("status", "Show every vehicle's link, play, region and sensors"),
+            ("replay", "Re-run logged missions and compare them"),
+        ),
+    ),
+    ("Learn", (("demo", "The paper's demonstration, end to end"),)),
+)
+
+
+class WorkflowGroup(click.Group):
+    """A command group that lists its commands in workflow sections (COMMAND_SECTIONS);
+    commands not named there are listed last, with their own short help."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        ordered = [name for _, rows in COMMAND_SECTIONS for name, _ in rows]
+        known = [name for name in ordered if name in self.commands]
+        return known + sorted(name for name in self.commands if name not in ordered)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        listed: set[str] = set()
+        width = max((len(name) for name in self.commands), default=0)
+        for title, rows in COMMAND_SECTIONS:
+            present = [(name.ljust(width), text) for name, text in rows if name in self.commands]
+            if present:
+                with formatter.section(title):
+                    formatter.write_dl(present)
+                listed.update(name.strip() for name, _ in present)
+        others = []
+        for name in self.list_commands(ctx):
+            command = self.get_command(ctx, name)
+            if name in listed or command is None or command.hidden:
+                continue
+            others.append((name.ljust(width), command.get_short_help_str(limit=60)))
+        if others:
+            with formatter.section("Other commands"):
+                formatter.write_dl(others)
+
+
+@click.group(cls=WorkflowGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="playcall")
 def main() -> None:
     """playcall: from Playbooks to correct-by-construction vehicle controllers.
@@ -99,9 +220,16 @@ def main() -> None:
     A Playbook (YAML) is validated, translated into a GR(1) specification with the
     templates of Apker, Johnson and Humphrey, synthesized into a finite-state controller,
     verified, and run. Exit codes: 0 ok/realizable, 1 unrealizable, 2 invalid input,
-    3 internal error.
+    3 internal error. `playcall COMMAND --help` for a command's options; shell
+    completion: see docs/cli.md.
     """
 
+
+SEMANTICS_HELP = (
+    "slugs: for every admissible initial input there is an initial output; robotics: "
+    "every initial state allowed by both initial conditions must be winning "
+    "(docs/semantics.md)."
+)
 
 SPEC_FORMATS = ["text", "latex", "json", "structuredslugs", "slugsin", "spectra", "tlsf", "ltlmop"]
 
@@ -138,6 +266,7 @@ def spec_command(playbook: str, fmt: str, output: str | None, paper_literal: boo
     from playcall.pipeline import load_spec
     from playcall.spec.render import render_json, render_latex, render_text
 
+    check_output(output)
     loaded = load_spec(playbook, paper_literal=paper_literal)
     spec = loaded.spec
     renderers = {"text": render_text, "latex": render_latex, "json": render_json}
@@ -156,6 +285,7 @@ def schema_command(output: str | None) -> None:
     """Print the JSON Schema of the Playbook format (for editors)."""
     from playcall.playbook import playbook_json_schema
 
+    check_output(output)
     _emit(json.dumps(playbook_json_schema(), indent=2) + "\n", output)
 
 
@@ -203,8 +333,7 @@ def _print_vacuity(name: str, playbook: str, vacuity: Any, *, err: bool = False)
     type=click.Choice(["slugs", "robotics"]),
     default="slugs",
     show_default=True,
-    help="slugs: for every admissible initial input there is an initial output; "
-    "robotics: every initial state allowed by both initial conditions must be winning.",
+    help=SEMANTICS_HELP,
 )
 @click.option("--no-verify", is_flag=True, help="Skip the independent verification.")
 @click.option(
@@ -231,6 +360,12 @@ def _print_vacuity(name: str, playbook: str, vacuity: Any, *, err: bool = False)
     help="Report a playbook whose assumptions can never hold as REALIZABLE (exit 0), as "
     "before, instead of failing with exit code 1.",
 )
+@click.option(
+    "--watch",
+    is_flag=True,
+    help="Check again every time PLAYBOOK is saved (Ctrl-C stops); each check prints its "
+    "summary and diagnostics.",
+)
 @handle_errors
 def check_command(
     playbook: str,
@@ -240,14 +375,89 @@ def check_command(
     max_states: int,
     realizability_only: bool,
     allow_vacuous: bool,
+    watch: bool,
 ) -> None:
     """Validate, synthesize and verify PLAYBOOK; print a one-screen summary.
 
     The controller is symbolic (BDDs) and is verified symbolically; its sizes are BDD
     node counts. PLAYBOOK may also be a slugs file (.structuredslugs, .slugsin). Exit code
     0 when realizable, 1 when unrealizable or vacuous (realizable only because the
-    assumptions can never hold; see --allow-vacuous), 2 when the input is invalid.
+    assumptions can never hold; see --allow-vacuous), 2 when the input is invalid. With
+    --watch, it checks again on every save of PLAYBOOK until Ctrl-C (then exit code 0).
     """
+    options = (semantics, no_verify, explicit, max_states, realizability_only, allow_vacuous)
+    if watch:
+        _watch(playbook, lambda: _check(playbook, *options))
+        return
+    _check(playbook, *options)
+
+
+def _watch(path: str, run: Callable[[], None]) -> None:
+    """Run ``run`` (a check that prints and may exit), then again whenever the file at
+    ``path`` changes (editors that save by replacing the file included), until Ctrl-C.
+    Errors are shown as the plain command shows them; the loop goes on."""
+    import datetime
+
+    import watchfiles
+
+    target = Path(path).resolve()
+    if not target.is_file():
+        raise InputError(
+            [
+                Diagnostic(
+                    SourceLocation(path),
+                    "no such file to watch",
+                    "give the path of an existing playbook",
+                    "file-not-found",
+                )
+            ]
+        )
+    guarded = handle_errors(run)
+    count = 0
+
+    def once() -> None:
+        nonlocal count
+        count += 1
+        if sys.stdout.isatty():
+            click.clear()
+        stamp = datetime.datetime.now().strftime("%H:%M:%S")
+        click.echo(f"-- check {count} of {path} at {stamp} (watching; Ctrl-C stops) --")
+        t0 = time.perf_counter()
+        code: Any = 0
+        try:
+            guarded()
+        except SystemExit as stop:
+            if stop.code == 130:  # Ctrl-C during the check: stop watching
+                raise KeyboardInterrupt from None
+            code = stop.code
+        click.echo(f"-- exit code {code}, {_ms(time.perf_counter() - t0)} --")
+        sys.stdout.flush()
+        sys.stderr.flush()
+
+    def same_file(_change: Any, changed: str) -> bool:
+        return Path(changed).resolve() == target
+
+    try:
+        once()
+        for _changes in watchfiles.watch(
+            target.parent, watch_filter=same_file, debounce=100, step=20, raise_interrupt=True
+        ):
+            if target.is_file():  # mid-save, an editor may have removed it for a moment
+                once()
+    except KeyboardInterrupt:
+        click.echo("stopped watching")
+
+
+def _check(
+    playbook: str,
+    semantics: str,
+    no_verify: bool,
+    explicit: bool,
+    max_states: int,
+    realizability_only: bool,
+    allow_vacuous: bool,
+) -> None:
+    """One check: what ``playcall check`` prints, exiting 1 when unrealizable."""
     t0 = time.perf_counter()
     loaded = _load(playbook)
     load_seconds = time.perf_counter() - t0
@@ -318,7 +528,10 @@ def check_command(
         )
         if result.explicit is not None:
             m = result.explicit
-            click.echo(f"  explicit: {len(m.states):,} states, {m.transition_count:,} transitions")
+            click.echo(
+                f"  explicit: {plural(len(m.states), 'state', grouped=True)}, "
+                f"{plural(m.transition_count, 'transition', grouped=True)}"
+            )
         _print_suspicious(c, loaded.playbook)
     if result.verification is not None:
         click.echo(f"  {result.verification.summary()}")
@@ -327,8 +540,9 @@ def check_command(
     if not result.realizable:
         from playcall.verify.explain import minimal_core
 
-        # a core within about the time realizability took (explain finds a minimal one)
-        budget = max(0.3, dict(result.timings).get("realizability", 0.0))
+        # a core within about the time realizability took, and at least 2 s, so that small
+        # playbooks always get their minimal core (explain minimizes any playbook fully)
+        budget = max(2.0, dict(result.timings).get("realizability", 0.0))
         core, minimal, _checks = minimal_core(spec, semantics, budget_seconds=budget)
         if core:
             label = "unrealizable core" if minimal else "unrealizable subset (not minimized)"
@@ -357,7 +571,11 @@ def check_command(
     "implies --explicit.",
 )
 @click.option(
-    "--semantics", type=click.Choice(["slugs", "robotics"]), default="slugs", show_default=True
+    "--semantics",
+    type=click.Choice(["slugs", "robotics"]),
+    default="slugs",
+    show_default=True,
+    help=SEMANTICS_HELP,
 )
 @click.option("--no-verify", is_flag=True, help="Skip the independent verification.")
 @click.option(
@@ -424,6 +642,8 @@ def synth_command(
     from playcall.controller.jsonio import save_controller
     from playcall.pipeline import VacuousSpecification, synthesize
 
+    for path in (output, dot_file, aut_file):
+        check_output(path)  # before the synthesis, not after it
     loaded = _load(playbook)
     _print_warnings(loaded)
     vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
@@ -455,14 +675,14 @@ def synth_command(
         sys.exit(EXIT_UNREALIZABLE)
     controller = result.controller
     _print_suspicious(controller, loaded.playbook)
-    path = save_controller(controller, output)
+    written = save_controller(controller, output)
     size = f"symbolic, {controller.node_count:,} BDD nodes"
     if result.explicit is not None:
         size += (
-            f"; explicit, {len(result.explicit.states):,} states, "
-            f"{result.explicit.transition_count:,} transitions"
+            f"; explicit, {plural(len(result.explicit.states), 'state', grouped=True)}, "
+            f"{plural(result.explicit.transition_count, 'transition', grouped=True)}"
         )
-    click.echo(f"wrote {path}: {size}")
+    click.echo(f"wrote {written}: {size}")
     machine = result.explicit
     if aut_file and machine is not None:
         from playcall.export.aut import to_aut
@@ -581,10 +801,14 @@ def _print_violations(result: Any) -> None:
 
 
 @main.command("simulate")
-@click.argument("playbook", type=click.Path(dir_okay=False))
-@click.argument("scenario", type=click.Path(dir_okay=False))
+@click.argument("files", metavar="[PLAYBOOK] SCENARIO", nargs=-1, type=click.Path(dir_okay=False))
 @click.option(
-    "--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True
+    "--format",
+    "fmt",
+    type=click.Choice(["table", "json"]),
+    default="table",
+    show_default=True,
+    help="table: one line per step; json: every step's inputs, outputs and events.",
 )
 @click.option(
     "-o",
@@ -593,38 +817,68 @@ def _print_violations(result: Any) -> None:
     help="Directory for the timeline and map pictures (PNG and SVG).",
 )
 @handle_errors
-def simulate_command(playbook: str, scenario: str, fmt: str, output: str | None) -> None:
-    """Run PLAYBOOK's controller through SCENARIO and print the trace.
+def simulate_command(files: tuple[str, ...], fmt: str, output: str | None) -> None:
+    """Run PLAYBOOK's controller through SCENARIO, print the trace and check the
+    scenario's expectations (exit code 1 when one fails; docs/testing.md).
 
-    PLAYBOOK may also be a controller file (.json) written by `playcall synth`.
+    With one file it is the SCENARIO, run against the playbook its `playbook:` key names
+    (relative to the scenario file). PLAYBOOK may also be a controller file (.json)
+    written by `playcall synth`; given, it is used even when the scenario names another
+    playbook (a note on stderr says so).
     """
     from playcall.sim.discrete import simulate
+    from playcall.sim.expect import Vocabulary, check_expectations, first_failure
     from playcall.sim.scenario import load_scenario
 
+    if not 1 <= len(files) <= 2:
+        raise click.UsageError(
+            "give the SCENARIO file (its `playbook:` key names the playbook), or PLAYBOOK "
+            f"SCENARIO; got {plural(len(files), 'file')}"
+        )
+    playbook, scenario = _simulate_files(files[0], files[1] if len(files) == 2 else None)
+    check_output(output, directory=True)
     controller, book = _controller_for(playbook)
-    commands = tuple(v.name for v in controller.spec.variables if v.role == "command")
-    sensors = tuple(v.name for v in controller.spec.variables if v.role in ("mission", "health"))
-    scen = load_scenario(scenario, commands=commands, sensors=sensors)
+    scen = load_scenario(scenario, vocabulary=Vocabulary.of(controller.spec))
+    _print_scenario_notes(scen, playbook)
     trace, initial = simulate(controller, scen)
+    outcomes = check_expectations(trace, scen.expect, controller.spec)
     if fmt == "json":
-        click.echo(json.dumps(trace.to_json(), indent=1))
+        document = {
+            "title": trace.title,
+            "scenario": scenario,
+            "playbook": playbook,
+            "steps": trace.to_json(),
+            "expectations": [o.to_json() for o in outcomes],
+            "passed": all(o.passed for o in outcomes),
+        }
+        click.echo(json.dumps(document, indent=1))
     else:
         click.echo(f"{trace.title}")
         click.echo(
             f"initial: region {initial.region}, no play, "
             f"behaviors {', '.join(initial.behaviors) or '-'}"
         )
-        click.echo(f"{'step':>4}  {'play':<24} {'sensors on':<22} {'region':<8} behaviors")
-        for step in trace.steps:
-            on = ",".join(n for n, v in step.sensors if v) or "-"
-            events = f"  [{', '.join(step.events)}]" if step.events else ""
-            click.echo(
-                f"{step.step:>4}  {step.play or '-':<24} {on:<22} {step.region:<8} "
-                f"{', '.join(step.behaviors) or '-'}{events}"
+        health = {v.name for v in controller.spec.variables if v.role == "health"}
+        rows = [
+            (
+                str(step.step),
+                step.play or "-",
+                _sensor_text(step.sensors, health),
+                step.region,
+                (", ".join(step.behaviors) or "-")
+                + (f"  [{', '.join(step.events)}]" if step.events else ""),
             )
+            for step in trace.steps
+        ]
+        header = ("step", "play", "sensors", "region", "behaviors")
+        lines = _table(header, rows, right=(0,))
+        click.echo(lines[0])
+        for step, line in zip(trace.steps, lines[1:], strict=True):
+            click.echo(line)
             for event in step.details:
-                for line in event.lines():
-                    click.echo(f"{'':>6}{line}")
+                for detail in event.lines():
+                    click.echo(f"{'':>6}{detail}")
+        _print_outcomes(outcomes)
     if output:
         from playcall.sim.plots import plot_map, plot_timeline
 
@@ -635,12 +889,283 @@ def simulate_command(playbook: str, scenario: str, fmt: str, output: str | None)
             written.extend(plot_map(book, trace, out / f"{name}-map"))
         for path in written:
             click.echo(f"wrote {path}", err=True)
+    failed = first_failure(outcomes)
+    if failed is not None:
+        click.echo(f"FAIL {failed.headline()}", err=True)
+        sys.exit(EXIT_TEST_FAILED)
+
+
+EXIT_TEST_FAILED = 1  # simulate and test: an expectation failed (docs/testing.md)
+
+
+def _simulate_files(first: str, second: str | None) -> tuple[str, str]:
+    """(playbook, scenario) of `simulate PLAYBOOK SCENARIO` or `simulate SCENARIO` (then the
+    playbook is the scenario's `playbook:` key, or the playbook.yaml beside scenarios/)."""
+    if second is not None:
+        return first, second
+    from playcall.sim.scenario import load_scenario, scenario_playbook
+
+    return str(scenario_playbook(load_scenario(first))), first
+
+
+def _print_scenario_notes(scenario: Any, playbook: str) -> None:
+    """The scenario's warnings, and a note when the command line overrides its playbook."""
+    from playcall.playbook import render_warning
+
+    for warning in scenario.warnings:
+        click.echo(render_warning(warning), err=True)
+    named = scenario.playbook
+    if named is not None and Path(named).resolve() != Path(playbook).resolve():
+        where = scenario.playbook_location or scenario.source
+        missing = "" if Path(named).is_file() else " (no such file)"
+        click.echo(
+            f"note: {where}: the scenario names playbook {scenario.playbook_ref}{missing}; "
+            f"running {playbook}, given on the command line, instead",
+            err=True,
+        )
+
+
+def _print_outcomes(outcomes: Any) -> None:
+    if not outcomes:
+        return
+    from playcall.sim.suite import describe_outcomes
+
+    passed = sum(1 for o in outcomes if o.passed)
+    click.echo(f"expectations: {passed} of {len(outcomes)} passed")
+    for line in describe_outcomes(outcomes):
+        click.echo(f"  {line}")
+
+
+@main.command("test")
+@click.argument("folder", metavar="[DIR]", default=".", type=click.Path())
+@click.option(
+    "--junit-xml",
+    "junit",
+    type=click.Path(dir_okay=False),
+    help="Also write the results as JUnit XML to this file (for CI systems).",
+)
+@handle_errors
+def test_command(folder: str, junit: str | None) -> None:
+    """Run every scenario file beside a playbook under DIR (default: .) and check its
+    expectations: a line per scenario, the failures, then a summary (docs/testing.md).
+
+    Scenario files are the *.yaml in folders named scenarios/; each runs against its
+    `playbook:` key, else the playbook.yaml beside scenarios/. DIR may also be one
+    scenario file. Exit code 0 when all pass, 1 when any fails, 2 for invalid input.
+    """
+    from playcall.sim.suite import discover, failure_lines, junit_xml, run_suite, summary_line
+
+    paths = discover(folder)
+    if not paths:
+        raise InputError(
+            [
+                Diagnostic(
+                    SourceLocation(folder),
+                    f"no scenario files under {folder}",
+                    "put scenario files (*.yaml) in a scenarios/ folder beside the playbook",
+                    "no-scenarios",
+                )
+            ]
+        )
+    suite = run_suite(paths)
+    width = max(len(str(r.path)) for r in suite.runs)
+    for run in suite.runs:
+        label = {"pass": "PASS", "fail": "FAIL", "error": "ERROR"}[run.status]
+        count = f"  ({plural(len(run.outcomes), 'expectation')})" if run.outcomes else ""
+        click.echo(f"{label:<5} {run.path!s:<{width}}  {run.seconds * 1000:>6.0f} ms{count}")
+    for run in suite.runs:
+        for warning in run.warnings:
+            from playcall.playbook import render_warning
+
+            click.echo(render_warning(warning), err=True)
+    bad = [r for r in suite.runs if r.status != "pass"]
+    if bad:
+        click.echo("")
+        click.echo("=" * 30 + " failures " + "=" * 30)
+        for run in bad:
+            click.echo(f"--- {run.path} ({run.status}) ---")
+            for line in failure_lines(run):
+                click.echo(line)
+    if junit:
+        write_atomic(Path(junit), junit_xml(suite))
+        click.echo(f"wrote {junit}", err=True)
+    click.echo("")
+    click.echo(summary_line(suite))
+    if suite.exit_code:
+        sys.exit(suite.exit_code)
+
+
+@main.command("step")
+@click.argument("playbook", type=click.Path(dir_okay=False))
+@click.option(
+    "--script",
+    type=click.Path(dir_okay=False, allow_dash=True),
+    help="Run the commands of this file ('-': standard input), one per line, instead of "
+    "prompting; a command that fails stops the script with exit code 2.",
+)
+@handle_errors
+def step_command(playbook: str, script: str | None) -> None:
+    """Step PLAYBOOK's controller by hand: call plays, set sensors, take and undo steps,
+    ask `why` and see the `options`; `save` writes a scenario (docs/runtime.md).
+
+    PLAYBOOK may also be a controller file (.json) written by `playcall synth`. Without
+    --script (and with a terminal) it prompts, completing commands and names.
+    """
+    from playcall.controller.symbolic import SymbolicController
+    from playcall.runtime.stepper import Stepper
+    from playcall.sim.stepsession import StepSession
+
+    if script is None and not sys.stdin.isatty():
+        script = "-"
+    lines = _step_script_lines(script) if script is not None else None
+    controller, _ = _controller_for(playbook)
+    if not isinstance(controller, SymbolicController):
+        raise InputError(
+            [
+                Diagnostic(
+                    SourceLocation(playbook),
+                    "a version 1 controller file holds only the explicit machine; "
+                    "`playcall step` needs the symbolic controller",
+                    f"pass the playbook, or write the controller again with `playcall synth "
+                    f"PLAYBOOK -o {playbook}`",
+                    "step-explicit-controller",
+                )
+            ]
+        )
+    session = StepSession(Stepper(controller), playbook=Path(playbook))
+    click.echo(session.banner())
+    if script is not None and lines is not None:
+        _step_script(session, script, lines)
+    else:
+        _step_prompt(session)
+
+
+def _step_reply(reply: Any) -> bool:
+    """Show a session's reply (writing its scenario first); False when the session ends."""
+    if reply.save is not None:
+        write_atomic(reply.save.path, reply.save.text)
+    if reply.text:
+        click.echo(reply.text)
+    return not reply.quit
+
+
+def _step_script_lines(script: str) -> list[str]:
+    """The lines of a `step --script` file ('-': standard input)."""
+    try:
+        text = sys.stdin.read() if script == "-" else Path(script).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        reason = getattr(error, "strerror", None) or str(error)
+        raise InputError(
+            [
+                Diagnostic(
+                    SourceLocation(script),
+                    f"cannot read the script: {reason}",
+                    "check the path",
+                    "file-unreadable",
+                )
+            ]
+        ) from None
+    return text.splitlines()
+
+
+def _step_script(session: Any, script: str, lines: list[str]) -> None:
+    from playcall.runtime.stepper import StepperError
+
+    name = "<stdin>" if script == "-" else script
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        click.echo(session.prompt() + line.strip())
+        try:
+            if not _step_reply(session.run(line)):
+                break
+        except StepperError as error:
+            where = SourceLocation(name, number, 1, line.split()[0])
+            raise InputError([Diagnostic(where, error.message, error.fix, error.code)]) from None
+        except OSError as error:
+            where = SourceLocation(name, number, 1, "save")
+            raise InputError(
+                [
+                    Diagnostic(
+                        where,
+                        f"cannot write the scenario: {error.strerror}",
+                        "check that the path is a writable file",
+                        "file-unwritable",
+                    )
+                ]
+            ) from None
+
+
+def _step_prompt(session: Any) -> None:
+    from prompt_toolkit import PromptSession
+    from prompt_toolkit.completion import NestedCompleter, PathCompleter
+
+    from playcall.runtime.stepper import StepperError
+
+    tree = {**session.completion_tree(), "save": PathCompleter(expanduser=True)}
+    prompt: PromptSession[str] = PromptSession(completer=NestedCompleter.from_nested_dict(tree))
+    while True:
+        try:
+            line = prompt.prompt(session.prompt())
+        except KeyboardInterrupt:
+            continue
+        except EOFError:
+            break
+        try:
+            if not _step_reply(session.run(line)):
+                break
+        except StepperError as error:
+            fix = f"\n    fix: {error.fix}" if error.fix else ""
+            click.echo(f"error: {error.message}{fix}", err=True)
+        except OSError as error:
+            click.echo(f"error: cannot write the scenario: {error.strerror}", err=True)
+
+
+def _is_controller_file(path: str) -> bool:
+    """A controller file (JSON) rather than a playbook or slugs file: by its name, or, for
+    other names, by its first non-blank character."""
+    if path.endswith(".json"):
+        return True
+    if path.endswith((".yaml", ".yml", ".structuredslugs", ".slugsin")):
+        return False
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(256).lstrip()
+    except OSError:
+        return False
+    return head.startswith(b"{")
+
+
+def _synthesized_for_codegen(path: str, *, explicit: bool) -> Any:
+    """The verified controller of the playbook (or slugs file) at ``path``, with its
+    explicit machine when ``explicit``; exit 1 when unrealizable or vacuous."""
+    from playcall.pipeline import VacuousSpecification, synthesize
+
+    loaded = _load(path)
+    _print_warnings(loaded)
+    vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
+    try:
+        with _progress("synthesizing") as progress:
+            result = synthesize(
+                loaded.spec, vehicles=vehicles, explicit=explicit, progress=progress
+            )
+    except VacuousSpecification as error:
+        _print_vacuity(loaded.spec.name, path, error.vacuity, err=True)
+        sys.exit(EXIT_UNREALIZABLE)
+    if result.controller is None:
+        click.echo(
+            f"{loaded.spec.name}: UNREALIZABLE; no code generated. "
+            f"Run `playcall explain {path}` to see why.",
+            err=True,
+        )
+        sys.exit(EXIT_UNREALIZABLE)
+    return result.controller
 
 
 def _controller_for(path: str) -> tuple[Any, Any]:
     """A controller from a controller file, or from a playbook (the controller cache, or
     synthesized)."""
-    if path.endswith(".json"):
+    if _is_controller_file(path):
         from playcall.controller.jsonio import load_controller
 
         return load_controller(path), None
@@ -667,10 +1192,19 @@ def _controller_for(path: str) -> tuple[Any, Any]:
 @main.command("explain")
 @click.argument("playbook", type=click.Path(dir_okay=False))
 @click.option(
-    "--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True
+    "--format",
+    "fmt",
+    type=click.Choice(["text", "json"]),
+    default="text",
+    show_default=True,
+    help="text: the core, counter-play and suggestions; json: the same, machine-readable.",
 )
 @click.option(
-    "--semantics", type=click.Choice(["slugs", "robotics"]), default="slugs", show_default=True
+    "--semantics",
+    type=click.Choice(["slugs", "robotics"]),
+    default="slugs",
+    show_default=True,
+    help=SEMANTICS_HELP,
 )
 @click.option(
     "-o",
@@ -678,8 +1212,17 @@ def _controller_for(path: str) -> tuple[Any, Any]:
     type=click.Path(file_okay=False),
     help="Directory for the counter-play's timeline picture.",
 )
+@click.option(
+    "--scenario",
+    "scenario_file",
+    type=click.Path(dir_okay=False),
+    help="Write the counter-play as a scenario file that replays it, with an expectation "
+    "the fixed playbook must meet (docs/testing.md).",
+)
 @handle_errors
-def explain_command(playbook: str, fmt: str, semantics: str, output: str | None) -> None:
+def explain_command(
+    playbook: str, fmt: str, semantics: str, output: str | None, scenario_file: str | None
+) -> None:
     """Explain why PLAYBOOK is unrealizable, in its own terms.
 
     Prints a minimal unrealizable core (removing any of its elements makes the playbook
@@ -690,7 +1233,21 @@ def explain_command(playbook: str, fmt: str, semantics: str, output: str | None)
     """
     from playcall.verify.explain import explain
 
+    check_output(output, directory=True)
+    check_output(scenario_file)
     loaded = _load(playbook)
+    if scenario_file and loaded.playbook is None:
+        raise InputError(
+            [
+                Diagnostic(
+                    SourceLocation(playbook),
+                    "--scenario writes a scenario for a playbook; this is a slugs file",
+                    "explain the playbook (YAML) the specification was made from, or drop "
+                    "--scenario",
+                    "scenario-playbook",
+                )
+            ]
+        )
     _print_warnings(loaded)
     with _progress("explaining"):
         result = explain(loaded.spec, loaded.playbook, semantics=semantics)
@@ -713,8 +1270,41 @@ def explain_command(playbook: str, fmt: str, semantics: str, output: str | None)
         trace = Trace(f"counter-play: {result.counterplay.summary}", lanes, steps)
         for path in plot_timeline(trace, Path(output) / "counterplay-timeline"):
             click.echo(f"wrote {path}", err=True)
+    if scenario_file:
+        _write_replay(result, playbook, scenario_file)
     if not result.realizable or result.vacuity is not None:
         sys.exit(EXIT_UNREALIZABLE)
+
+
+def _write_replay(result: Any, playbook: str, scenario_file: str) -> None:
+    """`explain --scenario`: the counter-play as a scenario file, and where its
+    expectation fails on the counter-play itself."""
+    if result.counterplay is None:
+        why = "it is vacuous" if result.vacuity is not None else "it is realizable"
+        click.echo(f"note: no counter-play ({why}); {scenario_file} not written", err=True)
+        return
+    from playcall.sim.expect import check_expectations, first_failure
+    from playcall.sim.replay import counterplay_scenario, counterplay_trace
+    from playcall.sim.scenario import dump_scenario
+
+    scenario = counterplay_scenario(result.counterplay, result.spec, playbook, scenario_file)
+    write_atomic(Path(scenario_file), dump_scenario(scenario))
+    click.echo(
+        f"wrote {scenario_file}: the counter-play as a scenario ({scenario.steps} "
+        f"step{'s' if scenario.steps != 1 else ''}, playbook: {scenario.playbook_ref})",
+        err=True,
+    )
+    trace = counterplay_trace(result.counterplay, result.spec, scenario)
+    failed = first_failure(check_expectations(trace, scenario.expect, result.spec))
+    for expectation in scenario.expect:
+        click.echo(f"  expect {expectation.flow()}", err=True)
+    if failed is not None:
+        click.echo(
+            f"  on the counter-play it fails at step {failed.step}: {failed.observed}", err=True
+        )
+    click.echo(
+        f"  fix the playbook, then `playcall simulate {scenario_file}` must pass", err=True
+    )
 
 
 def _lanes(spec: Any) -> Any:
@@ -736,8 +1326,27 @@ def _lanes(spec: Any) -> Any:
     )
 
 
+def _table(
+    header: tuple[str, ...], rows: Sequence[tuple[str, ...]], right: tuple[int, ...] = ()
+) -> list[str]:
+    """Header and rows as aligned text columns as wide as their widest cell (the last
+    column is not padded)."""
+    widths = [max([len(header[k]), *(len(row[k]) for row in rows)]) for k in range(len(header))]
+
+    def line(cells: tuple[str, ...]) -> str:
+        out = [
+            cell.rjust(widths[k]) if k in right else cell.ljust(widths[k])
+            for k, cell in enumerate(cells[:-1])
+        ]
+        return "  ".join([*out, cells[-1]]).rstrip()
+
+    return [line(header)] + [line(row) for row in rows]
+
+
 def _sensor_text(sensors: Any, health: set[str]) -> str:
-    """True mission sensors, and failed health sensors as !Name."""
+    """The sensors column of ``simulate`` and ``explain`` (one convention, docs/runtime.md):
+    what differs from the nominal world: mission sensors that are true, and health sensors
+    that have failed, as !Name; ``-`` when all is nominal."""
     shown = [n for n, v in sensors if v and n not in health]
     shown += [f"!{n}" for n, v in sensors if not v and n in health]
     return ",".join(shown) or "-"
@@ -770,19 +1379,27 @@ def _print_explanation(result: Any, playbook: str) -> None:
                 "  [core] no initial state: " + "; ".join(e.description for e in cp.initial_core)
             )
         health = {v.name for v in result.spec.variables if v.role == "health"}
-        for step in cp.steps:
-            on = _sensor_text(step.view.sensors, health)
-            note = f"   <- {step.note}" if step.note else ""
-            click.echo(
-                f"  {step.step:>3}  play={step.view.play or '-':<22} sensors={on:<20} "
-                f"region={step.view.region or '-':<6} "
-                f"behaviors={','.join(step.view.behaviors) or '-'}{note}"
+        rows = [
+            (
+                str(step.step),
+                step.view.play or "-",
+                _sensor_text(step.view.sensors, health),
+                step.view.region or "-",
+                (", ".join(step.view.behaviors) or "-")
+                + (f"   <- {step.note}" if step.note else ""),
             )
+            for step in cp.steps
+        ]
+        lines = _table(("step", "play", "sensors", "region", "behaviors"), rows, right=(0,))
+        if cp.steps:
+            click.echo("  " + lines[0])
+        for step, line in zip(cp.steps, lines[1:], strict=True):
+            click.echo("  " + line)
             if step.core:
                 last = step.step == len(cp.steps) - 1 and cp.reason == "deadlock"
                 what = "no move at all" if last else "no move to the goal"
                 click.echo(
-                    f"         [core] {what}: " + "; ".join(e.description for e in step.core)
+                    f"        [core] {what}: " + "; ".join(e.description for e in step.core)
                 )
         if cp.reason == "liveness" and cp.loop_start is not None:
             click.echo(f"  ... steps {cp.loop_start}-{len(cp.steps) - 1} repeat forever")
@@ -797,8 +1414,21 @@ def _print_explanation(result: Any, playbook: str) -> None:
 
 @main.command("codegen")
 @click.argument("controller", type=click.Path(dir_okay=False))
-@click.option("--lang", type=click.Choice(["c", "python"]), required=True)
-@click.option("-o", "--output", "outdir", required=True, type=click.Path(file_okay=False))
+@click.option(
+    "--lang",
+    type=click.Choice(["c", "python"]),
+    required=True,
+    help="c: a C99 header and source (no heap, no floats); python: one dependency-free "
+    "module.",
+)
+@click.option(
+    "-o",
+    "--output",
+    "outdir",
+    required=True,
+    type=click.Path(file_okay=False),
+    help="Directory to write the generated files into (created if missing).",
+)
 @click.option(
     "--mode",
     type=click.Choice(["table", "bdd"]),
@@ -817,12 +1447,17 @@ def _print_explanation(result: Any, playbook: str) -> None:
 @handle_errors
 def codegen_command(controller: str, lang: str, outdir: str, mode: str, prefix: str) -> None:
     """Generate C99 (header + source, no heap) or dependency-free Python from a
-    CONTROLLER file (docs/codegen.md)."""
+    CONTROLLER file (docs/codegen.md), or from a playbook (then synthesized first; the
+    table mode then also enumerates its explicit machine)."""
     from playcall.codegen import generate
     from playcall.controller.jsonio import load_controller
     from playcall.controller.symbolic import SymbolicController
 
-    loaded = load_controller(controller)
+    check_output(outdir, directory=True)
+    if _is_controller_file(controller):
+        loaded = load_controller(controller)
+    else:
+        loaded = _synthesized_for_codegen(controller, explicit=mode == "table")
     if mode == "table" and isinstance(loaded, SymbolicController) and loaded.explicit is None:
         raise InputError(
             [
@@ -865,6 +1500,7 @@ def demo_command(output: str, playbook: str | None) -> None:
     """
     from playcall.demo import run_demo
 
+    check_output(output, directory=True)
     with _progress("running the demonstration"):
         result = run_demo(Path(output), Path(playbook) if playbook else None)
     synthesis = result.synthesis
@@ -875,7 +1511,8 @@ def demo_command(output: str, playbook: str | None) -> None:
     click.echo(f"  spec: {_variables_line(synthesis.spec).strip()}")
     click.echo(
         f"  realizable: yes; controller symbolic, {controller.node_count:,} BDD nodes; "
-        f"explicit {len(machine.states)} states, {machine.transition_count} transitions"
+        f"explicit {plural(len(machine.states), 'state')}, "
+        f"{plural(machine.transition_count, 'transition')}"
     )
     if synthesis.verification is not None:
         click.echo(f"  {synthesis.verification.summary()}")
@@ -888,7 +1525,10 @@ def demo_command(output: str, playbook: str | None) -> None:
         + ", ".join(f"{n} {_ms(s)}" for n, s in result.timings)
         + f"; total {_ms(result.seconds)}"
     )
-    click.echo(f"  {len(result.files)} files in {result.output}/ (open {result.output}/report.md)")
+    click.echo(
+        f"  {plural(len(result.files), 'file')} in {result.output}/ "
+        f"(open {result.output}/report.md)"
+    )
     if result.verification is not None and not result.verification.ok:
         _print_violations(result.verification)
         sys.exit(EXIT_INTERNAL)
@@ -903,8 +1543,8 @@ def _variables_line(spec: Any) -> str:
     ins = [v for v in spec.variables if v.owner == "env"]
     outs = [v for v in spec.variables if v.owner == "sys"]
     return (
-        f"  variables: {len(ins)} inputs ({sum(bits(v) for v in ins)} bits), "
-        f"{len(outs)} outputs ({sum(bits(v) for v in outs)} bits)"
+        f"  variables: {plural(len(ins), 'input')} ({plural(sum(bits(v) for v in ins), 'bit')}), "
+        f"{plural(len(outs), 'output')} ({plural(sum(bits(v) for v in outs), 'bit')})"
     )
 
 
@@ -976,6 +1616,9 @@ def _register_fleet_commands() -> None:
     from playcall.console.commands import console_command
 
     main.add_command(console_command)
+    from playcall.team.commands import team_command
+
+    main.add_command(team_command)
 
 
 _register_fleet_commands()

@@ -1,4 +1,5 @@
-"""Typed exceptions shared by every stage, and source locations.
+"""Typed exceptions shared by every stage, source locations, and the wording of counts
+(:func:`plural`).
 
 Library code raises these; only :mod:`playcall.cli` prints them. Every user-facing error
 carries where it happened (file, line, column, field) and how to fix it.
@@ -86,3 +87,11 @@ class VacuousSpecification(PlaycallError):
     def __init__(self, vacuity: Any) -> None:
         self.vacuity = vacuity
         super().__init__(vacuity.describe())
+
+
+def plural(count: int, noun: str, many: str | None = None, *, grouped: bool = False) -> str:
+    """``count`` and ``noun``, the noun in the plural unless the count is one: "1 vehicle",
+    "3 vehicles", ``plural(2, "bus", "buses")``; ``grouped`` writes 1,234. Every message
+    that prints a count uses it (no "1 vehicles", no "vehicle(s)")."""
+    number = f"{count:,}" if grouped else str(count)
+    return f"{number} {noun if count == 1 else (many or noun + 's')}"

@@ -22,6 +22,7 @@ SymbolicExecutor` for the symbolic mode of a symbolic controller (which has no s
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
@@ -111,6 +112,12 @@ def generate(
     written = []
     for name, text in files.items():
         path = directory / name
-        path.write_text(text, encoding="utf-8")
+        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+        try:  # atomically: a reader (or a failure) never sees half a file
+            tmp.write_text(text, encoding="utf-8")
+            os.replace(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
         written.append(path)
     return tuple(written)

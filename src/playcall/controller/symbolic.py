@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, TypeAlias
 
+from playcall.errors import plural
 from playcall.spec.model import GR1Spec
 from playcall.symbolic.backend import Node, load_cudd
 from playcall.symbolic.context import SymbolicContext
@@ -235,6 +236,9 @@ def describe(controller: AnyController) -> str:
     1,234 BDD nodes, 4 goals"`` for a symbolic controller without one."""
     if isinstance(controller, SymbolicController):
         if controller.explicit is not None:
-            return f"{len(controller.explicit.states):,} states"
-        return f"symbolic: {controller.node_count:,} BDD nodes, {controller.goal_count} goals"
-    return f"{len(controller.states):,} states"
+            return plural(len(controller.explicit.states), "state", grouped=True)
+        return (
+            f"symbolic: {plural(controller.node_count, 'BDD node', grouped=True)}, "
+            f"{plural(controller.goal_count, 'goal')}"
+        )
+    return plural(len(controller.states), "state", grouped=True)

@@ -2,7 +2,8 @@
 
 Tests, the docs' error table (docs/playbook.md) and tools that filter diagnostics rely
 on these strings; never rename one. ``ERRORS`` stop compilation, ``WARNINGS`` are
-reported in ``Playbook.warnings``.
+reported in ``Playbook.warnings`` (``overlapping-contingencies`` by
+:func:`playcall.verify.warnings.warnings_for`, on the synthesized controller).
 """
 
 from __future__ import annotations
@@ -10,7 +11,11 @@ from __future__ import annotations
 ERRORS: dict[str, str] = {
     # the file and its YAML
     "file-not-found": "the playbook file does not exist",
-    "file-unreadable": "the file cannot be read (permissions, a directory, not UTF-8)",
+    "file-unreadable": "the file cannot be read (permissions, a directory, a FIFO or device, "
+    "not UTF-8)",
+    "file-too-large": "the file is larger than the limit of its kind (docs/playbook.md, Limits)",
+    "limit-exceeded": "more regions, polygon corners or integer digits than playcall reads "
+    "(docs/playbook.md, Limits)",
     "yaml-syntax": "the text is not valid YAML (position of the parser's error)",
     "yaml-tag": "a YAML tag (!name) is used; unquoted !Target is a tag, not a negation",
     "yaml-merge-key": "a YAML merge key (<<) is used; playcall does not expand merges",
@@ -21,7 +26,7 @@ ERRORS: dict[str, str] = {
     "missing-key": "a required key is missing",
     "unknown-key": "a key that the format does not define (with a did-you-mean)",
     "duplicate-key": "a key appears twice in one mapping (YAML would keep only the last)",
-    "wrong-type": "a value has the wrong type (mapping, list, string, boolean, number)",
+    "wrong-type": "a value has the wrong type (mapping, list, string, boolean, number, integer)",
     "invalid-value": "a value is outside its allowed set or range",
     "no-plays": "the playbook defines no plays",
     "no-regions": "the playbook defines no regions",
@@ -41,6 +46,8 @@ ERRORS: dict[str, str] = {
     "region-2-without-behavior-2": "a play has a region_2 but no behavior_2",
     "health-conflict": "a contingency lists a sensor in both health_false and health_true",
     "empty-contingency": "a contingency lists no health sensor at all",
+    "duplicate-priority": "two contingencies that can fire together and demand different "
+    "things have the same priority",
     # the map
     "asymmetric-adjacency": "explicit adjacency lists a neighbour that does not list back",
     "invalid-polygon": "a polygon has fewer than 3 points, bad points, or is not simple",
@@ -63,6 +70,12 @@ WARNINGS: dict[str, str] = {
     "unknown-task-type": "a behavior's task is not a known CMASI/IMPACT task type",
     "overlapping-polygons": "star or explicit adjacency, and two drawing polygons overlap",
     "unused-option": "an option that has no effect with the other settings",
+    "adjacent-not-touching": "explicit adjacency lists two regions whose polygons do not touch",
+    "touching-not-adjacent": "two regions' polygons share a border, but explicit adjacency "
+    "does not list them",
+    # found on the synthesized controller (playcall.verify.warnings), not by the loader
+    "overlapping-contingencies": "two contingencies can fire together and demand different "
+    "regions or behaviors, and no priority orders them",
 }
 
 ALL: dict[str, str] = {**ERRORS, **WARNINGS}

@@ -124,9 +124,43 @@ def _derive(
     size = map_size(polygons)
     tol = tolerance if tolerance is not None else DEFAULT_RELATIVE_TOLERANCE * size
     area_tol = tol * size
+    shapes = _areas(polygons, hub, size)
+    neighbours: dict[str, set[str]] = {r: set() for r in regions}
+    overlaps: list[Overlap] = []
+    names = [r for r in regions if r in shapes]
+    for i, j in _near_pairs([shapes[n] for n in names], tol):
+        a, b = names[i], names[j]
+        ga, gb = shapes[a], shapes[b]
+        area = _overlap_area(ga, gb, tol)
+        if area > area_tol:
+            overlaps.append(Overlap(a, b, area))
+            continue
+        if _shared_length(ga, gb, tol) > tol:
+            neighbours[a].add(b)
+            neighbours[b].add(a)
+    return DerivedMap(neighbours, tuple(overlaps), tol)
+
+
+def _near_pairs(geometries: Sequence[shapely.Geometry], tol: float) -> list[tuple[int, int]]:
+    """The index pairs ``(i, j)``, ``i < j``, in order, of the geometries at most ``2 tol``
+    apart: the only pairs that can overlap or share a border, since snapping moves points
+    by at most ``tol``. A spatial index finds them without comparing every pair (a map of
+    500 regions has 124,750 pairs but a few thousand near ones)."""
+    if len(geometries) < 2:
+        return []
+    tree = shapely.STRtree(list(geometries))
+    left, right = tree.query(list(geometries), predicate="dwithin", distance=2 * tol)
+    return sorted({(int(i), int(j)) for i, j in zip(left, right, strict=True) if i < j})
+
+
+def _areas(
+    polygons: Mapping[str, Sequence[Point]], hub: str | None, size: float
+) -> dict[str, shapely.Geometry]:
+    """The area of every drawn region; the hub's is everything else (its polygon, or a
+    frame slightly larger than the map, minus the others). ``hub=None``: no hub area."""
     shapes: dict[str, shapely.Geometry] = {n: Polygon(p) for n, p in polygons.items()}
     others = [g for n, g in shapes.items() if n != hub]
-    if others:
+    if hub is not None and others:
         union = unary_union(others)
         if hub in shapes:
             shapes[hub] = shapes[hub].difference(union)
@@ -135,22 +169,50 @@ def _derive(
             margin = max(size, 1.0) * 0.1
             frame = box(minx - margin, miny - margin, maxx + margin, maxy + margin)
             shapes[hub] = frame.difference(union)
-    neighbours: dict[str, set[str]] = {r: set() for r in regions}
-    overlaps: list[Overlap] = []
-    names = [r for r in regions if r in shapes]
-    for i, a in enumerate(names):
-        for b in names[i + 1 :]:
-            ga, gb = shapes[a], shapes[b]
-            if not ga.envelope.buffer(tol).intersects(gb.envelope):
-                continue
-            area = _overlap_area(ga, gb, tol)
-            if area > area_tol:
-                overlaps.append(Overlap(a, b, area))
-                continue
-            if _shared_length(ga, gb, tol) > tol:
-                neighbours[a].add(b)
-                neighbours[b].add(a)
-    return DerivedMap(neighbours, tuple(overlaps), tol)
+    return shapes
+
+
+@dataclass(frozen=True, slots=True)
+class Contacts:
+    """How drawn regions meet, for comparing an explicit adjacency with the drawing.
+
+    ``borders``: pairs whose boundaries share a piece longer than the tolerance (what
+    ``adjacency: geometry`` calls adjacent), with that length. ``apart``: pairs farther
+    apart than the tolerance, with their distance. Pairs in neither touch only at a
+    corner or overlap (``overlapping_pairs`` reports those); they are not judged.
+    """
+
+    borders: dict[frozenset[str], float]
+    apart: dict[frozenset[str], float]
+    tolerance: float
+
+
+def contacts(polygons: Mapping[str, Sequence[Point]], hub: str | None) -> Contacts:
+    """The :class:`Contacts` of the (valid) ``polygons``, with the default tolerance (1e-6
+    of the map's size). With ``hub`` the hub is everything else, as in
+    :func:`derive_adjacency`; pass ``hub=None`` when some region is not drawn (the hub's
+    area is then unknown) and leave the hub out of ``polygons``."""
+    with _quiet():
+        size = map_size(polygons)
+        tol = DEFAULT_RELATIVE_TOLERANCE * size
+        shapes = _areas(polygons, hub, size)
+        names = list(shapes)
+        borders: dict[frozenset[str], float] = {}
+        apart: dict[frozenset[str], float] = {}
+        for i, a in enumerate(names):
+            for b in names[i + 1 :]:
+                ga, gb = shapes[a], shapes[b]
+                pair = frozenset((a, b))
+                distance = float(ga.distance(gb))
+                if distance > tol:
+                    apart[pair] = distance
+                    continue
+                if _overlap_area(ga, gb, tol) > tol * size:
+                    continue
+                shared = _shared_length(ga, gb, tol)
+                if shared > tol:
+                    borders[pair] = shared
+        return Contacts(borders, apart, tol)
 
 
 def overlapping_pairs(polygons: Mapping[str, Sequence[Point]], hub: str | None) -> list[Overlap]:
@@ -161,9 +223,9 @@ def overlapping_pairs(polygons: Mapping[str, Sequence[Point]], hub: str | None) 
     names = list(shapes)
     out: list[Overlap] = []
     with _quiet():
-        for i, a in enumerate(names):
-            for b in names[i + 1 :]:
-                area = _overlap_area(shapes[a], shapes[b], tol)
-                if area > tol * size:
-                    out.append(Overlap(a, b, area))
+        for i, j in _near_pairs([shapes[n] for n in names], tol):
+            a, b = names[i], names[j]
+            area = _overlap_area(shapes[a], shapes[b], tol)
+            if area > tol * size:
+                out.append(Overlap(a, b, area))
     return out

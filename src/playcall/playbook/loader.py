@@ -25,6 +25,8 @@ from typing import Literal
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from playcall.errors import Diagnostic, InputError, SourceLocation
+from playcall.limits import CODE as LIMIT_CODE
+from playcall.limits import LIMITS_DOC, MAX_POLYGON_VERTICES, MAX_REGIONS
 from playcall.ltl.ast import names
 from playcall.playbook import geometry
 from playcall.playbook.formulas import Vocabulary, check_formula
@@ -42,7 +44,10 @@ from playcall.playbook.model import (
     SensorKind,
     SensorLiteral,
     UserFormula,
+    conflicting_demands,
+    may_fire_together,
 )
+from playcall.playbook.vehicle import read_vehicle_model
 from playcall.playbook.yamlsrc import (
     FLOAT_TAG,
     INT_TAG,
@@ -97,6 +102,7 @@ TOP_KEYS: tuple[str, ...] = (
     "assumptions",
     "guarantees",
     "options",
+    "vehicle",
 )
 REQUIRED_TOP_KEYS: tuple[str, ...] = ("playbook", "vehicles", "regions", "behaviors", "plays")
 REGION_KEYS: tuple[str, ...] = ("polygon", "description")
@@ -111,7 +117,14 @@ PLAY_KEYS: tuple[str, ...] = (
     "health",
     "description",
 )
-CONTINGENCY_KEYS: tuple[str, ...] = ("health_false", "health_true", "behavior", "region", "name")
+CONTINGENCY_KEYS: tuple[str, ...] = (
+    "health_false",
+    "health_true",
+    "behavior",
+    "region",
+    "name",
+    "priority",
+)
 OPTION_KEYS: tuple[str, ...] = (
     "contingency",
     "exclusive_behaviors",
@@ -217,6 +230,10 @@ class _Loader(NodeReader):
         self.used_sensors: set[str] = set()
         self.options = Options()
         self.option_locations: dict[str, SourceLocation] = {}
+        # explicit adjacency: the mapping, its keys and every listed pair's entry
+        self.adjacency_entries: (
+            tuple[Node, dict[str, Node], dict[tuple[str, str], tuple[Node, str]]] | None
+        ) = None
 
     # --- examples in fixes ---------------------------------------------------------------
     # A fix's example uses the playbook's own names when it has declared some of the kind
@@ -690,6 +707,16 @@ class _Loader(NodeReader):
             return None
         items = self.seq(node, path, "a polygon", "[[0, 0], [4, 0], [4, 3], [0, 3]]")
         if items is None:
+            return None
+        if len(items) > MAX_POLYGON_VERTICES:
+            self.error(
+                node,
+                path,
+                LIMIT_CODE,
+                f"the polygon has {len(items)} corners; playcall reads at most "
+                f"{MAX_POLYGON_VERTICES} per region ({LIMITS_DOC})",
+                "simplify the outline (drop corners that barely change it)",
+            )
             return None
         points: list[Point] = []
         ok = True
@@ -1168,6 +1195,7 @@ class _Loader(NodeReader):
             return []
         out: list[Contingency] = []
         labels: dict[str, Node] = {}
+        priority_nodes: dict[int, Node] = {}
         for index, item in enumerate(items):
             path = f"contingencies[{index}]"
             body = self.mapping(
@@ -1260,9 +1288,73 @@ class _Loader(NodeReader):
                 region = self.ref(
                     body["region"].value, f"{path}.region", "region", "the contingency region"
                 )
+            priority: int | None = None
+            if "priority" in body and not is_null(body["priority"].value):
+                priority = self.priority(body["priority"].value, f"{path}.priority", label)
+                priority_nodes[index] = body["priority"].value
             if behavior is not None and hf is not None and ht is not None:
-                out.append(Contingency(index, behavior, hf, ht, region, name, tuple(locations)))
+                out.append(
+                    Contingency(
+                        index,
+                        behavior,
+                        hf,
+                        ht,
+                        region,
+                        name,
+                        tuple(locations),
+                        priority=priority,
+                    )
+                )
+        self.equal_priorities(out, priority_nodes)
         return out
+
+    def priority(self, node: Node, path: str, label: str) -> int | None:
+        """A contingency's ``priority:``, an integer (YAML's booleans are not)."""
+        if isinstance(node, ScalarNode) and node.tag == INT_TAG:
+            value = scalar_value(node)
+            if isinstance(value, int) and not isinstance(value, bool):
+                return value
+        if (
+            isinstance(node, ScalarNode)
+            and node.tag == STR_TAG
+            and re.fullmatch(r"[-+]?[0-9]+", str(node.value).strip())
+        ):
+            fix = f"write it without quotes: priority: {str(node.value).strip()}"
+        else:
+            fix = "write a whole number, e.g. priority: 1 (the higher priority wins)"
+        self.error(
+            node,
+            path,
+            "wrong-type",
+            f"the priority of {label} must be an integer, not {describe(node)}",
+            fix,
+        )
+        return None
+
+    def equal_priorities(
+        self, contingencies: Sequence[Contingency], nodes: dict[int, Node]
+    ) -> None:
+        """Equal priorities order nothing: an error where the order would matter, i.e. for
+        two contingencies that can fire together and demand different things."""
+        for i, first in enumerate(contingencies):
+            for second in contingencies[i + 1 :]:
+                if first.priority is None or first.priority != second.priority:
+                    continue
+                conflict = conflicting_demands(first, second)
+                if conflict is None or not may_fire_together(first, second):
+                    continue
+                node = nodes[second.index]
+                self.error(
+                    node,
+                    f"contingencies[{second.index}].priority",
+                    "duplicate-priority",
+                    f"{second.title} has the same priority {second.priority} as "
+                    f"{first.title} (line {nodes[first.index].start_mark.line + 1}), but both "
+                    f"can fire together ({first.trigger_text}; {second.trigger_text}) and "
+                    f"they demand {conflict}: equal priorities do not say which one wins",
+                    f"give the one that should win a higher priority, e.g. priority: "
+                    f"{second.priority + 1} on {first.title}",
+                )
 
     # --- the map -----------------------------------------------------------------------
 
@@ -1359,8 +1451,64 @@ class _Loader(NodeReader):
             )
         if not ok:
             return None
+        self.adjacency_entries = (
+            node,
+            {key: entry.key_node for key, entry in entries.items()},
+            listed,
+        )
         order = list(self.regions)
         return {r: sorted(n, key=order.index) for r, n in neighbours.items()}
+
+    def adjacency_against_polygons(self, hub: str | None) -> None:
+        """Warn where an explicit adjacency and the regions' polygons disagree: a listed
+        pair whose polygons do not touch, an unlisted pair whose polygons share a border.
+        Only drawn regions are compared; the hub ("everything else") only when every
+        other region is drawn."""
+        if self.adjacency_entries is None or self.bad_polygons:
+            return
+        mapping_node, key_nodes, listed = self.adjacency_entries
+        drawn = {n: r.polygon for n, r in self.regions.items() if r.polygon is not None}
+        if len(drawn) < 2:
+            return
+        whole = hub is not None and all(n in drawn for n in self.regions if n != hub)
+        if not whole:
+            drawn.pop(hub or "", None)
+        found = geometry.contacts(drawn, hub if whole else None)
+        order = list(self.regions)
+        lines = {pair: item.start_mark.line + 1 for pair, (item, _) in listed.items()}
+        for (a, b), (item, item_path) in listed.items():
+            pair = frozenset((a, b))
+            if pair not in found.apart or order.index(a) > order.index(b):
+                continue
+            self.warn(
+                item,
+                item_path,
+                "adjacent-not-touching",
+                f"adjacency lists {a} and {b} as neighbours (adjacency.{a}, line "
+                f"{lines[(a, b)]}; adjacency.{b}, line {lines[(b, a)]}), but their polygons "
+                f"do not touch ({found.apart[pair]:.6g} apart)",
+                f"remove {b} from adjacency.{a} and {a} from adjacency.{b}, or move the "
+                "polygons so that they share an edge (adjacency: geometry derives the map "
+                "from the polygons)",
+            )
+        for pair, length in found.borders.items():
+            a, b = sorted(pair, key=order.index)
+            if (a, b) in listed:
+                continue
+            owner = a if a in key_nodes else b
+            where: Node = key_nodes.get(owner, mapping_node)
+            path = f"adjacency.{owner}" if owner in key_nodes else "adjacency"
+            other = b if owner == a else a
+            self.warn(
+                where,
+                path,
+                "touching-not-adjacent",
+                f"the polygons of {a} and {b} share a border (length {length:.6g}), but "
+                f"adjacency does not list them as neighbours",
+                f"if the vehicle can cross it, add {other} to adjacency.{owner} and {owner} "
+                f"to adjacency.{other}; if not, draw the polygons apart (adjacency: geometry "
+                "derives the map from the polygons)",
+            )
 
     def geometric_adjacency(
         self, node: Node | None, hub: str | None
@@ -1537,6 +1685,17 @@ class _Loader(NodeReader):
         if (node := value("options")) is not None:
             self.read_options(node)
         if (node := value("regions")) is not None:
+            if isinstance(node, MappingNode) and len(node.value) > MAX_REGIONS:
+                # stop here: maps and adjacency grow with the square of the regions
+                self.error(
+                    top["regions"].key_node,
+                    "regions",
+                    LIMIT_CODE,
+                    f"the playbook declares {len(node.value)} regions; playcall reads at "
+                    f"most {MAX_REGIONS} ({LIMITS_DOC})",
+                    "merge regions, or split the mission into several playbooks",
+                )
+                return None
             self.read_regions(node)
         if (node := value("behaviors")) is not None:
             self.read_behaviors(node)
@@ -1652,6 +1811,22 @@ class _Loader(NodeReader):
                     "mutually exclusive",
                     "draw them side by side (only the hub's polygon may surround other regions)",
                 )
+        if mode == "explicit":
+            self.adjacency_against_polygons(hub)
+
+        # the vehicle model (docs/derive.md)
+        vehicle_model = None
+        if (node := value("vehicle")) is not None:
+            read = read_vehicle_model(
+                self,
+                node,
+                "vehicle",
+                source=self.source,
+                regions=list(self.regions),
+                behaviors=list(self.behaviors),
+                health_sensors=[n for n, d in self.sensors.items() if d.kind == "health"],
+            )
+            vehicle_model = read[0] if read is not None else None
 
         # plays, contingencies, formulas
         plays = [p for c, e in self.play_entries.items() if (p := self.read_play(c, e))]
@@ -1693,6 +1868,7 @@ class _Loader(NodeReader):
             locations=tuple(locations),
             description=description,
             warnings=tuple(_sorted(self.warnings)),
+            vehicle=vehicle_model,
         )
 
     def reachability(self, neighbours: dict[str, list[str]], start: str) -> None:

@@ -12,7 +12,8 @@ Playbook into a :class:`~playcall.spec.model.GR1Spec`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Iterable
+from dataclasses import dataclass, replace
 from typing import Literal, TypeAlias
 
 from playcall.errors import Diagnostic, SourceLocation
@@ -115,7 +116,14 @@ class Play(_Located):
 
 @dataclass(frozen=True, slots=True)
 class Contingency(_Located):
-    """A Contingency Structure (Table 2)."""
+    """A Contingency Structure (Table 2), with an optional priority.
+
+    ``priority`` (an integer, higher wins) orders contingencies that can fire together:
+    while a contingency of higher priority is triggered, the template (7) of a lower one
+    does not apply (docs/semantics.md, fix 7). ``None`` (no ``priority:`` in the file)
+    takes part in no ordering: it neither masks nor is masked, as in the paper; equal
+    priorities do not mask each other either.
+    """
 
     index: int  # position in the file's list, 0-based
     behavior: str
@@ -124,10 +132,54 @@ class Contingency(_Located):
     region: str | None = None
     name: str = ""  # optional label; default "contingency N" (1-based)
     locations: Locations = ()
+    priority: int | None = None
 
     @property
     def label(self) -> str:
         return self.name or f"contingency {self.index + 1}"
+
+    @property
+    def title(self) -> str:
+        """The label for a sentence: ``contingency 'low-battery'`` or ``contingency 2``."""
+        return f"contingency '{self.name}'" if self.name else self.label
+
+    @property
+    def trigger_text(self) -> str:
+        """The trigger in words: ``Battery failed`` or ``Weather failed, Battery true``."""
+        parts = []
+        if self.health_false:
+            parts.append(f"{', '.join(self.health_false)} failed")
+        if self.health_true:
+            parts.append(f"{', '.join(self.health_true)} true")
+        return ", ".join(parts)
+
+    @property
+    def demand_text(self) -> str:
+        """What it demands in words: ``Recharge in Dock`` (or ``Recharge`` anywhere)."""
+        return f"{self.behavior} in {self.region}" if self.region else self.behavior
+
+
+def may_fire_together(first: Contingency, second: Contingency) -> bool:
+    """Whether the two triggers (⋀¬Hf ∧ ⋀Ht) can hold at once as far as their lists say:
+    no sensor that one needs failed is one the other needs true. (The assumptions may
+    still rule it out; :mod:`playcall.verify.warnings` checks that on the controller.)"""
+    return not (
+        set(first.health_false) & set(second.health_true)
+        or set(second.health_false) & set(first.health_true)
+    )
+
+
+def conflicting_demands(first: Contingency, second: Contingency) -> str | None:
+    """How the two contingencies' demands differ, in words, or None if they agree.
+
+    They conflict when both name a region and the regions differ (the vehicle cannot be in
+    both), or when their behaviors differ (it would run both, or alternate between them).
+    """
+    if first.region and second.region and first.region != second.region:
+        return f"different regions ({first.region} and {second.region})"
+    if first.behavior != second.behavior:
+        return f"different behaviors ({first.behavior} and {second.behavior})"
+    return None
 
 
 @dataclass(frozen=True, slots=True)
@@ -166,6 +218,95 @@ class Options:
 
 
 @dataclass(frozen=True, slots=True)
+class VehicleModel(_Located):
+    """The physical model of a vehicle type: how fast it flies, how much fuel it holds and
+    burns, how fast it refuels, fills and empties its storage (docs/derive.md).
+
+    One type for every consumer: the continuous simulator flies it
+    (:class:`~playcall.sim.continuous.ContinuousVehicle`), ``playcall derive`` computes
+    the fuel thresholds of its health sensor from it, and it is read from a playbook's
+    ``vehicle:`` section, a fleet file's ``vehicle_types:`` or the fleet's ``world:``.
+
+    * ``speed``: map units per second; ``fuel_capacity``: fuel units;
+    * ``fuel_burn``: fuel per second in transit (and idle); ``burn``: fuel per second
+      while a behavior is performed in its region (searching may burn more than transit;
+      with several behaviors performed, the largest rate), by behavior name;
+    * ``fuel_reserve``: the one threshold of the fuel sensor (a fraction of the capacity)
+      when no per-region ``fuel_thresholds`` are given;
+    * ``refuel_rate``: fuel per second while the refuelling behavior is performed;
+    * ``storage_fill``, ``deliver_rate``: fraction of the storage per second while
+      searching, while delivering;
+    * ``margin``: how much longer (a fraction) than its polygonal route a vehicle may fly
+      (turns, acceleration, wind); ``playcall derive`` adds it to every route;
+    * ``fuel_sensor``, ``charging_region``: which health sensor the thresholds are for and
+      where it is restored (default: the playbook's Fuel/Battery sensor and the region of
+      the contingency it triggers);
+    * ``fuel_thresholds``: per region, the fuel at or below which the fuel sensor reads
+      false (``playcall derive -o FILE``, referenced from a fleet file), from
+      ``thresholds_source``.
+
+    ``given`` names the fields the file set (the others are defaults), so that models
+    layer: :meth:`overlay` takes only those. ``name`` is the vehicle type's name.
+    """
+
+    speed: float = 2.0
+    fuel_capacity: float = 100.0
+    fuel_burn: float = 0.5
+    burn: tuple[tuple[str, float], ...] = ()
+    fuel_reserve: float = 0.2
+    refuel_rate: float = 25.0
+    storage_fill: float = 0.05
+    deliver_rate: float = 0.5
+    margin: float = 0.1
+    fuel_sensor: str | None = None
+    charging_region: str | None = None
+    fuel_thresholds: tuple[tuple[str, float], ...] = ()
+    thresholds_source: str = ""
+    name: str = ""
+    source: str = ""
+    given: tuple[str, ...] = ()
+    locations: Locations = ()
+
+    def burn_of(self, behavior: str) -> float:
+        """Fuel per second while ``behavior`` is performed (``fuel_burn`` if not listed)."""
+        for name, rate in self.burn:
+            if name == behavior:
+                return rate
+        return self.fuel_burn
+
+    def burn_rate(self, performing: Iterable[str]) -> float:
+        """Fuel per second while the behaviors ``performing`` run (none: transit)."""
+        return max((self.burn_of(b) for b in performing), default=self.fuel_burn)
+
+    @property
+    def max_burn(self) -> float:
+        """The largest burn of the model: transit or any behavior's."""
+        return max([self.fuel_burn, *(rate for _, rate in self.burn)])
+
+    def threshold(self, region: str | None) -> float | None:
+        """The per-region fuel threshold of ``region`` (None without thresholds)."""
+        for name, value in self.fuel_thresholds:
+            if name == region:
+                return value
+        return None
+
+    def overlay(self, other: VehicleModel) -> VehicleModel:
+        """This model with the fields ``other`` sets (its ``given``) taken from it."""
+        if not other.given:
+            return self
+        values = {f: getattr(other, f) for f in other.given}
+        given = tuple(dict.fromkeys((*self.given, *other.given)))
+        return replace(
+            self,
+            **values,
+            given=given,
+            name=other.name or self.name,
+            source=other.source or self.source,
+            locations=other.locations + self.locations,
+        )
+
+
+@dataclass(frozen=True, slots=True)
 class Playbook(_Located):
     name: str
     vehicles: tuple[str, ...]
@@ -187,6 +328,7 @@ class Playbook(_Located):
     # Problems that do not stop compilation (unreachable regions, unused declarations,
     # unknown CMASI task types, ...). Each Diagnostic has a stable ``code``.
     warnings: tuple[Diagnostic, ...] = ()
+    vehicle: VehicleModel | None = None  # the `vehicle:` section (docs/derive.md)
 
     # --- lookups ------------------------------------------------------------------
 
@@ -201,6 +343,21 @@ class Playbook(_Located):
 
     def play(self, command: str) -> Play:
         return next(p for p in self.plays if p.command == command)
+
+    def masking(self, contingency: Contingency) -> tuple[Contingency, ...]:
+        """The contingencies whose trigger masks ``contingency``'s template (7): those of a
+        strictly higher priority whose triggers can hold together with its own (a trigger
+        that never coincides with it would only add a redundant conjunct). Empty when
+        ``contingency`` has no priority (docs/semantics.md, fix 7)."""
+        if contingency.priority is None:
+            return ()
+        return tuple(
+            other
+            for other in self.contingencies
+            if other.priority is not None
+            and other.priority > contingency.priority
+            and may_fire_together(other, contingency)
+        )
 
     def neighbours(self, region: str) -> tuple[str, ...]:
         for name, near in self.adjacency:

@@ -18,7 +18,9 @@ import yaml
 from yaml.constructor import ConstructorError, SafeConstructor
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from playcall.errors import Diagnostic, InputError, SourceLocation
+from playcall.errors import Diagnostic, SourceLocation
+from playcall.limits import CODE as LIMIT_CODE
+from playcall.limits import LIMITS_DOC, MAX_INT_DIGITS, MAX_YAML_BYTES, long_digits, read_text
 
 STANDARD_TAG_PREFIX = "tag:yaml.org,2002:"
 STR_TAG = STANDARD_TAG_PREFIX + "str"
@@ -119,7 +121,40 @@ def compose(text: str, source: str) -> Composed:
                 "yaml-syntax",
             ),
         )
+    if root is not None and (long := _long_integer(root)) is not None:
+        digits = sum(ch.isdigit() for ch in str(long.value))
+        return Composed(
+            None,
+            Diagnostic(
+                node_location(long, source),
+                f"an integer with {digits} digits; playcall reads integers of at most "
+                f"{MAX_INT_DIGITS} digits ({LIMITS_DOC})",
+                'write a smaller number, or quote it if it is a name ("...")',
+                LIMIT_CODE,
+            ),
+        )
     return Composed(root)
+
+
+def _long_integer(root: Node) -> ScalarNode | None:
+    """The first integer scalar with more than MAX_INT_DIGITS digits (Python refuses to
+    convert integers of more than 4300 digits; none of playcall's values needs 100)."""
+    stack: list[Node] = [root]
+    seen: set[int] = set()
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, ScalarNode):
+            if node.tag == INT_TAG and long_digits(str(node.value)):
+                return node
+        elif isinstance(node, SequenceNode):
+            stack.extend(reversed(node.value))
+        elif isinstance(node, MappingNode):
+            for key, value in reversed(node.value):
+                stack.extend((value, key))
+    return None
 
 
 def _is_break(text: str, i: int) -> bool:
@@ -419,34 +454,9 @@ class NodeReader:
         return None
 
 
-def read_source(path: str | Path, what: str) -> str:
+def read_source(path: str | Path, what: str, limit: int = MAX_YAML_BYTES) -> str:
     """The text of the ``what`` file (e.g. "playbook", "fleet") at ``path``; a missing,
-    unreadable or non-UTF-8 file becomes an InputError with file, line and a fix."""
-    source = str(path)
-
-    def fail(line: int, message: str, fix: str, code: str) -> InputError:
-        return InputError([Diagnostic(SourceLocation(source, line), message, fix, code)])
-
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise fail(
-            0,
-            f"{what} file not found: {source}",
-            "check the path (relative paths are relative to the current directory)",
-            "file-not-found",
-        ) from None
-    except OSError as exc:
-        reason = exc.strerror or str(exc)
-        raise fail(
-            0, f"cannot read the {what} file {source}: {reason}", "pass a readable YAML file",
-            "file-unreadable",
-        ) from None
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise fail(
-            line, f"the {what} file is not UTF-8 text (byte {exc.start})",
-            "save the file as UTF-8", "file-unreadable",
-        ) from None
+    unreadable, non-regular (FIFO, device), too large (over ``limit`` bytes, 1 MiB by
+    default) or non-UTF-8 file becomes an InputError with file, line and a fix
+    (:func:`playcall.limits.read_text`)."""
+    return read_text(path, what, limit)

@@ -22,6 +22,7 @@ Fallback (docs/runtime.md)
 
 from __future__ import annotations
 
+import copy
 import itertools
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -174,6 +175,16 @@ class Executor:
 
     def view(self) -> StateView:
         return view_valuation(self.spec, self.values)
+
+    def fork(self) -> Executor:
+        """An independent copy at the current state (the controller and the spec are
+        shared): stepping one never moves the other. ``playcall step`` looks one step
+        ahead and undoes steps with it (:mod:`playcall.runtime.stepper`)."""
+        clone = copy.copy(self)
+        for name, value in vars(self).items():
+            if isinstance(value, dict | list | set):
+                setattr(clone, name, copy.copy(value))
+        return clone
 
     def default_initial_inputs(self) -> dict[str, int]:
         """The inputs of the first initial state (for playbooks: no play, mission sensors

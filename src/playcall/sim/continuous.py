@@ -46,7 +46,7 @@ import random
 import warnings
 from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal, TypeAlias
 
 import shapely
@@ -57,7 +57,7 @@ from shapely.ops import nearest_points, unary_union
 from playcall.controller.model import view_valuation
 from playcall.controller.symbolic import AnyController
 from playcall.errors import PlaycallError
-from playcall.playbook.model import Playbook
+from playcall.playbook.model import Playbook, VehicleModel
 from playcall.runtime.executor import StepResult
 from playcall.runtime.symbolic import make_executor
 
@@ -133,6 +133,18 @@ class Roles:
     search: tuple[str, ...] = ()  # besides every behavior whose task is a search task
 
 
+ENERGY = "energy"
+"""What the tank is called for a vehicle with no sensor of the ``fuel`` role."""
+
+
+def energy_sensor(sensors: Iterable[str], roles: Roles | None = None) -> str | None:
+    """The sensor that reads a vehicle's simulated tank: the first name of the ``fuel``
+    role (``Fuel``, ``Battery`` by default) among ``sensors``, or None. Displays call the
+    tank by this name (a UGV's ``Battery`` is not "fuel"), or :data:`ENERGY`."""
+    names = set(sensors)
+    return next((n for n in (roles or Roles()).fuel if n in names), None)
+
+
 @dataclass(frozen=True, slots=True)
 class WorldSettings:
     dt: float = 0.1
@@ -148,6 +160,19 @@ class WorldSettings:
     faults: tuple[FaultSpec, ...] = ()
     random_faults: RandomFaults | None = None
     roles: Roles = field(default_factory=Roles)
+
+    def vehicle_model(self) -> VehicleModel:
+        """The world's vehicle parameters as a :class:`VehicleModel`: the model of every
+        vehicle that has no model of its own (a fleet's ``world:`` is its default)."""
+        return VehicleModel(
+            speed=self.speed,
+            fuel_capacity=self.fuel_capacity,
+            fuel_burn=self.fuel_burn,
+            fuel_reserve=self.fuel_reserve,
+            refuel_rate=self.refuel_rate,
+            storage_fill=self.storage_fill,
+            deliver_rate=self.deliver_rate,
+        )
 
 
 # --- geometry -----------------------------------------------------------------------
@@ -265,6 +290,31 @@ class RegionMap:
 
     def contains(self, region: str, point: Point) -> bool:
         return bool(self.areas[region].covers(ShapelyPoint(point)))
+
+    # --- the router's geometry, for derivations (playcall.derive) -------------------
+
+    def crossings(self, a: str, b: str) -> list[Point]:
+        """The points of the shared boundary of ``a`` and ``b`` where routes cross it (a
+        route crosses only at one of these; empty when they share no boundary)."""
+        return list(self._crossing_points(a, b))
+
+    def inside_near(self, region: str, point: Point) -> Point:
+        """The waypoint a route uses in ``region`` next to ``point`` (a crossing): the
+        nearest point of the region shrunk by :attr:`margin`."""
+        return self._inside_near(region, point)
+
+    def flyable(self, region: str) -> Any:
+        """The region shrunk by :attr:`margin`: where route waypoints lie."""
+        return self._inner[region]
+
+    def leg_graph(self, region: str) -> tuple[list[Point], list[list[int]], Any]:
+        """How a route runs inside ``region``: the bend points (the vertices of the
+        region shrunk by :attr:`margin`), which pairs of them see each other, and the
+        polygon a straight leg must stay in. A leg from a to b is straight when the
+        segment stays in it, else the shortest path through the bend points, else
+        straight (see :meth:`route`)."""
+        nodes, edges = self._graph(region)
+        return nodes, edges, self._test[region]
 
     # --- routes ---------------------------------------------------------------------
 
@@ -599,7 +649,12 @@ class TickResult:
 
 class ContinuousVehicle:
     """A simulated vehicle: a :class:`Body` in a :class:`RegionMap` driven by a
-    controller through a :class:`Stepper`."""
+    controller through a :class:`Stepper`.
+
+    Its physics is ``model`` (a :class:`~playcall.playbook.model.VehicleModel`; by default
+    the world's, :meth:`WorldSettings.vehicle_model`), flown at ``speed`` when that is
+    given. With per-region ``model.fuel_thresholds`` the fuel sensor reads false at or
+    below the threshold in force (:meth:`reserve`) instead of one global reserve."""
 
     def __init__(
         self,
@@ -611,19 +666,25 @@ class ContinuousVehicle:
         *,
         behaviors_tasks: Mapping[str, str] | None = None,
         speed: float | None = None,
+        model: VehicleModel | None = None,
     ) -> None:
         self.vehicle = vehicle
         self.controller = controller
         self.regions = regions
         self.world = world
         self.start = start
-        self.speed = speed if speed is not None else world.speed
+        chosen = model if model is not None else world.vehicle_model()
+        if speed is not None and speed != chosen.speed:
+            chosen = replace(chosen, speed=speed)
+        self.model = chosen
+        self.speed = chosen.speed
+        self._chains: dict[tuple[str, str], str | None] = {}
         self.stepper = Stepper(controller)
         spec = controller.spec
         health = {v.name for v in spec.variables if v.role == "health"}
         names = set(self.stepper.sensor_names)
         roles = world.roles
-        self._fuel = tuple(n for n in roles.fuel if n in names)
+        self._fuel = tuple(n for n in roles.fuel if n in names)  # energy_sensor: the first
         self._storage = tuple(n for n in roles.storage if n in names)
         self._target = tuple(n for n in roles.target if n in names)
         self._health = tuple(sorted(health - set(self._fuel)))
@@ -644,7 +705,7 @@ class ContinuousVehicle:
         self.time = 0.0
         self._ticks = 0
         self._fault_index = 0
-        self.body = Body(position=start, fuel=world.fuel_capacity)
+        self.body = Body(position=start, fuel=chosen.fuel_capacity)
         self.region: str | None = regions.region_at(start)
         self._readings: dict[str, bool] = {}
 
@@ -654,7 +715,7 @@ class ContinuousVehicle:
         self.time = 0.0
         self._ticks = 0
         self._fault_index = 0
-        self.body = Body(position=self.start, fuel=self.world.fuel_capacity)
+        self.body = Body(position=self.start, fuel=self.model.fuel_capacity)
         self.region = self.regions.region_at(self.start)
         defaults = self.stepper.executor.default_initial_inputs()
         self._readings = {n: bool(defaults[n]) for n in self.stepper.sensor_names if n in defaults}
@@ -686,7 +747,7 @@ class ContinuousVehicle:
                 if value is False:
                     self._drain()
                 elif value is True:
-                    self.body.fuel = self.world.fuel_capacity
+                    self.body.fuel = self.model.fuel_capacity
                     self.body.fuel_ok = True
             elif name in self._storage:
                 if value is not None:
@@ -763,9 +824,41 @@ class ContinuousVehicle:
         self.body.route_goal = goal
 
     def _drain(self) -> None:
-        reserve = self.world.fuel_reserve * self.world.fuel_capacity
-        self.body.fuel = min(self.body.fuel, reserve * 0.5)
+        """A fuel failure: the tank drops below the reserve. With per-region thresholds it
+        drops to the threshold in force, as if the fuel had just burnt down to it here
+        (the case the thresholds are derived for); else to half the global reserve."""
+        if self.model.fuel_thresholds:
+            self.body.fuel = min(self.body.fuel, self.reserve())
+        else:
+            reserve = self.model.fuel_reserve * self.model.fuel_capacity
+            self.body.fuel = min(self.body.fuel, reserve * 0.5)
         self.body.fuel_ok = False
+
+    def reserve(self) -> float:
+        """The fuel at or below which the fuel sensor reads false now. Without per-region
+        thresholds: ``fuel_reserve`` times the capacity. With them: the larger of the
+        thresholds of the region the vehicle is in and of the next region on its route,
+        so that it never enters a region with less fuel than that region's threshold
+        (docs/derive.md). Outside every region: the global reserve."""
+        model = self.model
+        fallback = model.fuel_reserve * model.fuel_capacity
+        if not model.fuel_thresholds:
+            return fallback
+        values = [model.threshold(self.region), model.threshold(self._next_region())]
+        known = [v for v in values if v is not None]
+        return max(known) if known else fallback
+
+    def _next_region(self) -> str | None:
+        """The region after the current one on the vehicle's route (None: no route, or
+        the goal is the current region)."""
+        here, goal = self.region, self.body.route_goal
+        if here is None or goal is None or goal == here:
+            return None
+        key = (here, goal)
+        if key not in self._chains:
+            chain = self.regions.region_path(here, goal)
+            self._chains[key] = chain[1] if chain and len(chain) > 1 else None
+        return self._chains[key]
 
     def _apply_faults(self) -> list[str]:
         applied: list[str] = []
@@ -831,20 +924,22 @@ class ContinuousVehicle:
 
     def _consume(self, dt: float) -> None:
         body = self.body
-        world = self.world
-        body.fuel = max(0.0, body.fuel - (world.fuel_burn + body.leak) * dt)
+        model = self.model
+        last = self.stepper.last
+        performed = last.behaviors if last.region == self.region else ()
+        body.fuel = max(0.0, body.fuel - (model.burn_rate(performed) + body.leak) * dt)
         if self._refuel and self._performing(self._refuel):
-            body.fuel = min(world.fuel_capacity, body.fuel + world.refuel_rate * dt)
+            body.fuel = min(model.fuel_capacity, body.fuel + model.refuel_rate * dt)
             body.leak = 0.0
             body.leak_until = None
-        if body.fuel_ok and body.fuel <= world.fuel_reserve * world.fuel_capacity:
+        if body.fuel_ok and body.fuel <= self.reserve():
             body.fuel_ok = False
-        elif not body.fuel_ok and body.fuel >= world.fuel_capacity - 1e-9:
+        elif not body.fuel_ok and body.fuel >= model.fuel_capacity - 1e-9:
             body.fuel_ok = True
         if self._search and self._performing(self._search):
-            body.storage = min(1.0, body.storage + world.storage_fill * dt)
+            body.storage = min(1.0, body.storage + model.storage_fill * dt)
         if self._deliver and self._performing(self._deliver):
-            body.storage = max(0.0, body.storage - world.deliver_rate * dt)
+            body.storage = max(0.0, body.storage - model.deliver_rate * dt)
 
     def _sense(self) -> dict[str, bool]:
         body = self.body
@@ -921,6 +1016,7 @@ def run_fleet(
 
 
 __all__ = [
+    "ENERGY",
     "MAX_SETTLE",
     "Body",
     "ContinuousVehicle",
@@ -935,5 +1031,6 @@ __all__ = [
     "TickResult",
     "TimedCall",
     "WorldSettings",
+    "energy_sensor",
     "run_fleet",
 ]

@@ -19,7 +19,12 @@ from playcall.spec.render import full_formula
 
 
 def lanes_of(controller: AnyController) -> Lanes:
-    spec = controller.spec
+    """The timeline lanes of a controller's playbook."""
+    return lanes_of_spec(controller.spec)
+
+
+def lanes_of_spec(spec: GR1Spec) -> Lanes:
+    """The timeline lanes of a specification: plays, sensors, behaviors, regions."""
     plays = tuple(v.name for v in spec.variables if v.role == "command")
     missions = tuple(v.name for v in spec.variables if v.role == "mission")
     healths = tuple(v.name for v in spec.variables if v.role == "health")
@@ -49,7 +54,8 @@ def trace_event(spec: GR1Spec, event: RuntimeEvent) -> TraceEvent:
 
 
 def trace_step(controller: AnyController, result: StepResult, step: int) -> TraceStep:
-    view = view_valuation(controller.spec, dict(result.values))
+    values = dict(result.values)
+    view = view_valuation(controller.spec, values)
     return TraceStep(
         step=step,
         play=view.play,
@@ -60,6 +66,7 @@ def trace_step(controller: AnyController, result: StepResult, step: int) -> Trac
         goal=result.goal,
         events=tuple(e.kind for e in result.events),
         details=tuple(trace_event(controller.spec, e) for e in result.events),
+        values=tuple((v.name, int(values[v.name])) for v in controller.spec.variables),
     )
 
 

@@ -596,8 +596,12 @@ def plot_map(
     names = [r.name for r in playbook.regions]
     background = hub_as_background and hub in shapes
 
-    visits: list[tuple[str, int]] = []  # (region, step of arrival)
+    visits: list[tuple[str, int]] = []  # (region, step of arrival; -1: the start)
     if trace is not None:
+        # the path starts where the vehicle starts (the playbook's `start`), before the
+        # step-0 move, not at the step-0 output
+        if playbook.start in {r.name for r in playbook.regions}:
+            visits.append((playbook.start, -1))
         for s in trace.steps:
             if not visits or visits[-1][0] != s.region:
                 visits.append((s.region, s.step))
@@ -751,7 +755,7 @@ def plot_map(
             mew=1.5,
             zorder=5.5,
             ls="none",
-            label=f"start (step {visits[0][1]})",
+            label=f"start ({first})" if visits[0][1] < 0 else f"start (step {visits[0][1]})",
         )
         if trace is not None and len(visits) > 1:
             ax.plot(

@@ -10,29 +10,80 @@
       - {at: 5, set: {Target: true}}               # the world changes sensors
       - {at: 20, call: null}                       # the operator cancels the play
       - {at: 22, set: {SearchForest: true}}        # a play's command, set directly
+    expect:                                        # optional: what the vehicle must do
+      - {by: 3, region: R_BC}                      # (playcall.sim.expect, docs/testing.md)
+      - {never: fallback}
 
 Semantics (docs/runtime.md): the controller starts in its initial state (no play, mission
 sensors false, health sensors true, in the start region). Steps are numbered from 0; at
 step t the environment's inputs are the world after every event with ``at <= t``, and
 the vehicle answers with its outputs for step t. One play is called at a time: a call
-replaces the previous one. ``set`` may also name a play: it turns that play's command on
-or off and leaves the others alone, so setting a second play on while one is called
-breaks assumption (5) (to test the executor's fallback).
+replaces the previous one (two calls at one step: the later one in the file wins, with a
+warning). ``set`` may also name a play: it turns that play's command on or off and leaves
+the others alone, so setting a second play on while one is called breaks assumption (5)
+(to test the executor's fallback).
+
+:func:`dump_scenario` writes a scenario back as text that :func:`parse_scenario` reads
+as the same scenario (``playcall explain --scenario`` and the stepper's ``save`` use it).
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from playcall.errors import Diagnostic, InputError, SourceLocation
-from playcall.playbook.yamlsrc import compose, describe, node_location, scalar_value
+from playcall.limits import LIMITS_DOC, MAX_SCENARIO_STEPS
+from playcall.playbook.yamlsrc import (
+    compose,
+    describe,
+    node_location,
+    read_source,
+    scalar_value,
+    suggest,
+)
+from playcall.sim.expect import (
+    Expectation,
+    Vocabulary,
+    read_expectations,
+    unknown_key,
+    unknown_name,
+    yaml_quoted,
+    yaml_scalar,
+)
+
+CODES: dict[str, str] = {
+    "scenario-shape": "the file is not a mapping with steps and events",
+    "scenario-missing": "a required key (steps) is missing",
+    "scenario-unknown-key": "a key the format does not define (with a did-you-mean)",
+    "scenario-duplicate-key": "a key appears twice in one mapping",
+    "scenario-type": "a value has the wrong type",
+    "scenario-range": "a step number is negative or past the end",
+    "scenario-empty-event": "an event neither calls a play nor sets a sensor",
+    "scenario-unknown-play": "a play the playbook does not define (with a did-you-mean)",
+    "scenario-unknown-sensor": "a sensor the playbook does not define (with a did-you-mean)",
+    "scenario-unknown-region": "a region the playbook does not define (with a did-you-mean)",
+    "scenario-unknown-behavior": "a behavior the playbook does not define (did-you-mean)",
+    "scenario-unknown-goal": "a goal that is no play, contingency or guarantee N",
+    "scenario-unknown-kind": "an event kind that the executor does not report",
+    "scenario-expect-shape": "an expectation without a mode, with two, or without a condition",
+    "scenario-playbook": "the `playbook:` key names no readable file",
+}
+"""The stable codes of scenario diagnostics (``Diagnostic.code``); never rename one."""
+
+WARNING_CODES: dict[str, str] = {
+    "scenario-two-calls": "two events call a play at the same step (the later one wins)",
+}
 
 
 @dataclass(frozen=True, slots=True)
 class ScenarioEvent:
+    """What changes at step ``at``: the play called (``has_call``; ``call`` None cancels)
+    and sensors (or play commands) set to a value."""
+
     at: int
     call: str | None = None  # a command, or None when the event cancels the play
     has_call: bool = False
@@ -42,24 +93,56 @@ class ScenarioEvent:
 
 @dataclass(frozen=True, slots=True)
 class Scenario:
+    """A parsed scenario file. ``playbook`` is the ``playbook:`` key resolved against the
+    file's folder (None without the key), ``playbook_ref`` the key as written and
+    ``playbook_location`` where; ``expect`` the expectations; ``warnings`` diagnostics
+    that do not stop the run (rendered like errors, as warnings)."""
+
     title: str
     steps: int
     events: tuple[ScenarioEvent, ...]
     playbook: Path | None = None
     source: str = "<scenario>"
+    expect: tuple[Expectation, ...] = ()
+    warnings: tuple[Diagnostic, ...] = ()
+    description: str = ""
+    playbook_ref: str | None = None
+    playbook_location: SourceLocation | None = None
 
 
-_KEYS = {"title", "playbook", "steps", "events", "description"}
-_EVENT_KEYS = {"at", "call", "set"}
+_KEYS = ("title", "description", "playbook", "steps", "events", "expect")
+_EVENT_KEYS = ("at", "call", "set")
 
 
 class _Reader:
     def __init__(self, source: str) -> None:
         self.source = source
         self.errors: list[Diagnostic] = []
+        self.warnings: list[Diagnostic] = []
 
     def error(self, node: Node, field: str, message: str, fix: str, code: str) -> None:
         self.errors.append(Diagnostic(node_location(node, self.source, field), message, fix, code))
+
+    def entries(self, node: MappingNode, path: str, what: str) -> dict[str, tuple[Node, Node]]:
+        """The mapping's keys (text) to (key node, value node); a key given twice is
+        reported (YAML would keep only the last)."""
+        out: dict[str, tuple[Node, Node]] = {}
+        for key_node, value in node.value:
+            key = str(key_node.value)
+            field = f"{path}.{key}" if path else key
+            if key in out:
+                first = out[key][0].start_mark.line + 1
+                self.error(
+                    key_node,
+                    field,
+                    f"'{key}' appears twice in {what} (first at line {first}); YAML would "
+                    "keep only the last one",
+                    f"remove one of the two '{key}' entries",
+                    "scenario-duplicate-key",
+                )
+                continue
+            out[key] = (key_node, value)
+        return out
 
 
 def parse_scenario(
@@ -68,9 +151,14 @@ def parse_scenario(
     *,
     commands: tuple[str, ...] | None = None,
     sensors: tuple[str, ...] | None = None,
+    vocabulary: Vocabulary | None = None,
 ) -> Scenario:
-    """Parse and validate a scenario; ``commands``/``sensors`` (from the playbook) let it
-    check every name. Raises InputError with every problem found."""
+    """Parse and validate a scenario. ``vocabulary`` (:meth:`Vocabulary.of` the playbook's
+    spec) lets it check every name: plays, sensors, and the regions, behaviors and goals of
+    ``expect``; ``commands``/``sensors`` alone check the events' names only. Raises
+    InputError with every problem found."""
+    if vocabulary is not None:
+        commands, sensors = vocabulary.commands, vocabulary.sensors
     composed = compose(text, source)
     if composed.error is not None:
         raise InputError([composed.error])
@@ -89,20 +177,13 @@ def parse_scenario(
             ]
         )
     fields: dict[str, Node] = {}
-    for key_node, value in root.value:
-        key = str(key_node.value)
+    for key, (key_node, field_node) in reader.entries(root, "", "the scenario").items():
         if key not in _KEYS:
-            reader.error(
-                key_node,
-                key,
-                f"unknown key {key!r}",
-                f"use one of {', '.join(sorted(_KEYS))}",
-                "scenario-unknown-key",
-            )
-        fields[key] = value
-    title = ""
-    if "title" in fields and isinstance(fields["title"], ScalarNode):
-        title = str(fields["title"].value)
+            message, fix = unknown_key(key, _KEYS, "a scenario")
+            reader.error(key_node, key, message, fix, "scenario-unknown-key")
+        fields[key] = field_node
+    title = _text(reader, fields, "title")
+    description = _text(reader, fields, "description")
     steps = 0
     if "steps" not in fields:
         reader.errors.append(
@@ -116,7 +197,7 @@ def parse_scenario(
     else:
         node = fields["steps"]
         value = scalar_value(node) if isinstance(node, ScalarNode) else None
-        if not isinstance(value, int) or isinstance(value, bool) or value < 1 or value > 100000:
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             reader.error(
                 node,
                 "steps",
@@ -124,12 +205,36 @@ def parse_scenario(
                 "write for example `steps: 24`",
                 "scenario-type",
             )
+        elif value > MAX_SCENARIO_STEPS:
+            reader.error(
+                node,
+                "steps",
+                f"steps: {value} is more than {MAX_SCENARIO_STEPS}, the limit ({LIMITS_DOC})",
+                "simulate fewer steps, e.g. `steps: 1000`",
+                "scenario-range",
+            )
         else:
             steps = value
     playbook = None
-    if "playbook" in fields and isinstance(fields["playbook"], ScalarNode):
-        base = Path(source).parent if source != "<scenario>" else Path(".")
-        playbook = base / str(fields["playbook"].value)
+    playbook_ref = None
+    playbook_location = None
+    if "playbook" in fields:
+        node = fields["playbook"]
+        value = scalar_value(node) if isinstance(node, ScalarNode) else None
+        if not isinstance(value, str) or not value.strip():
+            reader.error(
+                node,
+                "playbook",
+                f"playbook must be a path, not {describe(node)}",
+                "write the playbook's path relative to this file, e.g. "
+                "`playbook: ../playbook.yaml`",
+                "scenario-type",
+            )
+        else:
+            base = Path(source).parent if source != "<scenario>" else Path(".")
+            playbook_ref = value
+            playbook = Path(os.path.normpath(base / value))
+            playbook_location = node_location(node, source, "playbook")
     events: list[ScenarioEvent] = []
     events_node = fields.get("events")
     if events_node is not None and not isinstance(events_node, SequenceNode):
@@ -145,10 +250,71 @@ def parse_scenario(
             event = _event(reader, item, index, steps, commands, sensors)
             if event is not None:
                 events.append(event)
+    expect: tuple[Expectation, ...] = ()
+    if "expect" in fields:
+        expect, problems = read_expectations(fields["expect"], source, steps, vocabulary)
+        reader.errors.extend(problems)
     if reader.errors:
         raise InputError(reader.errors)
     events.sort(key=lambda e: e.at)
-    return Scenario(title, steps, tuple(events), playbook, source)
+    reader.warnings.extend(_two_calls(events, source))
+    return Scenario(
+        title,
+        steps,
+        tuple(events),
+        playbook,
+        source,
+        expect,
+        tuple(reader.warnings),
+        description,
+        playbook_ref,
+        playbook_location,
+    )
+
+
+def _text(reader: _Reader, fields: dict[str, Node], key: str) -> str:
+    node = fields.get(key)
+    if node is None:
+        return ""
+    value = scalar_value(node) if isinstance(node, ScalarNode) else None
+    if value is None:
+        return ""
+    if not isinstance(value, str | int | float) or isinstance(value, bool):
+        reader.error(
+            node,
+            key,
+            f"{key} must be text, not {describe(node)}",
+            f'write `{key}: "..."`',
+            "scenario-type",
+        )
+        return ""
+    return str(value)
+
+
+def _two_calls(events: list[ScenarioEvent], source: str) -> list[Diagnostic]:
+    """A warning for every step with more than one call (only the last one counts)."""
+    out: list[Diagnostic] = []
+    by_step: dict[int, list[ScenarioEvent]] = {}
+    for event in events:
+        if event.has_call:
+            by_step.setdefault(event.at, []).append(event)
+    for at, calls in sorted(by_step.items()):
+        if len(calls) < 2:
+            continue
+        lines = [str(e.location.line) for e in calls if e.location is not None]
+        last = calls[-1]
+        kept = last.call if last.call is not None else "null"
+        where = last.location or SourceLocation(source)
+        out.append(
+            Diagnostic(
+                SourceLocation(where.file, where.line, where.column, "events"),
+                f"{len(calls)} calls at step {at} (lines {', '.join(lines)}): one play is "
+                f"called at a time, so only the last one, `call: {kept}`, counts",
+                "keep one call per step: remove the others, or move them to other steps",
+                "scenario-two-calls",
+            )
+        )
+    return out
 
 
 def _event(
@@ -170,33 +336,36 @@ def _event(
         )
         return None
     parts: dict[str, Node] = {}
-    for key_node, value in item.value:
-        key = str(key_node.value)
+    for key, (key_node, part) in reader.entries(item, field, "an event").items():
         if key not in _EVENT_KEYS:
-            reader.error(
-                key_node,
-                f"{field}.{key}",
-                f"unknown event key {key!r}",
-                "an event has `at` and `call` and/or `set`",
-                "scenario-unknown-key",
-            )
-        parts[key] = value
+            message, fix = unknown_key(key, _EVENT_KEYS, "an event")
+            reader.error(key_node, f"{field}.{key}", message, fix, "scenario-unknown-key")
+        parts[key] = part
     at_node = parts.get("at")
     at = scalar_value(at_node) if isinstance(at_node, ScalarNode) else None
-    if at_node is None or not isinstance(at, int) or isinstance(at, bool) or at < 0:
+    if at_node is None or not isinstance(at, int) or isinstance(at, bool):
         reader.error(
             at_node or item,
             f"{field}.at",
-            "an event needs `at`, a step number >= 0",
-            "write `at: 5`",
+            "an event needs `at`, a step number >= 0"
+            + (f", not {describe(at_node)}" if at_node is not None else ""),
+            "write the step it happens at, e.g. `at: 5` (steps count from 0)",
             "scenario-type",
         )
         return None
-    if steps and at >= steps:
+    if at < 0:
         reader.error(
             at_node,
             f"{field}.at",
-            f"step {at} is past the end (steps: {steps})",
+            f"`at: {at}` is before the first step (steps count from 0)",
+            "write `at: 0` for something true from the first step on, or a later step",
+            "scenario-range",
+        )
+    elif steps and at >= steps:
+        reader.error(
+            at_node,
+            f"{field}.at",
+            f"step {at} is past the end (steps: {steps}, the last is {steps - 1})",
             f"use a step below {steps} or raise `steps`",
             "scenario-range",
         )
@@ -207,7 +376,7 @@ def _event(
         value = scalar_value(call_node) if isinstance(call_node, ScalarNode) else "?"
         if value is None:
             call = None
-        elif not isinstance(value, str):
+        elif not isinstance(value, str) or not isinstance(call_node, ScalarNode):
             reader.error(
                 call_node,
                 f"{field}.call",
@@ -218,11 +387,12 @@ def _event(
         else:
             call = value
             if commands is not None and value not in commands:
+                message, fix = unknown_name("play", value, commands)
                 reader.error(
                     call_node,
                     f"{field}.call",
-                    f"unknown play {value!r}",
-                    f"plays are: {', '.join(commands)}",
+                    message,
+                    fix + ", or `call: null` to cancel",
                     "scenario-unknown-play",
                 )
     settings: list[tuple[str, bool]] = []
@@ -237,25 +407,35 @@ def _event(
                 "scenario-type",
             )
         else:
-            for key_node, value_node in set_node.value:
-                name = str(key_node.value)
+            entries = reader.entries(set_node, f"{field}.set", "`set`")
+            for name, (key_node, value_node) in entries.items():
                 value = scalar_value(value_node) if isinstance(value_node, ScalarNode) else None
-                settable = (*sensors, *(commands or ())) if sensors is not None else None
-                if settable is not None and name not in settable:
-                    plays = f"; plays are: {', '.join(commands)}" if commands else ""
-                    reader.error(
-                        key_node,
-                        f"{field}.set.{name}",
-                        f"unknown sensor {name!r}",
-                        f"sensors are: {', '.join(sensors or ()) or 'none'}{plays}",
-                        "scenario-unknown-sensor",
-                    )
+                if sensors is not None:
+                    settable = (*sensors, *(commands or ()))
+                    if name not in settable:
+                        close = suggest(name, settable)
+                        message = f"unknown sensor '{name}'"
+                        if close:
+                            message += f"; did you mean '{close}'?"
+                        message += f" (sensors are: {', '.join(sensors) or 'none'}"
+                        if commands:
+                            message += f"; plays are: {', '.join(commands)}"
+                        message += ")"
+                        fix = f"write '{close}'" if close else "use one of the playbook's sensors"
+                        fix += " (`set` may also name a play, to turn its command on or off)"
+                        reader.error(
+                            key_node,
+                            f"{field}.set.{name}",
+                            message,
+                            fix,
+                            "scenario-unknown-sensor",
+                        )
                 if not isinstance(value, bool):
                     reader.error(
                         value_node,
                         f"{field}.set.{name}",
                         f"a sensor value must be true or false, not {describe(value_node)}",
-                        "write true or false",
+                        f"write `{name}: true` or `{name}: false`",
                         "scenario-type",
                     )
                     continue
@@ -271,24 +451,132 @@ def _event(
     return ScenarioEvent(at, call, has_call, tuple(settings), node_location(item, reader.source))
 
 
+def _read_text(file: Path) -> str:
+    """The scenario's text; a missing, unreadable, non-regular (FIFO, device), too large
+    (over 1 MiB) or non-UTF-8 file is an InputError (playcall.limits.read_text)."""
+    return read_source(file, "scenario")
+
+
 def load_scenario(
     path: str | Path,
     *,
     commands: tuple[str, ...] | None = None,
     sensors: tuple[str, ...] | None = None,
+    vocabulary: Vocabulary | None = None,
 ) -> Scenario:
+    """Read and validate the scenario file at ``path`` (see :func:`parse_scenario`)."""
     file = Path(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except OSError as error:
+    return parse_scenario(
+        _read_text(file), str(file), commands=commands, sensors=sensors, vocabulary=vocabulary
+    )
+
+
+def scenario_playbook(scenario: Scenario) -> Path:
+    """The playbook of a scenario: the file its ``playbook:`` key names (relative to the
+    scenario's folder), else, for a scenario in a folder named ``scenarios``, the
+    ``playbook.yaml`` beside that folder.
+
+    Raises InputError at the key (file, line, field) when the key names no file, with the
+    path it was resolved to, or at the top of the file when there is no playbook."""
+    if scenario.playbook is None or scenario.playbook_ref is None:
+        folder = Path(scenario.source).parent
+        beside = folder.parent / "playbook.yaml"
+        if folder.name == "scenarios" and beside.is_file():
+            return beside
         raise InputError(
             [
                 Diagnostic(
-                    SourceLocation(str(file)),
-                    f"cannot read the scenario: {error.strerror}",
-                    "check the path",
-                    "file-unreadable",
+                    SourceLocation(scenario.source, 1, 1, "playbook"),
+                    "the scenario names no playbook",
+                    "add `playbook: PATH` (relative to the scenario file, e.g. "
+                    "`playbook: ../playbook.yaml`), or pass the playbook first: "
+                    "`playcall simulate PLAYBOOK SCENARIO`",
+                    "scenario-playbook",
                 )
             ]
-        ) from None
-    return parse_scenario(text, str(file), commands=commands, sensors=sensors)
+        )
+    where = scenario.playbook_location or SourceLocation(scenario.source, 0, 0, "playbook")
+    if not scenario.playbook.is_file():
+        what = "is a folder" if scenario.playbook.is_dir() else "does not exist"
+        folder = Path(scenario.source).parent
+        parent = scenario.playbook.parent
+        near = sorted(p.name for p in parent.glob("*.y*ml")) if parent.is_dir() else []
+        close = suggest(scenario.playbook.name, near)
+        message = (
+            f"playbook {scenario.playbook_ref!r} {what}: resolved against the scenario's "
+            f"folder it is {scenario.playbook}"
+        )
+        fix = (
+            f"the path is relative to the scenario file's folder ({folder}); write the "
+            "playbook's path from there, e.g. `playbook: ../playbook.yaml`"
+        )
+        if close:
+            ref = Path(scenario.playbook_ref).with_name(close).as_posix()
+            message += f"; did you mean '{ref}'?"
+            fix = f"write `playbook: {ref}` (paths are relative to {folder})"
+        elif near:
+            message += f" ({parent} has: {', '.join(near)})"
+        raise InputError([Diagnostic(where, message, fix, "scenario-playbook")])
+    return scenario.playbook
+
+
+# --- writing -----------------------------------------------------------------------------
+
+
+def _event_flow(event: ScenarioEvent) -> str:
+    parts = [f"at: {event.at}"]
+    if event.has_call:
+        parts.append(f"call: {yaml_scalar(event.call)}")
+    if event.set:
+        settings = ", ".join(f"{yaml_scalar(n)}: {yaml_scalar(v)}" for n, v in event.set)
+        parts.append(f"set: {{{settings}}}")
+    return "{" + ", ".join(parts) + "}"
+
+
+def dump_scenario(scenario: Scenario, *, playbook: str | Path | None = None) -> str:
+    """The scenario as the text of a scenario file, one flow mapping per event and per
+    expectation; :func:`parse_scenario` reads it back as the same scenario.
+
+    The ``playbook:`` key is ``playbook`` when given (written as is: relative to the file
+    the text is written to), else the key as it was read, else ``scenario.playbook``
+    relative to the folder of ``scenario.source``; no key when there is none."""
+    lines: list[str] = []
+    if scenario.title:
+        lines.append(f"title: {yaml_quoted(scenario.title)}")
+    if scenario.description:
+        lines.append(f"description: {yaml_quoted(scenario.description)}")
+    ref: str | None
+    if playbook is not None:
+        ref = Path(playbook).as_posix()
+    elif scenario.playbook_ref is not None:
+        ref = scenario.playbook_ref
+    elif scenario.playbook is not None:
+        base = Path(scenario.source).parent if scenario.source != "<scenario>" else Path(".")
+        ref = Path(os.path.relpath(scenario.playbook, base)).as_posix()
+    else:
+        ref = None
+    if ref is not None:
+        lines.append(f"playbook: {yaml_quoted(ref)}")
+    lines.append(f"steps: {scenario.steps}")
+    if scenario.events:
+        lines.append("events:")
+        lines.extend(f"  - {_event_flow(e)}" for e in scenario.events)
+    else:
+        lines.append("events: []")
+    if scenario.expect:
+        lines.append("expect:")
+        lines.extend(f"  - {e.flow()}" for e in scenario.expect)
+    return "\n".join(lines) + "\n"
+
+
+__all__ = [
+    "CODES",
+    "WARNING_CODES",
+    "Scenario",
+    "ScenarioEvent",
+    "Vocabulary",
+    "dump_scenario",
+    "load_scenario",
+    "parse_scenario",
+    "scenario_playbook",
+]

@@ -64,7 +64,10 @@ class TraceStep:
     running from the symbolic strategy or in fallback), ``goal`` the goal the controller
     pursues (None in fallback), ``events`` the kinds of what the executor reported at
     this step (for example ``assumption-violation``, ``fallback``) and ``details`` the
-    same events with their details, in the same order.
+    same events with their details, in the same order. ``values`` is the full valuation
+    of the specification's variables (spec order; empty when not recorded), which
+    expectations about goals evaluate (:mod:`playcall.sim.expect`); it is not part of
+    :meth:`to_json`.
     """
 
     step: int
@@ -76,6 +79,7 @@ class TraceStep:
     goal: int | None = None
     events: tuple[str, ...] = ()
     details: tuple[TraceEvent, ...] = ()
+    values: tuple[tuple[str, int], ...] = ()
 
     def sensor(self, name: str) -> bool:
         return dict(self.sensors)[name]

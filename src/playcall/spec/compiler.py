@@ -20,7 +20,10 @@ gives each one's reason and the way back to the paper's form):
 3. contingency safety triggered by the failed sensors (``contingency: paper`` restores
    the printed form);
 4. sensor shorthands and user assumptions;
-5. exclusive behaviors as an option (``exclusive_behaviors: true``).
+5. exclusive behaviors as an option (``exclusive_behaviors: true``);
+   (6 concerns the shipped example, not the compiler)
+7. contingency priorities: a contingency's (7) applies only while no contingency of
+   higher ``priority:`` is triggered (no priority: the paper's form).
 """
 
 from __future__ import annotations
@@ -164,15 +167,15 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
         behavior_rules.extend(safety)
         sys_liveness.append(liveness)
 
-    # (7) contingencies
+    # (7) contingencies, masked by those of higher priority (docs/semantics.md, fix 7)
     for cont in playbook.contingencies:
-        prov = Provenance(
-            "contingency",
-            cont.label,
-            "(7)",
-            cont.where(""),
-            f"{cont.label}: {cont.behavior} when {', '.join(cont.health_false) or '-'} failed",
-        )
+        masks = playbook.masking(cont)
+        detail = f"{cont.label}: {cont.behavior} when {', '.join(cont.health_false) or '-'} failed"
+        if masks:
+            detail += ", unless " + " or ".join(
+                f"{m.label} (priority {m.priority}) is triggered" for m in masks
+            )
+        prov = Provenance("contingency", cont.label, "(7)", cont.where(""), detail)
         safety_c, liveness_c = templates.contingency(
             cont.label,
             cont.health_false,
@@ -181,6 +184,7 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
             cont.region,
             prov,
             triggered=opts.contingency == "triggered",
+            masked_by=[(m.health_false, m.health_true) for m in masks],
         )
         behavior_rules.append(safety_c)
         sys_liveness.append(liveness_c)

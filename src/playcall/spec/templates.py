@@ -194,6 +194,7 @@ def contingency(
     provenance: Provenance,
     *,
     triggered: bool = True,
+    masked_by: Sequence[tuple[Sequence[str], Sequence[str]]] = (),
 ) -> tuple[SpecFormula, SpecFormula]:
     """Equation (7), the Contingency Structure (Hf, Ht, Bc, R).
 
@@ -205,15 +206,21 @@ def contingency(
     would "refuel". Table 2 says Bc is "the behavior to perform when the listed health
     sensors fail", so by default the contingency behavior runs only while every sensor of
     Hf has failed (and every sensor of Ht holds) and the vehicle is in R.
+
+    ``masked_by`` (docs/semantics.md, fix 7): the triggers (Hf', Ht') of the contingencies
+    of higher priority. Each adds ¬T' = ¬(⋀¬Hf' ∧ ⋀Ht') to the safety condition and to the
+    liveness trigger, so the template applies only while none of them is triggered; with
+    none (the default) the formulas are exactly those above.
     Returns (safety, liveness).
     """
     failed = [neg(Var(h)) for h in health_false]
     region_part = [Var(region)] if region else []
-    condition = conj(region_part + (failed if triggered else []) + _all(health_true))
+    masks = [neg(conj([*(neg(Var(h)) for h in hf), *_all(ht)])) for hf, ht in masked_by]
+    condition = conj(region_part + (failed if triggered else []) + _all(health_true) + masks)
     safety = SpecFormula(
         Iff(Var(behavior), condition), (provenance,), f"contingency:{label}:{behavior}"
     )
-    trigger = conj(failed + _all(health_true))
+    trigger = conj(failed + _all(health_true) + masks)
     liveness = SpecFormula(
         Implies(trigger, Var(behavior)), (provenance,), f"contingency:{label}:liveness"
     )

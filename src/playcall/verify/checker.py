@@ -31,6 +31,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from playcall.controller.model import Controller, StateView, view_valuation
+from playcall.errors import plural
 from playcall.spec.evaluate import (
     Check,
     EnumTable,
@@ -75,11 +76,12 @@ class VerificationResult:
 
     def summary(self) -> str:
         if self.ok:
-            return f"verified: {self.states} states, {self.transitions} transitions; " + ", ".join(
-                self.checked
+            return (
+                f"verified: {plural(self.states, 'state')}, "
+                f"{plural(self.transitions, 'transition')}; " + ", ".join(self.checked)
             )
         return (
-            f"NOT verified: {len(self.violations)} violation(s); first: "
+            f"NOT verified: {plural(len(self.violations), 'violation')}; first: "
             + self.violations[0].message
         )
 

@@ -41,7 +41,7 @@ ElementKey = tuple[str, str]
 class Element:
     """One removable part of a playbook (or of an imported spec)."""
 
-    kind: str  # play, contingency, assumption, guarantee, sensor, map, mutex, initial, formula
+    kind: str  # play, contingency, assumption, guarantee, sensor, map, mutex, initial, team, ...
     name: str
     description: str
     location: SourceLocation | None = None
@@ -88,6 +88,7 @@ class CounterPlay:
     initial_core: tuple[Element, ...] = ()  # reason "initial": the core's blocking parts
     initial_inputs: tuple[tuple[str, int], ...] = ()
     final_inputs: tuple[tuple[str, int], ...] | None = None  # reason "deadlock"
+    blocked_label: str = ""  # the label of the blocked goal's formula (its SpecFormula)
 
 
 @dataclass(frozen=True)
@@ -192,6 +193,9 @@ def _element(prov: Provenance, label: str) -> Element | None:
         return Element("contingency", prov.name, f"contingency {prov.name}", prov.location)
     if kind in ("assumption", "guarantee"):
         return Element(kind, prov.name, f"{kind} {prov.name}: {prov.detail}", prov.location)
+    if kind == "team":  # a fleet's team constraint (playcall.team), all its formulas
+        text = f"team constraint {prov.name}: {prov.detail}"
+        return Element("team", prov.name, text, prov.location)
     if kind == "sensor":
         field_name = label.rsplit(":", 1)[-1]
         return Element(
@@ -295,6 +299,7 @@ _REMOVAL_ORDER = (
     "play",
     "contingency",
     "guarantee",
+    "team",
     "map",
     "initial",
 )
@@ -396,12 +401,14 @@ def counter_play(
             )
         )
     blocked = ""
+    blocked_label = ""
     blocked_in_core = False
     if run.blocked_goal:
         j = run.blocked_goal[-1]
         if 0 <= j < len(played.sys_liveness):
             g = played.sys_liveness[j]
             blocked = "; ".join(p.describe() for p in g.provenance) or g.label
+            blocked_label = g.label
             blocked_in_core = j in marker.core_goals
     summaries = {
         "initial": "the vehicle has no initial state that satisfies its initial condition "
@@ -431,6 +438,7 @@ def counter_play(
         marks.get(-1, ()),
         run.initial_inputs,
         run.final_inputs,
+        blocked_label,
     )
 
 

@@ -112,7 +112,7 @@ from dataclasses import dataclass, field
 
 from playcall.controller.model import StateView, view_valuation
 from playcall.controller.symbolic import SymbolicController
-from playcall.errors import PlaycallError
+from playcall.errors import PlaycallError, plural
 from playcall.ltl.ast import (
     Always,
     And,
@@ -234,7 +234,7 @@ class SymbolicVerificationResult:
                 f"{self.goals} goal{'s' if self.goals != 1 else ''}; " + ", ".join(self.checked)
             )
         return (
-            f"NOT verified symbolically: {len(self.violations)} violation(s); first: "
+            f"NOT verified symbolically: {plural(len(self.violations), 'violation')}; first: "
             + self.violations[0].message
         )
 

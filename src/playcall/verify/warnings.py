@@ -10,6 +10,12 @@
   without its goals, is an error of its own: :mod:`playcall.verify.vacuity`; these
   warnings remain for the states it leaves, and under ``--allow-vacuous``.)
 
+* ``overlapping-contingencies``: two contingencies can fire together (a reachable state
+  has both triggers true, neither masked by a higher priority) and demand different
+  regions or behaviors. Without a priority between them each one's liveness obliges the
+  vehicle to serve it in turn, so with both sensors failed it shuttles between the two
+  (docs/semantics.md, fix 7; the fix is ``priority:``).
+
 Regions unreachable from the start are reported by the playbook validator
 (``unreachable-region``).
 
@@ -21,11 +27,17 @@ that only the chosen moves avoid).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from playcall.controller.model import Controller
-from playcall.errors import Diagnostic, SourceLocation
-from playcall.playbook.model import Playbook
+from playcall.errors import Diagnostic, SourceLocation, plural
+from playcall.playbook.model import (
+    Contingency,
+    Playbook,
+    conflicting_demands,
+    may_fire_together,
+)
 
 if TYPE_CHECKING:
     from playcall.controller.symbolic import AnyController, SymbolicController
@@ -94,9 +106,9 @@ def suspicious_symbolic(
             out.append(
                 Diagnostic(
                     where,
-                    f"in {count} state(s) the controller's moves can reach, the environment "
-                    "has no admissible next input: the assumptions stop the world, so the "
-                    "controller is trivially correct from there",
+                    f"in {plural(count, 'state')} the controller's moves can reach, the "
+                    "environment has no admissible next input: the assumptions stop the world, "
+                    "so the controller is trivially correct from there",
                     "weaken the assumptions (G formulas) so that some next input is always "
                     "allowed",
                     "vacuous-assumptions",
@@ -124,9 +136,77 @@ def suspicious_symbolic(
                     "play-never-performed",
                 )
             )
+
+        def active(cont: Contingency) -> Node:
+            """The states where ``cont``'s template (7) applies: triggered, not masked."""
+
+            def trigger(c: Contingency) -> Node:
+                failed = [~_proposition(controller, h) for h in c.health_false]
+                return ctx.conj([*failed, *(_proposition(controller, h) for h in c.health_true)])
+
+            masked = ctx.disj(trigger(m) for m in playbook.masking(cont))
+            return trigger(cont) & ~masked
+
+        out.extend(_overlaps(playbook, lambda a, b: reached & active(a) & active(b) != ctx.false))
     finally:
         ctx.set_dynamic_reordering(previous)
     return tuple(out)
+
+
+def _overlaps(
+    playbook: Playbook, together: Callable[[Contingency, Contingency], bool]
+) -> list[Diagnostic]:
+    """``overlapping-contingencies`` for every pair with conflicting demands that
+    ``together`` (a reachable state where both apply) says can fire at once."""
+    out: list[Diagnostic] = []
+    conts = playbook.contingencies
+    for i, first in enumerate(conts):
+        for second in conts[i + 1 :]:
+            conflict = conflicting_demands(first, second)
+            if conflict is None or not may_fire_together(first, second):
+                continue
+            if not together(first, second):
+                continue
+            failed = sorted(set(first.health_false) | set(second.health_false))
+            healthy = sorted(set(first.health_true) | set(second.health_true))
+            state = f"{' and '.join(failed)} failed" if failed else ""
+            if healthy:
+                state += (", " if state else "") + f"{' and '.join(healthy)} true"
+            if first.priority is None and second.priority is None:
+                fix = (
+                    "give the one that should win a higher priority, e.g. priority: 2 on "
+                    f"{first.title} and priority: 1 on {second.title} (the higher priority "
+                    "wins; see docs/playbook.md, Contingencies)"
+                )
+            else:
+                ranked, unranked = (first, second) if second.priority is None else (second, first)
+                fix = (
+                    f"give {unranked.title} a priority too: priority: {ranked.priority - 1} "
+                    f"if {ranked.title} (priority {ranked.priority}) should win, "
+                    f"{ranked.priority + 1} if it should not (a contingency without priority "
+                    "is never masked)"
+                    if ranked.priority is not None
+                    else ""
+                )
+            if first.region and second.region and first.region != second.region:
+                effect = (
+                    "the vehicle serves each in turn, shuttling between "
+                    f"{first.region} and {second.region} while both stay triggered"
+                )
+            else:  # (with exclusive behaviors such a playbook is unrealizable)
+                effect = f"the vehicle runs {first.behavior} and {second.behavior} at once"
+            out.append(
+                Diagnostic(
+                    second.where(""),
+                    f"{first.title} ({first.trigger_text} → {first.demand_text}) and "
+                    f"{second.title} ({second.trigger_text} → {second.demand_text}) can fire "
+                    f"together (a reachable state has {state}), and they demand {conflict}: "
+                    f"with no priority between them {effect}",
+                    fix,
+                    "overlapping-contingencies",
+                )
+            )
+    return out
 
 
 def suspicious(controller: Controller, playbook: Playbook | None) -> tuple[Diagnostic, ...]:
@@ -147,9 +227,9 @@ def suspicious(controller: Controller, playbook: Playbook | None) -> tuple[Diagn
         out.append(
             Diagnostic(
                 where,
-                f"in {len(dead)} reachable state(s) (e.g. state {dead[0]}) the environment has "
-                "no admissible next input: the assumptions stop the world, so the controller "
-                "is trivially correct from there",
+                f"in {plural(len(dead), 'reachable state')} (e.g. state {dead[0]}) the "
+                "environment has no admissible next input: the assumptions stop the world, so "
+                "the controller is trivially correct from there",
                 "weaken the assumptions (G formulas) so that some next input is always allowed",
                 "vacuous-assumptions",
             )
@@ -177,4 +257,22 @@ def suspicious(controller: Controller, playbook: Playbook | None) -> tuple[Diagn
                 "play-never-performed",
             )
         )
+    sensor_values = [dict(v.sensors) for v in views]
+
+    def triggered(c: Contingency, sensors: dict[str, bool]) -> bool:
+        return not any(sensors.get(h, True) for h in c.health_false) and all(
+            sensors.get(h, False) for h in c.health_true
+        )
+
+    def active(c: Contingency, sensors: dict[str, bool]) -> bool:
+        return triggered(c, sensors) and not any(
+            triggered(m, sensors) for m in playbook.masking(c)
+        )
+
+    out.extend(
+        _overlaps(
+            playbook,
+            lambda a, b: any(active(a, v) and active(b, v) for v in sensor_values),
+        )
+    )
     return tuple(out)
