@@ -10,6 +10,7 @@ cross-origin requests and foreign Host headers.
 from __future__ import annotations
 
 import json
+import math
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -21,6 +22,12 @@ from starlette.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
 from playcall.console.app import Console
+from playcall.console.auth import (
+    FREE_FAILURES,
+    LOCKOUT_BASE_S,
+    MAX_OPERATOR_SESSIONS,
+    OBSERVER_BURST,
+)
 from playcall.console.backend import ConsoleBackend, EmbeddedBackend
 from playcall.fleet.agent import VehicleAgent
 from playcall.fleet.bus import EmbeddedNetwork
@@ -171,18 +178,42 @@ def test_unauthenticated_calls_are_refused(
     assert vehicle(client, "uav-1")["play"] is None
 
 
-def test_login_checks_the_key_and_slows_down_guessing(client: TestClient) -> None:
+def test_login_checks_the_key_and_slows_down_guessing(
+    client: TestClient, console: tuple[EmbeddedBackend, Console]
+) -> None:
+    console[1].sessions.clock = lambda: 5000.0  # frozen: the lockout cannot run out
     assert "wrong operator key" in error_of(
         client.post("/api/login", json={"role": "operator", "key": KEY + "x"}), 401
     )
     error_of(client.post("/api/login", json={"role": "operator", "key": ""}), 400)
     error_of(client.post("/api/login", json={"role": "operator"}), 400)
-    for _ in range(4):
+    for _ in range(FREE_FAILURES - 1):
         error_of(client.post("/api/login", json={"role": "operator", "key": "guess"}), 401)
-    message = error_of(client.post("/api/login", json={"role": "operator", "key": KEY}), 429)
-    assert "too many" in message
-    # observers need no key and are not throttled
+    response = client.post("/api/login", json={"role": "operator", "key": KEY})
+    assert "too many" in error_of(response, 429)
+    assert response.headers["retry-after"] == str(math.ceil(LOCKOUT_BASE_S))
+    # observers need no key and are not locked out by wrong operator keys
     assert sign_in(client, "observer", "bob")["role"] == "observer"
+
+
+def test_an_observer_flood_does_not_sign_the_operator_out(client: TestClient) -> None:
+    """The repro of the eviction: 1001 observer sign-ins in a few seconds, then the
+    operator calls a play."""
+    token = sign_in(client, name="alice")["token"]
+    operator = {"Authorization": f"Bearer {token}"}
+    statuses: dict[int, int] = {}
+    retry_after: set[str] = set()
+    for _ in range(MAX_OPERATOR_SESSIONS + 1):
+        response = client.post("/api/login", json={"role": "observer"})
+        statuses[response.status_code] = statuses.get(response.status_code, 0) + 1
+        if response.status_code == 429:
+            retry_after.add(response.headers["retry-after"])
+    assert set(statuses) == {200, 429}
+    assert statuses[200] <= OBSERVER_BURST + 2  # the bucket refills a little meanwhile
+    assert retry_after and all(int(value) >= 1 for value in retry_after)
+    response = client.post("/api/vehicles/uav-2/call", json={"play": None}, headers=operator)
+    assert response.status_code in (200, 202), response.text
+    assert response.json()["by"]["user"] == "alice"
 
 
 def test_login_validates_its_input(client: TestClient) -> None:
@@ -236,6 +267,64 @@ def test_bearer_token_and_sign_out(console: tuple[EmbeddedBackend, Console]) -> 
         error_of(second.post("/api/vehicles/uav-2/call", json={"play": None}, headers=headers), 401)
 
 
+ALICE = "alice-key-0123456789abcdef"
+BOB = "bob-key-0123456789abcdef00"
+
+
+def test_listed_operators_sign_in_with_their_own_keys_and_their_calls_carry_their_names(
+    tmp_path: Path,
+) -> None:
+    path = console_fleet(tmp_path)
+    path.write_text(
+        path.read_text(encoding="utf-8")
+        + f'operators:\n  - {{name: alice, key: "{ALICE}"}}\n  - {{name: bob, key: "{BOB}"}}\n',
+        encoding="utf-8",
+    )
+    fleet = load_fleet(path)
+    controller = isr_controller()
+    backend = EmbeddedBackend(
+        fleet,
+        log_path=tmp_path / "mission.db",
+        controllers={v: controller for v in fleet.vehicle_ids},
+        time_scale=3.0,
+    )
+    backend.start()
+    try:
+        assert backend.wait_ready(10.0)
+        console = Console(backend, allowed_hosts=["127.0.0.1"], ack_timeout=3.0)
+        login = "/api/login"
+        with (
+            TestClient(console.app, base_url=BASE) as alice,
+            TestClient(console.app, base_url=BASE) as bob,
+        ):
+            # the name says who signs in; the fleet key is nobody's operator key now
+            assert "name" in error_of(alice.post(login, json={"role": "operator", "key": KEY}), 400)
+            for name, key in (("operator", KEY), ("alice", BOB), ("carol", ALICE)):
+                body = {"role": "operator", "key": key, "name": name}
+                assert "wrong operator key" in error_of(alice.post(login, json=body), 401)
+            body = {"role": "operator", "key": ALICE, "name": "alice"}
+            assert alice.post(login, json=body).json()["name"] == "alice"
+            body = {"role": "operator", "key": BOB, "name": "bob"}
+            assert bob.post(login, json=body).status_code == 200
+            call = alice.post("/api/vehicles/uav-1/call", json={"play": "TrackTargetBC"})
+            assert call.status_code == 200, call.text
+            assert call.json()["by"]["operator"] == "alice"
+            sensors = {"sensor": "Fuel", "value": False}
+            injected = bob.post("/api/vehicles/uav-2/sensors", json=sensors)
+            assert injected.status_code == 200, injected.text
+            assert injected.json()["by"]["operator"] == "bob"
+            assert eventually(lambda: "Refuel" in vehicle(bob, "uav-2")["behaviors"])
+    finally:
+        backend.close()
+    (sent,) = records(backend, "call-sent")
+    assert sent["operator"] == "alice" and sent["console"]["user"] == "alice"
+    (accepted,) = [r for r in records(backend, "call") if r["call_id"] == call.json()["call_id"]]
+    assert accepted["operator"] == "alice"  # the vehicle's own record
+    (sensor,) = [r for r in records(backend, "sensors") if r["source"] == "message"]
+    assert sensor["operator"] == "bob"
+    assert records(backend, "rejected") == []
+
+
 # --- calls ------------------------------------------------------------------------------
 
 
@@ -248,7 +337,12 @@ def test_operator_call_reaches_the_vehicle_and_is_attributed(
     assert response.status_code == 200, response.text
     result = response.json()
     assert result["acknowledged"] == {"uav-1": True}
-    assert result["by"] == {"user": "alice", "role": "operator", "remote": "testclient"}
+    assert result["by"] == {
+        "user": "alice",
+        "role": "operator",
+        "operator": "operator",  # the fleet lists no operators: the fleet key's operator
+        "remote": "testclient",
+    }
     assert eventually(
         lambda: (
             (v := vehicle(client, "uav-1"))["region"] == "R_BC" and "SearchArea" in v["behaviors"]
@@ -258,7 +352,8 @@ def test_operator_call_reaches_the_vehicle_and_is_attributed(
     assert status["play"] == "TrackTargetBC" and status["last_call"] == result["call_id"]
     assert vehicle(client, "uav-2")["play"] is None  # only the named vehicle
     (sent,) = [r for r in records(backend, "call-sent") if r["call_id"] == result["call_id"]]
-    assert sent["console"] == {"user": "alice", "role": "operator", "remote": "testclient"}
+    assert sent["console"] == result["by"]
+    assert sent["operator"] == "operator"
     assert sent["play"] == "TrackTargetBC" and sent["target"] == {"vehicle": "uav-1"}
     accepted = [r for r in records(backend, "call") if r["call_id"] == result["call_id"]]
     assert len(accepted) == 1  # the vehicle applied it once
@@ -404,6 +499,25 @@ def test_a_lost_vehicle_is_alerted_and_found_again(
     assert eventually(lambda: vehicle(client, "uav-3")["link"] == "up")
     assert eventually(lambda: vehicle(client, "uav-3")["boots"] == 2)
     assert any(a["kind"] == "found" for a in client.get("/api/alerts").json())
+
+
+def test_a_restarted_vehicle_gets_its_play_back_from_the_console(
+    client: TestClient, console: tuple[EmbeddedBackend, Console]
+) -> None:
+    """A play called in the console is called again when its vehicle comes back from a
+    restart with no play, and the activity feed says so."""
+    backend, _ = console
+    sign_in(client)
+    answer = client.post("/api/vehicles/uav-3/call", json={"play": "SearchForest"})
+    assert answer.is_success, answer.text
+    assert eventually(lambda: vehicle(client, "uav-3")["play"] == "SearchForest")
+    backend.runner.kill("uav-3")
+    assert eventually(lambda: vehicle(client, "uav-3")["link"] == "lost")
+    backend.runner.restart("uav-3")
+    assert eventually(lambda: vehicle(client, "uav-3")["boots"] == 2)
+    assert eventually(lambda: vehicle(client, "uav-3")["play"] == "SearchForest")
+    activity = client.get("/api/activity").json()
+    assert any("uav-3 restarted: its play SearchForest" in a["message"] for a in activity)
 
 
 class FieldBackend(ConsoleBackend):

@@ -28,7 +28,16 @@ START_TIMEOUT = 60.0
 def test_help() -> None:
     result = CliRunner().invoke(console_command, ["--help"])
     assert result.exit_code == 0
-    for option in ("--port", "--host", "--zenoh", "--time-scale", "--design", "--script"):
+    for option in (
+        "--port",
+        "--host",
+        "--zenoh",
+        "--time-scale",
+        "--design",
+        "--script",
+        "--trust-proxy",
+        "--cookie-secure",
+    ):
         assert option in result.output
 
 
@@ -43,6 +52,11 @@ def test_usage_errors(tmp_path: Path) -> None:
     assert result.exit_code == 2
     missing = runner.invoke(console_command, [str(tmp_path / "nope.yaml")])
     assert missing.exit_code == 2
+    for bad in ("proxy.example", "127.0.0.1,10.0.0.0/33", "*"):
+        result = runner.invoke(console_command, [str(fleet), "--trust-proxy", bad])
+        assert result.exit_code == 2, result.output
+        assert "is not an IP address or network" in result.output
+        assert "Traceback" not in result.output
 
 
 def test_a_port_in_use_is_a_clear_error(tmp_path: Path) -> None:
@@ -109,11 +123,18 @@ def test_serving_in_a_subprocess(tmp_path: Path, stop: signal.Signals) -> None:
             assert activity[0]["by"] == {
                 "user": "script",
                 "role": "operator",
+                "operator": "operator",
                 "remote": "fleet file",
             }
-            login = client.post("/api/login", json={"role": "operator", "key": KEY, "name": "cli"})
-            assert login.status_code == 200
-            call = client.post("/api/vehicles/uav-1/call", json={"play": "TrackTargetBC"})
+            # no --trust-proxy: a forwarded address from loopback is not believed
+            forged = {"X-Forwarded-For": "203.0.113.7"}
+            body = {"role": "operator", "key": KEY, "name": "cli"}
+            login = client.post("/api/login", json=body, headers=forged)
+            assert login.status_code == 200 and login.json()["remote"] == "127.0.0.1"
+            assert "secure" not in login.headers["set-cookie"].lower()
+            call = client.post(
+                "/api/vehicles/uav-1/call", json={"play": "TrackTargetBC"}, headers=forged
+            )
             assert call.status_code == 200 and call.json()["acknowledged"] == {"uav-1": True}
             rebinding = client.get("/api/state", headers={"Host": "attacker.example"})
             assert rebinding.status_code == 400

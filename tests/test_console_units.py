@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -14,7 +15,18 @@ import httpx2
 import pytest
 from websockets.sync.client import connect
 
-from playcall.console.auth import MAX_SESSIONS, AuthError, Sessions, clean_name
+from playcall.console.auth import (
+    FREE_FAILURES,
+    LOCKOUT_BASE_S,
+    LOCKOUT_MAX_S,
+    MAX_OBSERVER_SESSIONS,
+    MAX_OPERATOR_SESSIONS,
+    OBSERVER_BURST,
+    OBSERVER_TOTAL_BURST,
+    AuthError,
+    Sessions,
+    clean_name,
+)
 from playcall.console.backend import EmbeddedBackend
 from playcall.console.design import DesignLibrary, DraftError, analyse_text, playbook_tables
 from playcall.console.live import MAX_TRAIL, LiveState, fleet_kits, kit_from_controller
@@ -24,9 +36,11 @@ from playcall.console.server import (
     allowed_hosts,
     bind,
     is_loopback,
+    trusted_proxies,
     ws_protocol,
 )
 from playcall.fleet.loader import load_fleet
+from playcall.fleet.missionlog import read_records
 from playcall.fleet.model import Fleet, FleetError
 from playcall.fleet.operator import VehicleStatus
 from playcall.playbook import load_playbook
@@ -60,10 +74,12 @@ def test_sessions_expire_and_sign_out() -> None:
 
 
 def test_sessions_are_bounded_and_keys_checked() -> None:
-    sessions = Sessions(KEY.encode())
-    for _ in range(MAX_SESSIONS + 5):
-        sessions.login("observer", None, "x", "r")
-    assert len(sessions) == MAX_SESSIONS
+    clock = Clock()
+    sessions = Sessions(KEY.encode(), clock=clock)
+    for index in range(MAX_OBSERVER_SESSIONS + 5):
+        clock.now += 1.0  # within the rate limits: one a second, each from its own address
+        sessions.login("observer", None, "x", f"10.0.{index // 256}.{index % 256}")
+    assert sessions.count("observer") == MAX_OBSERVER_SESSIONS
     assert (
         sessions.check_key(KEY) and not sessions.check_key(KEY[:-1]) and not sessions.check_key("")
     )
@@ -73,6 +89,89 @@ def test_sessions_are_bounded_and_keys_checked() -> None:
     assert clean_name(None, "observer") == "observer"
     with pytest.raises(AuthError):
         clean_name("bell\x07", "observer")
+
+
+def test_observer_sign_ins_never_end_an_operator_session() -> None:
+    clock = Clock()
+    sessions = Sessions(KEY.encode(), clock=clock)
+    token, _ = sessions.login("operator", KEY, "alice", "127.0.0.1")
+    refused = 0
+    for index in range(2 * MAX_OBSERVER_SESSIONS + 1):
+        clock.now += 0.5
+        try:
+            sessions.login("observer", None, None, f"10.1.{index // 256}.{index % 256}")
+        except AuthError as error:
+            assert error.status == 429 and error.retry_after_header is not None
+            refused += 1
+    assert refused > 0  # two a second is over the total rate
+    assert sessions.count("observer") == MAX_OBSERVER_SESSIONS
+    session = sessions.get(token)
+    assert session is not None and session.may_act and session.operator == "operator"
+    # operators evict only operators, the oldest first
+    for _ in range(MAX_OPERATOR_SESSIONS):
+        sessions.login("operator", KEY, "bob", "127.0.0.1")
+    assert sessions.get(token) is None
+    assert sessions.count("operator") == MAX_OPERATOR_SESSIONS
+
+
+def test_observer_sign_ins_are_rate_limited_per_address_and_in_all() -> None:
+    clock = Clock()
+    sessions = Sessions(KEY.encode(), clock=clock)
+    for _ in range(OBSERVER_BURST):
+        sessions.login("observer", None, None, "10.0.0.1")
+    with pytest.raises(AuthError) as error:
+        sessions.login("observer", None, None, "10.0.0.1")
+    assert error.value.status == 429
+    wait = error.value.retry_after
+    assert wait is not None and 0 < wait <= 60 / OBSERVER_BURST + 1e-9
+    assert error.value.retry_after_header == str(math.ceil(wait))
+    sessions.login("observer", None, None, "10.0.0.2")  # another address is not limited
+    clock.now += wait
+    sessions.login("observer", None, None, "10.0.0.1")  # a token came back
+    # in all: a burst of distinct addresses runs dry too
+    clock.now += 3600
+    for index in range(OBSERVER_TOTAL_BURST):
+        sessions.login("observer", None, None, f"10.2.0.{index}")
+    with pytest.raises(AuthError) as error:
+        sessions.login("observer", None, None, "10.3.0.1")
+    assert error.value.status == 429 and error.value.retry_after is not None
+    assert error.value.retry_after <= 1.0 + 1e-9
+
+
+def test_wrong_keys_back_off_per_operator_and_address() -> None:
+    clock = Clock()
+    alice, bob = "alice-key-0123456789abcdef", "bob-key-0123456789abcdef00"
+    sessions = Sessions({"alice": alice.encode(), "bob": bob.encode()}, clock=clock)
+
+    def status(name: str | None, key: str, remote: str = "10.0.0.1") -> int:
+        try:
+            sessions.login("operator", key, name, remote)
+        except AuthError as error:
+            return error.status
+        return 200
+
+    assert status("alice", alice) == 200
+    assert status(None, alice) == 400  # the name says who signs in
+    assert status("mallory", alice) == 401  # no such operator, and never locked out
+    assert [status("mallory", "guess") for _ in range(20)] == [401] * 20
+    assert [status("alice", "guess") for _ in range(FREE_FAILURES)] == [401] * FREE_FAILURES
+    assert status("alice", alice) == 429  # even the right key, while locked
+    assert sessions.lockout("alice", "10.0.0.1") == pytest.approx(LOCKOUT_BASE_S)
+    assert status("bob", bob) == 200  # another operator at that address
+    assert status("alice", alice, "10.0.0.2") == 200  # alice at another address
+    locks = []
+    for _ in range(12):  # exponential backoff, capped
+        clock.now += sessions.lockout("alice", "10.0.0.1")
+        assert status("alice", "guess") == 401
+        locks.append(sessions.lockout("alice", "10.0.0.1"))
+    assert locks[:4] == [factor * LOCKOUT_BASE_S for factor in (2, 4, 8, 16)]
+    assert max(locks) == LOCKOUT_MAX_S
+    clock.now += LOCKOUT_MAX_S
+    assert status("alice", alice) == 200  # the right key clears the count
+    assert status("alice", "guess") == 401 and status("alice", alice) == 200
+    token, session = sessions.login("operator", bob, "bob", "10.0.0.9")
+    assert (session.name, session.operator) == ("bob", "bob")
+    assert sessions.get(token) == session
 
 
 # --- the live picture ------------------------------------------------------------------------
@@ -272,3 +371,61 @@ def test_serving_over_real_http_and_websocket(tmp_path: Path) -> None:
                 connect(url, open_timeout=10, additional_headers=evil).close()
     finally:
         backend.close()
+
+
+def test_proxy_headers_are_believed_only_from_trusted_proxies(tmp_path: Path) -> None:
+    """Through the real uvicorn server (the TestClient has no TCP peer): from loopback,
+    X-Forwarded-For neither changes the address a call is attributed to nor gets round
+    the wrong-key lockout, unless the console trusts that proxy."""
+    assert trusted_proxies(["127.0.0.1, 10.0.0.0/24", "::1", "[::1]", "10.0.0.7/24"]) == (
+        "127.0.0.1",
+        "10.0.0.0/24",
+        "::1",
+    )
+    with pytest.raises(ConsoleError, match="not an IP address or network"):
+        trusted_proxies(["proxy.example"])
+    backend, console = start(tmp_path, allowed_hosts=["127.0.0.1"], secure_cookie=True)
+    login = {"role": "operator", "key": KEY, "name": "alice"}
+    try:
+        with (
+            ConsoleServer(console.app) as server,
+            httpx2.Client(base_url=server.url, timeout=10) as client,
+        ):
+            forged = {"X-Forwarded-For": "203.0.113.7", "X-Forwarded-Proto": "https"}
+            signed_in = client.post("/api/login", json=login, headers=forged)
+            assert signed_in.json()["remote"] == "127.0.0.1"
+            assert "secure" in signed_in.headers["set-cookie"].lower()  # --cookie-secure
+            token = {"Authorization": f"Bearer {signed_in.json()['token']}"}
+            call = client.post(
+                "/api/vehicles/uav-1/call", json={"play": None}, headers={**forged, **token}
+            )
+            assert call.json()["by"]["remote"] == "127.0.0.1"
+            # a new forged address for every guess: still one address, locked out
+            for index in range(FREE_FAILURES):
+                guess = client.post(
+                    "/api/login",
+                    json={"role": "operator", "key": "guess"},
+                    headers={"X-Forwarded-For": f"198.51.100.{index}"},
+                )
+                assert guess.status_code == 401
+            locked = client.post(
+                "/api/login", json=login, headers={"X-Forwarded-For": "198.51.100.99"}
+            )
+            assert locked.status_code == 429 and int(locked.headers["retry-after"]) >= 1
+        with (
+            ConsoleServer(console.app, trust_proxy=["127.0.0.1"]) as server,
+            httpx2.Client(base_url=server.url, timeout=10) as client,
+        ):
+            signed_in = client.post("/api/login", json=login, headers=forged)
+            assert signed_in.status_code == 200  # another client, behind the trusted proxy
+            assert signed_in.json()["remote"] == "203.0.113.7"
+            token = {"Authorization": f"Bearer {signed_in.json()['token']}"}
+            call = client.post(
+                "/api/vehicles/uav-1/call", json={"play": None}, headers={**forged, **token}
+            )
+            assert call.json()["by"]["remote"] == "203.0.113.7"
+    finally:
+        backend.close()
+    assert backend.log is not None
+    sent = [r.data for r in read_records([backend.log.path]) if r.kind == "call-sent"]
+    assert [s["console"]["remote"] for s in sent] == ["127.0.0.1", "203.0.113.7"]

@@ -199,9 +199,27 @@ def test_forged_malformed_duplicated_and_replayed_calls_are_ignored_and_logged(
         target,
     )
 
-    def reasons() -> list[str]:
-        return sorted(str(r["reason"]) for r in _records(running, "rejected"))
+    def counted() -> int:
+        return sum(
+            n
+            for agent in running.agents.values()
+            for name, n in agent.counters.items()
+            if name.startswith("rejected-")
+        )
 
+    assert eventually(lambda: counted() == 11, WAIT), counted()
+    time.sleep(0.1)
+    for vehicle in ("uav-1", "uav-2"):
+        state = monitor.status(vehicle).state or {}
+        assert state["play"] == ("TrackTargetBC" if vehicle == "uav-1" else None)
+    running.close()  # the agents write the counts of their aggregated rejections
+    # a row per (sender, reason) at first, then summaries with a count (the three
+    # malformed messages name no sender: one row, then one summary of two)
+    reasons = sorted(
+        str(r["reason"])
+        for r in _records(running, "rejected")
+        for _ in range(int(str(r["count"])))
+    )
     expected = sorted(
         [
             "duplicate",
@@ -217,11 +235,12 @@ def test_forged_malformed_duplicated_and_replayed_calls_are_ignored_and_logged(
             "wrong-fleet",
         ]
     )
-    assert eventually(lambda: reasons() == expected, WAIT), reasons()
-    time.sleep(0.1)
-    for vehicle in ("uav-1", "uav-2"):
-        state = monitor.status(vehicle).state or {}
-        assert state["play"] == ("TrackTargetBC" if vehicle == "uav-1" else None)
+    assert reasons == expected
+    malformed = [r for r in _records(running, "rejected") if r["reason"] == "malformed"]
+    assert [(r["sender"], r["count"], r.get("summary", False)) for r in malformed] == [
+        ("unknown", 1, False),
+        ("unknown", 2, True),
+    ]
     assert [c["call_id"] for c in _records(running, "call")] == [good.call_id]
     rejected = _records(running, "rejected", "uav-1")
     assert all(r["key"] == target for r in rejected)
@@ -428,6 +447,7 @@ def test_call_message_schema() -> None:
         "nonce": "n",
         "target": {"team": "t"},
         "play": "P",
+        "operator": "operator",
     }
     signed = call.signed(b"k" * 16)
     assert len(signed["mac"]) == 64
@@ -533,3 +553,180 @@ def test_a_restarted_vehicle_gets_its_play_back(tmp_path: Path) -> None:
             and runner.monitor.status("uav-1").play == "TrackTargetBC",
             WAIT,
         )
+
+
+def test_a_restarted_vehicle_gets_back_a_play_called_by_hand(tmp_path: Path) -> None:
+    """Not only scripted plays: a play called by an operator (as `playcall call` or the
+    console do) is restored on a restart too; a cancelled one is not."""
+    runner = _script_fleet(tmp_path)
+    with runner:
+        assert _tick_until(runner, lambda: _play(runner, "uav-1") == "TrackTargetBC", WAIT)
+        call = runner.operator.call("SearchForest", vehicle="uav-1")
+        assert _tick_until(
+            runner, lambda: runner.monitor.acknowledged(call, ["uav-1"])["uav-1"], WAIT
+        )
+        first_boot = runner.monitor.status("uav-1").boot
+        runner.kill("uav-1")
+        runner.restart("uav-1")
+        assert _tick_until(
+            runner,
+            lambda: runner.monitor.status("uav-1").boot != first_boot
+            and runner.monitor.status("uav-1").play == "SearchForest",
+            WAIT,
+        )
+        cancel = runner.operator.call(None, vehicle="uav-1")
+        assert _tick_until(
+            runner, lambda: runner.monitor.acknowledged(cancel, ["uav-1"])["uav-1"], WAIT
+        )
+        second_boot = runner.monitor.status("uav-1").boot
+        runner.kill("uav-1")
+        runner.restart("uav-1")
+        assert _tick_until(
+            runner, lambda: runner.monitor.status("uav-1").boot != second_boot, WAIT
+        )
+        for _ in range(20):  # a while of ticks: nothing is restored
+            runner.step_script()
+            time.sleep(0.05)
+        assert runner.monitor.status("uav-1").play is None
+
+
+# --- operators: per-operator keys, attribution, revocation ------------------------------
+
+ALICE = "alice-key-0123456789abcdef"
+BOB = "bob-key-0123456789abcdef00"
+
+
+def _operators_fleet(directory: Path, names: tuple[str, ...] = ("alice", "bob")) -> Fleet:
+    keys = {"alice": ALICE, "bob": BOB}
+    block = "operators:\n" + "".join(f'  - {{name: {n}, key: "{keys[n]}"}}\n' for n in names)
+    directory.mkdir(parents=True, exist_ok=True)
+    return load_fleet(write_fleet(directory, extra=block))
+
+
+def _rejections(runner: EmbeddedFleet, vehicle: str) -> dict[str, int]:
+    """reason -> how many, from the counts of the (aggregated) rejected records."""
+    out: dict[str, int] = {}
+    for row in _records(runner, "rejected", vehicle):
+        reason = str(row["reason"])
+        out[reason] = out.get(reason, 0) + int(str(row["count"]))
+    return out
+
+
+def test_calls_are_signed_and_attributed_per_operator(tmp_path: Path) -> None:
+    fleet = _operators_fleet(tmp_path)
+    controller = isr_controller()
+    runner = EmbeddedFleet(
+        fleet,
+        log_path=tmp_path / "mission.db",
+        controllers={v: controller for v in fleet.vehicle_ids},
+    )
+    with runner:
+        monitor = runner.monitor
+        assert monitor.wait_until(lambda m: all(s.state for s in m.snapshot()), WAIT)
+        alice = runner.operator  # the fleet's first operator signs what the runner sends
+        assert (alice.name, alice.key) == ("alice", ALICE.encode())
+        bob = Operator(fleet, runner.bus, key=BOB.encode(), name="bob", sender="bob-station")
+        first = alice.call("TrackTargetBC", vehicle="uav-1")
+        assert monitor.wait_until(lambda m: m.acknowledged(first, ["uav-1"])["uav-1"], WAIT)
+        second = bob.call("SearchForest", vehicle="uav-1")
+        assert monitor.wait_until(lambda m: m.acknowledged(second, ["uav-1"])["uav-1"], WAIT)
+        bob.inject("uav-2", {"Fuel": False})
+        assert monitor.wait_for("uav-2", lambda s: "Refuel" in s.behaviors, WAIT)
+        # refused: bob's key in alice's name, the fleet key (no operator "operator" is
+        # listed), an operator nobody listed, an injection signed with another's key
+        impostor = Operator(fleet, runner.bus, key=BOB.encode(), name="alice", sender="x")
+        impostor.call(None, vehicle="uav-1")
+        Operator(fleet, runner.bus, key=KEY.encode(), sender="y").call(None, vehicle="uav-1")
+        Operator(fleet, runner.bus, key=b"m" * 20, name="mallory").call(None, vehicle="uav-1")
+        Operator(fleet, runner.bus, key=ALICE.encode(), name="bob", sender="z").inject(
+            "uav-1", {"Fuel": False}
+        )
+        assert eventually(lambda: runner.agents["uav-1"].counters.get("rejected-forged") == 2, WAIT)
+        assert eventually(
+            lambda: runner.agents["uav-1"].counters.get("rejected-unknown-operator") == 2, WAIT
+        )
+        time.sleep(0.1)
+        state = monitor.status("uav-1").state or {}
+        assert state["play"] == "SearchForest" and state["sensors"]["Fuel"] is True
+    accepted = {c["call_id"]: c["operator"] for c in _records(runner, "call", "uav-1")}
+    assert accepted == {first.call_id: "alice", second.call_id: "bob"}
+    sent = {c["call_id"]: c["operator"] for c in _records(runner, "call-sent")}
+    assert sent[first.call_id] == "alice"  # the runner's own record of what it sent
+    (injected,) = [r for r in _records(runner, "sensors", "uav-2") if r["source"] == "message"]
+    assert injected["operator"] == "bob" and injected["values"] == {"Fuel": False}
+    assert _rejections(runner, "uav-1") == {"forged": 2, "unknown-operator": 2}
+    details = " ".join(str(r["detail"]) for r in _records(runner, "rejected", "uav-1"))
+    assert "operator alice's key" in details and "'mallory' is not an operator" in details
+
+
+def test_an_operator_removed_from_the_fleet_file_is_revoked(tmp_path: Path) -> None:
+    controller = isr_controller()
+    before = _operators_fleet(tmp_path / "before")
+    after = _operators_fleet(tmp_path / "after", names=("alice",))  # bob removed
+    with EmbeddedFleet(after, controllers={v: controller for v in after.vehicle_ids}) as runner:
+        monitor = runner.monitor
+        assert monitor.wait_until(lambda m: all(s.state for s in m.snapshot()), WAIT)
+        bob = Operator(before, runner.bus, key=BOB.encode(), name="bob", sender="bob-station")
+        revoked = bob.call("SearchForest", vehicle="uav-3")
+        assert eventually(
+            lambda: runner.agents["uav-3"].counters.get("rejected-unknown-operator") == 1, WAIT
+        )
+        call = runner.operator.call("SearchForest", vehicle="uav-3")
+        assert monitor.wait_until(lambda m: m.acknowledged(call, ["uav-3"])["uav-3"], WAIT)
+        assert not monitor.acknowledged(revoked, ["uav-3"])["uav-3"]
+
+
+# --- a flood of garbage: bounded log growth -----------------------------------------------
+
+
+def test_a_flood_of_rejected_messages_grows_the_log_by_a_bounded_number_of_rows(
+    running: EmbeddedFleet,
+) -> None:
+    from playcall.fleet.rejections import MAX_PAIRS, OTHER_SENDER
+
+    assert running.log is not None
+    rows_before = len(read_records([running.log.path]))
+    keys = Keys(running.fleet.name)
+    target, state_key = keys.call("uav-1"), keys.state("uav-2")
+    template = running.operator.make_call("SearchForest", vehicle="uav-1").body()
+    flood = 2000
+    for index in range(flood):
+        kind = index % 4
+        if kind == 0:
+            payload = b"\x00garbage " + str(index).encode()
+        elif kind == 1:  # forged, each with a sender of its own
+            body = {**template, "sender": f"intruder-{index}", "nonce": str(index)}
+            payload = canonical(sign(b"not-the-fleet-key-000000", body))
+        elif kind == 2:  # unauthenticated
+            payload = canonical({**template, "nonce": str(index)})
+        else:  # an operator nobody listed
+            payload = canonical(sign(b"m" * 20, {**template, "operator": "mallory"}))
+        running.bus.publish(target, payload)
+        # and the same flood of forged states at the operator's monitor
+        running.bus.publish(state_key, canonical(sign(b"x" * 20, {"seq": index})))
+    agent = running.agents["uav-1"]
+
+    def rejected() -> int:
+        return sum(n for name, n in agent.counters.items() if name.startswith("rejected-"))
+
+    assert eventually(lambda: rejected() == flood, WAIT), rejected()
+    running.close()  # writes the pending counts
+    records = read_records([running.log.path])
+    at_vehicle = [dict(r.data) for r in records if r.kind == "rejected" and r.vehicle == "uav-1"]
+    at_monitor = [
+        dict(r.data) for r in records if r.kind == "rejected" and r.source.startswith("operator:")
+    ]
+    assert sum(int(r["count"]) for r in at_vehicle) == flood
+    assert sum(int(r["count"]) for r in at_monitor) == flood
+    assert _rejections(running, "uav-1") == {
+        "malformed": flood // 4,
+        "forged": flood // 4,
+        "unauthenticated": flood // 4,
+        "unknown-operator": flood // 4,
+    }
+    # a row per (sender, reason) first seen, at most one summary per pair and interval;
+    # senders beyond MAX_PAIRS are counted together
+    bound = 3 * (MAX_PAIRS + 4)
+    assert len(at_vehicle) <= bound and len(at_monitor) <= bound
+    assert any(r["sender"] == OTHER_SENDER and int(r["count"]) > 1 for r in at_vehicle)
+    assert len(records) - rows_before < 2 * bound + 50  # not 4000 rows

@@ -159,3 +159,112 @@ def test_fault_and_random_settings() -> None:
     assert fleet.world.random_faults is not None
     assert fleet.world.random_faults.kinds == ("leak", "Fuel")
     assert fleet.world.random_faults.seed == 3
+
+
+# --- operators ----------------------------------------------------------------------------
+
+
+def _with_operators(block: str) -> str:
+    return fleet_yaml() + block
+
+
+def test_operators_each_with_a_key(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    (tmp_path / "bob.key").write_text("b" * 32 + "\n", encoding="utf-8")
+    path = tmp_path / "f.yaml"
+    path.write_text(
+        _with_operators(
+            "operators:\n"
+            "  - {name: alice, key_env: ALICE_KEY}\n"
+            "  - {name: bob, key_file: bob.key}\n"
+            '  - {name: carol, key: "carol-key-0123456789abcdef"}\n'
+        ),
+        encoding="utf-8",
+    )
+    fleet = load_fleet(path)
+    assert fleet.operator_names == ("alice", "bob", "carol")
+    assert fleet.default_operator == "alice"
+    assert fleet.operators[1].key_source.location is not None
+    assert fleet.operators[1].key_source.location.line == fleet_yaml().count("\n") + 3
+    monkeypatch.delenv("ALICE_KEY", raising=False)
+    with pytest.raises(FleetError, match=r"operator alice's key.*ALICE_KEY"):
+        fleet.operator_keys()
+    assert fleet.operator_key("bob") == b"b" * 32  # only the key asked for is read
+    monkeypatch.setenv("ALICE_KEY", "a" * 32)
+    assert fleet.operator_keys() == {
+        "alice": b"a" * 32,
+        "bob": b"b" * 32,
+        "carol": b"carol-key-0123456789abcdef",
+    }
+    monkeypatch.setenv("ALICE_KEY", "b" * 32)  # alice's key read from the environment is bob's
+    with pytest.raises(FleetError, match=r"alice and bob .* the same key"):
+        fleet.operator_keys()
+    with pytest.raises(FleetError, match="'mallory' is not an operator"):
+        fleet.operator_key("mallory")
+
+
+def test_without_operators_the_fleet_key_is_operator_operator() -> None:
+    fleet = parse_fleet(fleet_yaml(), "f.yaml")
+    assert fleet.operators == ()
+    assert fleet.operator_names == ("operator",)
+    assert fleet.operator_keys() == {"operator": KEY.encode()}
+    with pytest.raises(FleetError, match="lists no operators"):
+        fleet.operator_key("alice")
+
+
+OPERATORS_BAD = """\
+operators:
+  - {name: alice, key_env: ALICE_KEY}
+  - {name: alice, key_env: ALICE2_KEY}
+  - {nmae: carol, key_env: CAROL_KEY}
+  - {name: dave, key: "short"}
+  - {name: erin}
+  - {name: frank, key: "frank-key-0123456789abcd", key_env: FRANK_KEY}
+  - {name: gina, key: "frank-key-0123456789abcd"}
+  - {name: "h/i", key_file: no-such.key}
+  - {name: jo, key_env: "not a variable"}
+"""
+
+
+def test_operator_errors_at_once_with_lines_and_fixes() -> None:
+    text = _with_operators(OPERATORS_BAD)
+    first = fleet_yaml().count("\n") + 2  # the line of the first operator
+    with pytest.raises(InputError) as info:
+        parse_fleet(text, "f.yaml")
+    found = {
+        (d.location.line - first, d.code, d.location.field)
+        for d in info.value.diagnostics
+        if d.location.line >= first
+    }
+    assert found == {
+        (1, "duplicate-entry", "operators[1].name"),
+        (2, "unknown-key", "operators[2].nmae"),
+        (2, "missing-key", "operators[2].name"),
+        (3, "weak-key", "operators[3].key"),
+        (4, "missing-key", "operators[4].key_env"),
+        (5, "key-conflict", "operators[5].key_env"),
+        (6, "same-key", "operators[6].key"),
+        (7, "bad-name", "operators[7].name"),
+        (7, "file-not-found", "operators[7].key_file"),
+        (8, "bad-name", "operators[8].key_env"),
+    }
+    rendered = info.value.render()
+    assert "did you mean 'name'?" in rendered
+    assert "operator alice is listed twice (first at line" in rendered
+    assert "operator dave's key is 5 bytes" in rendered
+    assert all(d.fix for d in info.value.diagnostics)
+
+
+@pytest.mark.parametrize(
+    ("block", "code"),
+    [
+        ("operators: []\n", "empty"),
+        ("operators: {alice: x}\n", "wrong-type"),
+        ("operators:\n  - alice\n", "wrong-type"),
+        ("operators:\n  - {name: alice, key_env: A}\noperator: x\n", "unknown-key"),
+    ],
+)
+def test_single_operator_errors(block: str, code: str) -> None:
+    with pytest.raises(InputError) as info:
+        parse_fleet(_with_operators(block), "f.yaml")
+    codes = [d.code for d in info.value.diagnostics]
+    assert code in codes, info.value.render()

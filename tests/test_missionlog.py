@@ -124,7 +124,7 @@ def test_replay_command(tmp_path: Path) -> None:
     runner = CliRunner()
     ok = runner.invoke(replay_command, [str(path)])
     assert ok.exit_code == 0, ok.output
-    assert "replay OK: 3 transitions of 1 vehicle(s)" in ok.output
+    assert "replay OK: 3 transitions of 1 vehicle in 1 run reproduced exactly" in ok.output
     as_json = runner.invoke(replay_command, [str(path), "--format", "json"])
     assert as_json.exit_code == 0 and '"ok": true' in as_json.output
     # a log whose inputs the executor would answer differently
@@ -182,3 +182,73 @@ def test_log_file_is_readable_while_being_written(tmp_path: Path) -> None:
         assert len(read_records([path])) == 1  # a reader sees committed records at once
         log.write("uav-1", "b", "stop", {}, vehicle="uav-1")
         assert len(read_records([path])) == 2
+
+
+def _beside(path: Path) -> list[str]:
+    """The files of the log's directory that belong to the log."""
+    return sorted(p.name for p in path.parent.iterdir() if p.name.startswith(path.name))
+
+
+def _journal_mode(path: Path) -> str:
+    with closing(sqlite3.connect(f"{path.as_uri()}?mode=ro", uri=True)) as conn:
+        return str(conn.execute("PRAGMA journal_mode").fetchone()[0])
+
+
+def test_a_closed_log_is_one_file_and_reading_it_leaves_nothing(tmp_path: Path) -> None:
+    path = tmp_path / "run.db"
+    _write_run(path)
+    assert _beside(path) == ["run.db"]
+    assert _journal_mode(path) == "delete"
+    assert replay([path]).ok and len(read_records([path])) == 5
+    assert CliRunner().invoke(replay_command, [str(path)]).exit_code == 0
+    assert _beside(path) == ["run.db"]
+    with MissionLog(path) as log:  # a new writer: WAL again while it writes
+        assert log._connection().execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+        log.write("uav-1", "b2", "boot", {}, vehicle="uav-1")
+        assert "run.db-wal" in _beside(path)
+    assert _beside(path) == ["run.db"] and len(read_records([path])) == 6
+
+
+def test_the_last_of_several_writers_leaves_one_file(tmp_path: Path) -> None:
+    path = tmp_path / "shared.db"
+    first, second = MissionLog(path), MissionLog(path)
+    first.write("uav-1", "b", "boot", {}, vehicle="uav-1")
+    second.write("uav-2", "b", "boot", {}, vehicle="uav-2")
+    first.close()  # the other writer is still at work: its WAL stays
+    assert _beside(path) == ["shared.db", "shared.db-shm", "shared.db-wal"]
+    second.write("uav-2", "b", "stop", {}, vehicle="uav-2")
+    assert len(read_records([path])) == 3  # a reader of a live log sees everything
+    second.close()
+    assert _beside(path) == ["shared.db"]
+    assert [(r.source, r.kind) for r in read_records([path])] == [
+        ("uav-1", "boot"),
+        ("uav-2", "boot"),
+        ("uav-2", "stop"),
+    ]
+
+
+def test_a_wal_log_without_its_wal_is_read_without_leaving_files(tmp_path: Path) -> None:
+    """A log closed by an older writer stays in WAL mode (the header says so) with no
+    -wal beside it: a read-only reader must not create -wal and -shm."""
+    path = tmp_path / "old.db"
+    _write_run(path)
+    with closing(sqlite3.connect(path)) as conn:
+        assert conn.execute("PRAGMA journal_mode = WAL").fetchone()[0] == "wal"
+    assert _beside(path) == ["old.db"] and path.read_bytes()[18:20] == b"\x02\x02"
+    assert replay([path]).ok and len(read_records([path])) == 5
+    assert _beside(path) == ["old.db"]
+
+
+def test_fleet_and_replay_leave_only_the_log(tmp_path: Path) -> None:
+    from playcall.fleet.commands import fleet_command
+    from tests.test_fleet_helpers import write_fleet
+
+    fleet = write_fleet(tmp_path, extra="script:\n  - {at: 0.2, call: SearchForest, team: all}\n")
+    log = tmp_path / "logs" / "mission.db"
+    runner = CliRunner()
+    ran = runner.invoke(fleet_command, [str(fleet), "--duration", "1.5", "--log", str(log)])
+    assert ran.exit_code == 0, ran.output
+    assert _beside(log) == ["mission.db"]
+    replayed = runner.invoke(replay_command, [str(log)])
+    assert replayed.exit_code == 0, replayed.output
+    assert _beside(log) == ["mission.db"]

@@ -274,13 +274,36 @@ def test_frozen_vehicle_is_lost_within_the_lease_and_found_when_it_resumes(
     assert monitor.wait_for("uav-1", lambda s: bool(s.alive), 10.0)
 
 
+def test_a_vehicle_killed_and_restarted_gets_its_play_back(field: ProcessFleet) -> None:
+    """SIGKILL of a vehicle process, then a restart: the fleet's runner (what `playcall
+    fleet` runs every tick) calls its last play on it again; the log stays replayable
+    (checked by the next test)."""
+    monitor = field.monitor
+    call = field.operator.call("SearchForest", vehicle="uav-2")
+    assert monitor.wait_until(lambda m: m.acknowledged(call, ["uav-2"])["uav-2"], WAIT)
+    first_boot = monitor.status("uav-2").boot
+    field.step_script()  # the runner has seen uav-2 run SearchForest
+    field.kill("uav-2")
+    assert monitor.wait_for("uav-2", lambda s: s.alive is False, 3.0)
+    field.restart("uav-2")
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline:
+        field.step_script()
+        status = monitor.status("uav-2")
+        if status.boot != first_boot and status.play == "SearchForest":
+            break
+        time.sleep(0.1)
+    status = monitor.status("uav-2")
+    assert status.boot != first_boot and status.play == "SearchForest", status
+
+
 def test_the_mission_log_of_the_run_replays_exactly(field: ProcessFleet) -> None:
     field.close()  # every agent leaves cleanly (SIGTERM) and the log is complete
     assert field.log_path is not None
     result = replay([field.log_path])
     assert result.ok, result.summary()
     assert set(result.vehicles) == set(VEHICLES)
-    assert result.boots == 4  # uav-3 was restarted
+    assert result.boots == 5  # uav-3 and uav-2 were restarted
     assert result.transitions >= 8
     kinds = {r.kind for r in read_records([field.log_path])}
     assert kinds >= {
@@ -330,31 +353,33 @@ def test_standalone_vehicle_with_status_serving_as_the_hub(tmp_path: Path) -> No
         stderr=subprocess.PIPE,
         text=True,
     )
-    vehicle = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "playcall.fleet.agent",
-            "--id",
-            "uav-2",
-            "--fleet",
-            fleet_file,
-            "--simulate",
-            "--duration",
-            "3",
-            "--log",
-            str(tmp_path / "uav-2.db"),
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
     def listening() -> bool:
         with socket.socket() as probe:
             return probe.connect_ex(("127.0.0.1", port)) == 0
 
     try:
         assert eventually(listening, 15.0), "the hub did not start listening"
+        # the vehicle starts once the hub listens: its boot record then has a route to
+        # the hub's recorder (on a loaded machine it could be sent before the hub is up)
+        vehicle = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "playcall.fleet.agent",
+                "--id",
+                "uav-2",
+                "--fleet",
+                fleet_file,
+                "--simulate",
+                "--duration",
+                "3",
+                "--log",
+                str(tmp_path / "uav-2.db"),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         call = subprocess.run(
             [
                 *command,
@@ -444,3 +469,69 @@ def test_agents_die_with_the_fleet_process(tmp_path: Path, how: signal.Signals) 
             runner.kill()
             runner.wait(timeout=10)
         errors.close()
+
+
+def test_operators_sign_with_their_own_keys_across_processes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Vehicle processes read the listed operators' keys themselves (an environment
+    variable, a key file); `playcall call --operator` signs with that operator's key;
+    the fleet key no longer signs calls."""
+    from playcall.fleet.operator import Operator
+    from tests.test_fleet_helpers import KEY
+
+    alice, bob = "alice-key-0123456789abcdef", "bob-key-0123456789abcdef00"
+    monkeypatch.setenv("PLAYCALL_TEST_ALICE_KEY", alice)  # inherited by the processes
+    (tmp_path / "bob.key").write_text(bob + "\n", encoding="utf-8")
+    port = free_port()
+    extra = (
+        "operators:\n"
+        "  - {name: alice, key_env: PLAYCALL_TEST_ALICE_KEY}\n"
+        "  - {name: bob, key_file: bob.key}\n"
+    )
+    fleet_file = write_fleet(tmp_path, port=port, extra=extra)
+    fleet = load_fleet(fleet_file)
+    command = [sys.executable, "-m", "playcall.fleet.commands", "call", "SearchForest"]
+    target = ["--vehicle", "uav-2", "--fleet", str(fleet_file)]
+    ambiguous = subprocess.run(
+        [*command, *target], capture_output=True, text=True, timeout=30, check=False
+    )
+    assert ambiguous.returncode == 2 and "--operator NAME, one of alice, bob" in ambiguous.stderr
+    controller = isr_controller()
+    runner = ProcessFleet(
+        fleet,
+        workdir=tmp_path / "work",
+        log_path=tmp_path / "mission.db",
+        controllers={v: controller for v in VEHICLES},
+    )
+    try:
+        runner.start()
+        monitor = runner.monitor
+        up = monitor.wait_until(
+            lambda m: all(s.alive and s.state is not None for s in m.snapshot()), 30.0
+        )
+        assert up, "\n".join(runner.stderr_of(v) for v in VEHICLES)
+        call = subprocess.run(
+            [*command, *target, "--operator", "alice", "--wait", "5"],
+            capture_output=True,
+            text=True,
+            timeout=30,
+            check=False,
+        )
+        assert call.returncode == 0, call.stdout + call.stderr
+        station = Operator(fleet, runner.bus, key=bob.encode(), name="bob", sender="bob-station")
+        by_bob = station.call("TrackTargetBC", vehicle="uav-1")
+        assert monitor.wait_until(lambda m: m.acknowledged(by_bob, ["uav-1"])["uav-1"], WAIT)
+        Operator(fleet, runner.bus, key=KEY.encode()).call(None, vehicle="uav-1")
+
+        def refused() -> bool:
+            return any(
+                r["reason"] == "unknown-operator" for r in _log(runner, "rejected", "uav-1")
+            )
+
+        assert eventually(refused, WAIT)
+        assert monitor.status("uav-1").play == "TrackTargetBC"
+    finally:
+        runner.close()
+    assert [c["operator"] for c in _log(runner, "call", "uav-2")] == ["alice"]
+    assert [c["operator"] for c in _log(runner, "call", "uav-1")] == ["bob"]

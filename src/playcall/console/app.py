@@ -4,11 +4,14 @@ static front end. docs/console.md describes the API; /api/openapi.json serves it
 Errors are JSON ``{"error": MESSAGE}`` with the status: 400 invalid input, 401 not
 signed in (or a wrong key), 403 not allowed (an observer, a cross-site request), 404
 unknown vehicle, team or playbook, 409 not possible now (e.g. injecting into a vehicle
-that is not simulated), 413 body too large, 415 not JSON, 429 too many attempts.
+that is not simulated), 413 body too large, 415 not JSON, 429 too many attempts (with
+``Retry-After``).
 
-Every play call and sensor injection is written to the mission log with who made it
-(name, role, remote address): records ``call-sent`` and ``sensors-sent`` of the
-console's source ``operator:<console id>``, with a ``console`` object.
+Every play call and sensor injection is signed with the key of the signed-in operator
+and written to the mission log with who made it (name, role, fleet operator, remote
+address: the TCP peer, or with trusted proxies the client they name): records
+``call-sent`` and ``sensors-sent`` of the console's source ``operator:<console id>``,
+with a ``console`` object.
 """
 
 from __future__ import annotations
@@ -107,15 +110,22 @@ def _loads(text: str) -> Any:
 
 
 class ApiError(Exception):
-    def __init__(self, status: int, message: str, **extra: Any) -> None:
+    """An API error: ``status``, ``message``, extra JSON fields and response headers."""
+
+    def __init__(
+        self, status: int, message: str, *, headers: dict[str, str] | None = None, **extra: Any
+    ) -> None:
         super().__init__(message)
         self.status = status
         self.message = message
+        self.headers = headers or {}
         self.extra = extra
 
 
-def _error(status: int, message: str, **extra: Any) -> JSONResponse:
-    return JSONResponse({"error": message, **extra}, status_code=status)
+def _error(
+    status: int, message: str, *, headers: dict[str, str] | None = None, **extra: Any
+) -> JSONResponse:
+    return JSONResponse({"error": message, **extra}, status_code=status, headers=headers)
 
 
 class SecurityHeaders:
@@ -196,7 +206,7 @@ class Console:
         self.kits: dict[str, VehicleKit] = fleet_kits(self.fleet)
         self.live = LiveState(self.fleet, self.kits, mission_time=backend.mission_time)
         self.live.attach(backend.monitor)
-        self.sessions = Sessions(backend.key)
+        self.sessions = Sessions(backend.operator_keys if self.fleet.operators else backend.key)
         self.secure_cookie = secure_cookie
         self.ack_timeout = ack_timeout
         self.play_script = play_script
@@ -259,18 +269,20 @@ class Console:
     @contextlib.asynccontextmanager
     async def _lifespan(self, app: Starlette) -> AsyncIterator[None]:
         del app
-        task = asyncio.create_task(self._run_script()) if self.play_script else None
+        tasks = [asyncio.create_task(self._keep_plays())]
+        if self.play_script:
+            tasks.append(asyncio.create_task(self._run_script()))
         try:
             yield
         finally:
-            if task is not None:
+            for task in tasks:
                 task.cancel()
                 with contextlib.suppress(asyncio.CancelledError):
                     await task
 
     async def _api_error(self, request: Request, error: ApiError) -> Response:
         del request
-        return _error(error.status, error.message, **error.extra)
+        return _error(error.status, error.message, headers=error.headers, **error.extra)
 
     async def _http_error(self, request: Request, error: HTTPException) -> Response:
         if request.url.path.startswith("/api/"):
@@ -295,7 +307,7 @@ class Console:
         if session is None:
             raise ApiError(
                 401,
-                "not signed in: sign in as an operator with the fleet's operator key "
+                "not signed in: sign in as an operator with your operator name and key "
                 "(POST /api/login) to call plays",
             )
         if not session.may_act:
@@ -376,8 +388,13 @@ class Console:
             raise ApiError(400, "after must be >= 0")
         return value
 
-    def _attribution(self, session: Session, remote: str) -> dict[str, str]:
-        return {"user": session.name, "role": session.role, "remote": remote}
+    def _attribution(self, session: Session, remote: str) -> dict[str, str | None]:
+        return {
+            "user": session.name,
+            "role": session.role,
+            "operator": session.operator,
+            "remote": remote,
+        }
 
     def _write(self, kind: str, data: dict[str, Any], vehicle: str | None) -> None:
         log = self.backend.log
@@ -551,7 +568,9 @@ class Console:
                 body["role"], body.get("key"), body.get("name"), _remote(request)
             )
         except AuthError as error:
-            raise ApiError(error.status, error.message) from None
+            retry = error.retry_after_header
+            headers = {"Retry-After": retry} if retry is not None else None
+            raise ApiError(error.status, error.message, headers=headers) from None
         response = JSONResponse({"token": token, "signed_in": True, **session.to_json()})
         response.set_cookie(
             COOKIE,
@@ -569,7 +588,9 @@ class Console:
             raise ApiError(403, "cross-origin request refused")
         self.sessions.logout(self._token(request))
         response = JSONResponse({"signed_in": False, "role": "observer", "name": None})
-        response.delete_cookie(COOKIE, path="/", httponly=True, samesite="strict")
+        response.delete_cookie(
+            COOKIE, path="/", httponly=True, samesite="strict", secure=self.secure_cookie
+        )
         return response
 
     # --- calls and injections ---------------------------------------------------------------
@@ -625,7 +646,7 @@ class Console:
         backend = self.backend
         operator = backend.operator
         with backend.send_lock:
-            call = operator.make_call(play, vehicle=vehicle, team=team)
+            call = operator.make_call(play, vehicle=vehicle, team=team, operator=session.operator)
             operator.send(call)
         by = self._attribution(session, remote)
         self._write("call-sent", {**call.body(), "console": by}, vehicle)
@@ -691,7 +712,9 @@ class Console:
     ) -> dict[str, Any]:
         backend = self.backend
         with backend.send_lock:
-            update = backend.operator.inject(kit.vehicle, {sensor: value})
+            update = backend.operator.inject(
+                kit.vehicle, {sensor: value}, operator=session.operator
+            )
         by = self._attribution(session, remote)
         self._write("sensors-sent", {**update.body(), "console": by}, kit.vehicle)
         if sensor in kit.health_sensors:
@@ -713,9 +736,38 @@ class Console:
         )
         return result
 
+    async def _keep_plays(self) -> None:
+        """Give a restarted vehicle the play it last ran (:class:`PlayKeeper`): a call
+        signed by the fleet's first operator, logged and shown as a restoration."""
+        from playcall.fleet.script import PlayKeeper
+
+        keeper = PlayKeeper(self.backend.monitor)
+        robot = Session(
+            "restore", "operator", "console", 0.0, float("inf"), self.backend.default_operator
+        )
+        while True:
+            await asyncio.sleep(0.5)
+            for vehicle, play in keeper.restarted():
+                self.live.add_activity(
+                    {
+                        "kind": "call",
+                        "message": f"{vehicle} restarted: its play {play} is called again",
+                    }
+                )
+                try:
+                    await run_in_threadpool(
+                        self.send_call, robot, "restore", play, vehicle=vehicle
+                    )
+                except Exception as error:  # a failed restoration must not stop the console
+                    message = f"restoring {play} on {vehicle} failed: {error}"
+                    self.live.add_activity({"kind": "call", "message": message})
+
     async def _run_script(self) -> None:
         """Play the fleet file's ``script`` (its times are mission seconds)."""
-        robot = Session("script", "operator", "fleet file", 0.0, float("inf"))
+        # signed by the fleet's first operator (the fleet key without operators:)
+        robot = Session(
+            "script", "operator", "fleet file", 0.0, float("inf"), self.backend.default_operator
+        )
         for item in sorted(self.fleet.script, key=lambda c: c.at):
             while (ahead := item.at - self.backend.mission_time()) > 0:
                 await asyncio.sleep(min(0.2, ahead / self.backend.time_scale))

@@ -10,7 +10,8 @@
 
 Both give the console a :class:`~playcall.fleet.operator.FleetMonitor` to watch, an
 :class:`~playcall.fleet.operator.Operator` to call plays and inject sensor readings
-with, and the mission log that calls are attributed in.
+with (holding every operator's key: each signed-in operator's calls are signed with its
+own), and the mission log that calls are attributed in.
 """
 
 from __future__ import annotations
@@ -100,9 +101,17 @@ class ScaledAgent(VehicleAgent):
 class ScaledEmbeddedFleet(EmbeddedFleet):
     """:class:`~playcall.fleet.runner.EmbeddedFleet` with :class:`ScaledAgent` vehicles."""
 
-    def __init__(self, fleet: Fleet, *, time_scale: float = 1.0, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        fleet: Fleet,
+        *,
+        time_scale: float = 1.0,
+        operator_keys: Mapping[str, bytes] | None = None,
+        **kwargs: Any,
+    ) -> None:
         super().__init__(fleet, **kwargs)
         self.time_scale = time_scale
+        self.operator_keys = operator_keys
 
     def start_vehicle(self, vehicle: str) -> VehicleAgent:
         if vehicle in self._threads and self._threads[vehicle].is_alive():
@@ -119,6 +128,7 @@ class ScaledEmbeddedFleet(EmbeddedFleet):
             publish_log=False,
             log_states=self.log_states,
             close_bus=True,
+            operator_keys=self.operator_keys,
         )
         agent.time_scale = self.time_scale
         agent.start()
@@ -141,16 +151,32 @@ class ConsoleBackend:
     log: MissionLog | None
     time_scale: float = 1.0
 
-    def __init__(self, fleet: Fleet, key: bytes) -> None:
+    def __init__(
+        self, fleet: Fleet, key: bytes, operator_keys: Mapping[str, bytes] | None = None
+    ) -> None:
         self.fleet = fleet
         self.key = key
+        # every operator's key, name -> key (the fleet key as "operator" without a list)
+        self.operator_keys: dict[str, bytes] = (
+            dict(operator_keys) if operator_keys is not None else fleet.operator_keys(key)
+        )
+        self.default_operator = next(iter(self.operator_keys))
         self.sender = new_id("console-")
         self.started = time.monotonic()
         self._send_lock = threading.Lock()
 
     def _make_operator(self, bus: Bus) -> Operator:
         # No log: the console writes its own, attributed, call-sent records.
-        return Operator(self.fleet, bus, key=self.key, sender=self.sender, log=None)
+        name = self.default_operator
+        return Operator(
+            self.fleet,
+            bus,
+            key=self.operator_keys[name],
+            name=name,
+            credentials=self.operator_keys,
+            sender=self.sender,
+            log=None,
+        )
 
     @property
     def send_lock(self) -> threading.Lock:
@@ -192,6 +218,7 @@ class EmbeddedBackend(ConsoleBackend):
         controllers: Mapping[str, AnyController] | None = None,
         time_scale: float = 1.0,
         state_rate: float | None = None,
+        operator_keys: Mapping[str, bytes] | None = None,
     ) -> None:
         if not 0 < time_scale <= MAX_TIME_SCALE:
             raise FleetError(f"the time scale must be in (0, {MAX_TIME_SCALE:g}]; got {time_scale}")
@@ -201,7 +228,7 @@ class EmbeddedBackend(ConsoleBackend):
                     f"vehicle {spec.id} cannot be simulated: the fleet file must give its "
                     "playbook and a start position (or use --zenoh for real vehicles)"
                 )
-        super().__init__(fleet, key if key is not None else fleet.key())
+        super().__init__(fleet, key if key is not None else fleet.key(), operator_keys)
         self.time_scale = time_scale
         rate = state_rate if state_rate is not None else max(fleet.state_rate, MIN_STATE_RATE)
         self.runner = ScaledEmbeddedFleet(
@@ -211,6 +238,7 @@ class EmbeddedBackend(ConsoleBackend):
             controllers=controllers,
             state_rate=rate,
             time_scale=time_scale,
+            operator_keys=self.operator_keys,
         )
         self.log = self.runner.log
         self.monitor = self.runner.monitor
@@ -242,10 +270,11 @@ class ZenohBackend(ConsoleBackend):
         log_path: str | Path | None = None,
         connect: Sequence[str] | None = None,
         listen: Sequence[str] | None = None,
+        operator_keys: Mapping[str, bytes] | None = None,
     ) -> None:
         from playcall.fleet.zenohbus import ZenohBus
 
-        super().__init__(fleet, key if key is not None else fleet.key())
+        super().__init__(fleet, key if key is not None else fleet.key(), operator_keys)
         self.connect = tuple(connect) if connect else ()
         if self.connect:
             self.role = "tool"

@@ -84,6 +84,18 @@ def _handled(func: F) -> F:
     help="Also show this playbook in the design view (repeatable; e.g. a draft).",
 )
 @click.option("--script", is_flag=True, help="Play the fleet file's script of calls.")
+@click.option(
+    "--trust-proxy",
+    multiple=True,
+    metavar="ADDR",
+    help="Honour X-Forwarded-For/-Proto only from this reverse proxy (an address or a "
+    "network; repeatable, or a comma list). Default: trust no proxy headers.",
+)
+@click.option(
+    "--cookie-secure",
+    is_flag=True,
+    help="Give the session cookie the Secure attribute (behind a TLS proxy).",
+)
 @_handled
 def console_command(
     fleet_file: str,
@@ -96,19 +108,30 @@ def console_command(
     log_file: str | None,
     design: tuple[str, ...],
     script: bool,
+    trust_proxy: tuple[str, ...],
+    cookie_secure: bool,
 ) -> None:
     """Serve the operator console of FLEET_FILE: call plays in a browser and watch the
     team react (map, vehicle cards, alerts, timelines), and read the playbooks'
     tables, specifications and realizability.
 
-    Operators sign in with the fleet's operator key; observers see everything and
-    can call nothing. Every call is logged with who made it. Stop with Ctrl-C.
+    Operators sign in with their name and key (the fleet file's operators:, else
+    the fleet's operator key); observers see everything and can call nothing. Every
+    call is signed with its operator's key and logged with who made it. Stop with
+    Ctrl-C.
     """
     from pathlib import Path
 
     from playcall.console.app import Console
     from playcall.console.backend import ConsoleBackend, EmbeddedBackend, ZenohBackend
-    from playcall.console.server import ConsoleServer, allowed_hosts, bind, is_loopback
+    from playcall.console.server import (
+        ConsoleServer,
+        allowed_hosts,
+        bind,
+        is_loopback,
+        trusted_proxies,
+    )
+    from playcall.errors import plural
     from playcall.fleet.loader import load_fleet
     from playcall.playbook import load_playbook
 
@@ -116,8 +139,10 @@ def console_command(
         raise click.UsageError("--connect and --listen go with --zenoh")
     if not embedded and time_scale != 1.0:
         raise click.UsageError("--time-scale goes with --embedded (simulated vehicles)")
+    proxies = trusted_proxies(trust_proxy)  # a bad address is a usage error, first
     fleet = load_fleet(fleet_file)
     key = fleet.key()
+    operator_keys = fleet.operator_keys(key)
     extra = [load_playbook(path) for path in design]
     log_path = Path(log_file) if log_file else Path(f"{fleet.name}-console.db")
     if not is_loopback(host):
@@ -130,17 +155,33 @@ def console_command(
     backend: ConsoleBackend | None = None
     try:
         if embedded:
-            click.echo(f"fleet {fleet.name}: preparing {len(fleet.vehicles)} vehicles", err=True)
-            backend = EmbeddedBackend(fleet, key=key, log_path=log_path, time_scale=time_scale)
+            count = plural(len(fleet.vehicles), "vehicle")
+            click.echo(f"fleet {fleet.name}: preparing {count}", err=True)
+            backend = EmbeddedBackend(
+                fleet,
+                key=key,
+                log_path=log_path,
+                time_scale=time_scale,
+                operator_keys=operator_keys,
+            )
         else:
             backend = ZenohBackend(
-                fleet, key=key, log_path=log_path, connect=connect or None, listen=listen or None
+                fleet,
+                key=key,
+                log_path=log_path,
+                connect=connect or None,
+                listen=listen or None,
+                operator_keys=operator_keys,
             )
         backend.start()
         console = Console(
-            backend, design=extra, allowed_hosts=allowed_hosts(host), play_script=script
+            backend,
+            design=extra,
+            allowed_hosts=allowed_hosts(host),
+            play_script=script,
+            secure_cookie=cookie_secure,
         )
-        server = ConsoleServer(console.app, host, sock=sock)
+        server = ConsoleServer(console.app, host, sock=sock, trust_proxy=proxies)
         click.echo(f"fleet {fleet.name}: {backend.describe()}; mission log {log_path}")
         click.echo(f"console: {server.url}/  (Ctrl-C to stop)", nl=True)
         sys.stdout.flush()

@@ -9,15 +9,34 @@ those of Table 4 (Health False, Health True, Contingency Behavior, Region).
 
 from __future__ import annotations
 
+import json
+import os
+import signal
+import subprocess
+import sys
 import threading
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
-from playcall.errors import Diagnostic, InputError, SourceLocation
+from playcall.errors import Diagnostic, SourceLocation
+from playcall.limits import LIMITS_DOC, MAX_YAML_BYTES, size_text
 from playcall.playbook.model import Playbook
 
-MAX_DRAFT_BYTES = 256 * 1024
+MAX_DRAFT_BYTES = MAX_YAML_BYTES
+"""The largest draft (UTF-8 bytes): the limit of a playbook file, 256 KiB. The draft's
+regions, polygons, formulas and integers have the limits of a playbook file too
+(docs/playbook.md, Limits)."""
+
+DRAFT_CPU_SECONDS = 20.0
+"""The CPU time a draft check may use (starting the worker, parsing, compiling,
+realizability, the explanation or the controller). The check runs in a worker process
+that the operating system stops when it has used this much (RLIMIT_CPU)."""
+
+DRAFT_WALL_SECONDS = 60.0
+"""The wall-clock time the console waits for a draft check (on a busy machine the CPU
+budget lasts longer than its seconds); then the worker is killed."""
 
 PLAY_COLUMNS = (
     "Command",
@@ -163,19 +182,88 @@ class DraftError(Exception):
 
 
 def analyse_text(text: str, source: str = "<draft>") -> dict[str, Any]:
-    """:func:`analyse` a playbook given as YAML text (a draft pasted in the browser)."""
-    from playcall.playbook.loader import parse_playbook
+    """:func:`analyse` a playbook given as YAML text (a draft pasted in the browser).
 
-    if len(text.encode("utf-8")) > MAX_DRAFT_BYTES:
-        raise DraftError(f"the playbook is larger than {MAX_DRAFT_BYTES // 1024} KiB")
-    try:
-        playbook = parse_playbook(text, source)
-    except InputError as error:
-        count = len(error.diagnostics)
+    Anyone who can reach the console may send a draft, so the check is bounded: a draft
+    over MAX_DRAFT_BYTES is refused at once, and the check runs in a worker process with
+    a budget of DRAFT_CPU_SECONDS of CPU time (DRAFT_WALL_SECONDS on the clock); a check
+    over budget is stopped and answered with a :class:`DraftError` that says the draft is
+    too large to check here. An invalid draft is a :class:`DraftError` with its
+    diagnostics."""
+    size = len(text.encode("utf-8"))
+    if size > MAX_DRAFT_BYTES:
         raise DraftError(
-            f"the playbook has {count} error{'s' if count != 1 else ''}", error.diagnostics
-        ) from None
-    return analyse(playbook)
+            f"the draft is {size_text(size)}, larger than {size_text(MAX_DRAFT_BYTES)}, the "
+            f"limit for a playbook ({LIMITS_DOC})"
+        )
+    outcome = _in_worker(text, source, DRAFT_CPU_SECONDS, DRAFT_WALL_SECONDS)
+    if outcome[0] == "ok":
+        result: dict[str, Any] = outcome[1]
+        return result
+    if outcome[0] == "invalid":
+        diagnostics: tuple[Diagnostic, ...] = outcome[1]
+        count = len(diagnostics)
+        raise DraftError(f"the playbook has {count} error{'s' if count != 1 else ''}", diagnostics)
+    if outcome[0] == "budget":
+        raise DraftError(
+            f"the draft is too large to check here: its check {outcome[1]}, the console's "
+            "budget for a draft; check it on your machine with `playcall check FILE` (and "
+            "`playcall explain FILE`)"
+        )
+    raise RuntimeError(f"the draft check failed: {outcome[1]}")
+
+
+def _in_worker(text: str, source: str, cpu_seconds: float, wall_seconds: float) -> tuple[Any, ...]:
+    """Check the draft in a fresh worker process (``python -m
+    playcall.console.draftworker``; a fork of the console, with its threads, would be
+    unsafe): ``("ok", analysis)``, ``("invalid", diagnostics)``, ``("budget", why)`` when
+    the worker was stopped (its CPU limit, the deadline, memory) or ``("error", text)``
+    for a bug. The worker never outlives the call."""
+    package_root = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
+    request = json.dumps({"text": text, "source": source, "cpu_seconds": cpu_seconds})
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "playcall.console.draftworker"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    try:
+        out, err = worker.communicate(request.encode("utf-8"), timeout=wall_seconds)
+    except subprocess.TimeoutExpired:
+        return ("budget", f"took more than {wall_seconds:g} s")
+    finally:
+        if worker.poll() is None:
+            worker.kill()
+            worker.communicate()
+    if worker.returncode == -signal.SIGXCPU:
+        return ("budget", f"used more than {cpu_seconds:g} s of CPU time")
+    if worker.returncode == -signal.SIGKILL:  # the kernel's out-of-memory killer
+        return ("budget", "ran out of memory")
+    try:
+        answer = json.loads(out.decode("utf-8"))
+    except ValueError:
+        tail = err.decode("utf-8", "replace").strip().splitlines()[-1:] or [""]
+        return ("error", f"the worker exited with code {worker.returncode}: {tail[0]}")
+    if answer["outcome"] == "invalid":
+        return ("invalid", tuple(_diagnostic(d) for d in answer["diagnostics"]))
+    if answer["outcome"] == "ok":
+        return ("ok", answer["analysis"])
+    return ("error", str(answer.get("error", "")))
+
+
+def _diagnostic(data: dict[str, Any]) -> Diagnostic:
+    """A diagnostic back from :func:`diagnostic_json`."""
+    where = data["location"] or {}
+    location = SourceLocation(
+        str(where.get("file", "")),
+        int(where.get("line", 0)),
+        int(where.get("column", 0)),
+        str(where.get("field", "")),
+    )
+    return Diagnostic(location, str(data["message"]), str(data["fix"]), str(data["code"]))
 
 
 @dataclass(frozen=True, slots=True)

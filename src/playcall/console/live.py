@@ -26,6 +26,7 @@ from typing import Any
 from playcall.fleet.model import Fleet
 from playcall.fleet.operator import FleetMonitor, VehicleStatus
 from playcall.playbook.model import Playbook
+from playcall.sim.continuous import ENERGY, energy_sensor
 
 MAX_SAMPLES = 4000
 MAX_TRAIL = 400
@@ -76,6 +77,7 @@ class VehicleKit:
     contingencies: tuple[ContingencyInfo, ...] = ()
     teams: tuple[str, ...] = ()
     start: tuple[float, float] | None = None
+    energy: str = ENERGY  # what the tank is called: its sensor (Fuel, Battery) or "energy"
 
     @property
     def sensors(self) -> tuple[str, ...]:
@@ -94,6 +96,7 @@ class VehicleKit:
             "contingencies": [c.to_json() for c in self.contingencies],
             "teams": list(self.teams),
             "start": list(self.start) if self.start else None,
+            "energy": self.energy,
         }
 
 
@@ -113,6 +116,7 @@ def kit_from_playbook(fleet: Fleet, vehicle: str, playbook: Playbook) -> Vehicle
         ),
         teams=fleet.teams_of(vehicle),
         start=fleet.vehicle(vehicle).start,
+        energy=energy_sensor(playbook.sensor_names, fleet.world.roles) or ENERGY,
     )
 
 
@@ -145,6 +149,7 @@ def kit_from_controller(fleet: Fleet, vehicle: str, path: Path) -> VehicleKit:
         regions=named("region"),
         teams=fleet.teams_of(vehicle),
         start=fleet.vehicle(vehicle).start,
+        energy=energy_sensor(named("mission") + named("health"), fleet.world.roles) or ENERGY,
     )
 
 

@@ -30,7 +30,7 @@ def _errors(*codes: int) -> dict[str, Any]:
         409: "Not possible now (the vehicle is not simulated, or not seen yet)",
         413: "Body too large",
         415: "The body is not application/json",
-        429: "Too many attempts, or busy",
+        429: "Too many attempts, or busy (Retry-After: seconds to wait)",
     }
     return {str(c): _json(_ref("Error"), text[c]) for c in codes}
 
@@ -67,8 +67,17 @@ SCHEMAS: dict[str, Any] = {
         "additionalProperties": False,
         "properties": {
             "role": {"enum": ["operator", "observer"]},
-            "key": {**NULLABLE_STRING, "description": "The fleet's operator key (operators)"},
-            "name": {**NULLABLE_STRING, "maxLength": 64, "description": "Shown in the log"},
+            "key": {
+                **NULLABLE_STRING,
+                "description": "An operator's key: its own (the fleet file's operators:), "
+                "else the fleet's operator key",
+            },
+            "name": {
+                **NULLABLE_STRING,
+                "maxLength": 64,
+                "description": "The operator's name when the fleet file lists operators "
+                "(required then); otherwise a label shown in the log",
+            },
         },
     },
     "Session": {
@@ -261,7 +270,7 @@ def openapi_document(fleet: str) -> dict[str, Any]:
         "/api/session": get("Who this client is (observer when not signed in)", _ref("Session")),
         "/api/login": {
             "post": {
-                "summary": "Sign in as an operator (with the operator key) or an observer",
+                "summary": "Sign in as an operator (with its name and key) or an observer",
                 "requestBody": _body(
                     _ref("Login"), {"role": "operator", "key": "...", "name": "alice"}
                 ),

@@ -4,6 +4,11 @@ background thread (tests, embedding).
 The listening socket is bound before uvicorn starts, so that port 0 (any free port)
 works and a port in use is a clear error. Binding to anything but a loopback address
 must be asked for; the Host header is then not restricted.
+
+Proxy headers (``X-Forwarded-For``, ``X-Forwarded-Proto``) are ignored unless the TCP
+peer is one of the trusted proxies (``trust_proxy``; none by default, whatever
+uvicorn's own default or ``FORWARDED_ALLOW_IPS`` say): the address a request is
+attributed to, and that wrong keys are counted against, is the TCP peer's.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ import signal
 import socket
 import threading
 import time
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 from playcall.errors import PlaycallError
@@ -39,6 +45,30 @@ def allowed_hosts(host: str) -> list[str] | None:
     if is_loopback(host):
         return ["127.0.0.1", "localhost", "[::1]"]
     return None
+
+
+def trusted_proxies(values: Iterable[str]) -> tuple[str, ...]:
+    """The trusted proxies of ``--trust-proxy`` (each value an address or a network,
+    several separated by commas), normalised; :class:`ConsoleError` for anything else."""
+    out: list[str] = []
+    for value in values:
+        for item in value.split(","):
+            text = item.strip()
+            if not text:
+                continue
+            try:
+                network = ipaddress.ip_network(text.strip("[]"), strict=False)
+            except ValueError:
+                raise ConsoleError(
+                    f"--trust-proxy {text!r} is not an IP address or network; give the "
+                    "address of the reverse proxy, e.g. --trust-proxy 127.0.0.1 or "
+                    "--trust-proxy 10.0.0.0/24"
+                ) from None
+            single = network.num_addresses == 1
+            normal = str(network.network_address) if single else str(network)
+            if normal not in out:
+                out.append(normal)
+    return tuple(out)
 
 
 def bind(host: str, port: int) -> socket.socket:
@@ -74,14 +104,22 @@ def ws_protocol() -> str:
 
 
 class ConsoleServer:
-    """uvicorn serving an ASGI app on ``host:port`` (port 0: a free port)."""
+    """uvicorn serving an ASGI app on ``host:port`` (port 0: a free port); proxy
+    headers are honoured only from the ``trust_proxy`` addresses or networks."""
 
     def __init__(
-        self, app: Any, host: str = "127.0.0.1", port: int = 0, *, sock: socket.socket | None = None
+        self,
+        app: Any,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        *,
+        sock: socket.socket | None = None,
+        trust_proxy: Sequence[str] = (),
     ) -> None:
         import uvicorn
 
         self.host = host
+        self.trust_proxy = trusted_proxies(trust_proxy)
         self.sock = sock if sock is not None else bind(host, port)
         self.port = int(self.sock.getsockname()[1])
         self.config = uvicorn.Config(
@@ -92,6 +130,9 @@ class ConsoleServer:
             lifespan="on",
             timeout_graceful_shutdown=2,
             server_header=False,
+            # uvicorn trusts X-Forwarded-For from loopback by default: not here
+            proxy_headers=bool(self.trust_proxy),
+            forwarded_allow_ips=list(self.trust_proxy) or None,
         )
         self.server = uvicorn.Server(self.config)
         self._thread: threading.Thread | None = None
@@ -152,4 +193,12 @@ class ConsoleServer:
         self.stop()
 
 
-__all__ = ["ConsoleError", "ConsoleServer", "allowed_hosts", "bind", "is_loopback", "ws_protocol"]
+__all__ = [
+    "ConsoleError",
+    "ConsoleServer",
+    "allowed_hosts",
+    "bind",
+    "is_loopback",
+    "trusted_proxies",
+    "ws_protocol",
+]

@@ -10,10 +10,13 @@ steady rate, a task message for every behavior that starts or stops, and writes 
 call, rejected message, sensor change, transition, task, fallback and connection event
 to the mission log.
 
-Every incoming message must be authenticated (HMAC-SHA256 under the fleet key), fresh,
-new (its nonce and call ID unseen) and in order; anything else is ignored and logged
-with the reason (:mod:`playcall.fleet.messages`). A restarted agent starts again from
-the controller's initial state (and, simulated, from the vehicle's start position).
+Every incoming message must be authenticated (HMAC-SHA256: a play call under the key of
+the operator it names, one of the fleet file's ``operators:``; a sensor message under
+that operator's key, or the fleet key when it names none), fresh, new (its nonce and
+call ID unseen) and in order; anything else is ignored and logged with the reason
+(:mod:`playcall.fleet.messages`), at a bounded rate (:mod:`playcall.fleet.rejections`).
+A restarted agent starts again from the controller's initial state (and, simulated,
+from the vehicle's start position).
 
 Run as a process: ``python -m playcall.fleet.agent --id ID --fleet FLEET [--simulate]``
 (the same as ``playcall vehicle``).
@@ -33,12 +36,15 @@ from typing import Any
 from playcall.controller.symbolic import AnyController
 from playcall.fleet.bus import Bus, Handle
 from playcall.fleet.messages import (
+    DEFAULT_OPERATOR,
     Freshness,
     Keys,
     Rejected,
+    claimed_sender,
     decode,
     encode,
     new_id,
+    operator_of,
     parse_call,
     parse_sensors,
     sign,
@@ -46,6 +52,7 @@ from playcall.fleet.messages import (
 )
 from playcall.fleet.missionlog import MissionLog, Record, controller_json
 from playcall.fleet.model import Fleet, FleetError
+from playcall.fleet.rejections import RejectionLog
 from playcall.playbook.model import Playbook
 from playcall.sim.continuous import (
     ContinuousVehicle,
@@ -159,6 +166,7 @@ class VehicleAgent:
         clock: Callable[[], float] = time.time,
         close_bus: bool = False,
         exit_with_parent: bool = False,
+        operator_keys: Mapping[str, bytes] | None = None,
     ) -> None:
         self.fleet = fleet
         self.vehicle = vehicle
@@ -167,6 +175,11 @@ class VehicleAgent:
         self.controller = controller
         self.bus = bus
         self.key = key
+        # who may call plays, with the keys their calls are verified with (the fleet
+        # file's operators; without, the fleet key as operator "operator")
+        self.operator_keys: dict[str, bytes] = (
+            dict(operator_keys) if operator_keys is not None else fleet.operator_keys(key)
+        )
         self.log = log
         self.simulate = simulate
         self.keys = Keys(fleet.name)
@@ -223,6 +236,7 @@ class VehicleAgent:
         self._controller_digest = ""
         self._controller_text = ""
         self._feed_seq = 0
+        self.rejections = RejectionLog(self._record_rejection)
 
     # --- life cycle ---------------------------------------------------------------
 
@@ -289,9 +303,10 @@ class VehicleAgent:
         for record in self.log.recent(self.vehicle, "call", self._started_ms - 2 * window_ms):
             data = record.data
             try:
+                operator = str(data.get("operator") or DEFAULT_OPERATOR)
                 self._calls.preload(
                     ids=(f"call:{data['call_id']}", f"nonce:{data['nonce']}"),
-                    sender=str(data["sender"]),
+                    sender=f"{operator}/{data['sender']}",
                     seq=int(data["seq"]),
                     ts_ms=int(data["ts_ms"]),
                     ordered=True,
@@ -350,6 +365,7 @@ class VehicleAgent:
         """Leave cleanly: cancel the running tasks, drop the token, close the log."""
         for message in self._emitter.cancel_all():
             self._emit_task(message, None)
+        self.rejections.flush()
         self._record("stop", {"boot": self.boot, "counters": dict(self.counters)})
         for handle in reversed(self._handles):
             handle.close()
@@ -381,9 +397,10 @@ class VehicleAgent:
             event = "link-up" if payload == b"1" else "link-down"
             self._record("connection", {"event": event, "peer": zid, "whatami": whatami})
             return
+        data: dict[str, Any] | None = None
         try:
             data = decode(payload)
-            verify(self.key, data)
+            self._verify(kind, data)
             if kind == "call":
                 self._on_call(key, data)
             else:
@@ -391,16 +408,31 @@ class VehicleAgent:
         except Rejected as rejected:
             self._count(f"rejected-{rejected.reason}")
             raw = payload[:MAX_RAW].decode("utf-8", errors="replace")
-            self._record(
-                "rejected",
-                {
-                    "channel": kind,
-                    "key": key,
-                    "reason": rejected.reason,
-                    "detail": rejected.detail,
-                    "message": raw,
-                },
+            self.rejections.add(
+                claimed_sender(data),
+                rejected.reason,
+                {"channel": kind, "key": key, "detail": rejected.detail, "message": raw},
             )
+
+    def _record_rejection(self, data: dict[str, Any]) -> None:
+        self._record("rejected", data)
+
+    def _verify(self, kind: str, data: Mapping[str, Any]) -> None:
+        """Check the MAC under the key of the operator the message names: a call always
+        names one (none: :data:`~playcall.fleet.messages.DEFAULT_OPERATOR`); a sensor
+        message that names none is the vehicle's hardware, under the fleet key."""
+        name = operator_of(data, DEFAULT_OPERATOR if kind == "call" else None)
+        if name is None:
+            verify(self.key, data)
+            return
+        key = self.operator_keys.get(name)
+        if key is None:
+            raise Rejected(
+                "unknown-operator",
+                f"{name!r} is not an operator of fleet {self.fleet.name} (operators: "
+                f"{', '.join(self.operator_keys)})",
+            )
+        verify(key, data, whose=f"operator {name}'s key")
 
     def _on_call(self, key: str, data: Mapping[str, Any]) -> None:
         call = parse_call(data)
@@ -416,7 +448,7 @@ class VehicleAgent:
         assert self._calls is not None
         self._calls.check(
             ids=(f"call:{call.call_id}", f"nonce:{call.nonce}"),
-            sender=call.sender,
+            sender=f"{call.operator}/{call.sender}",
             seq=call.seq,
             ts_ms=call.ts_ms,
             now_ms=self.now_ms(),
@@ -442,7 +474,7 @@ class VehicleAgent:
         assert self._sensors is not None
         self._sensors.check(
             ids=(f"nonce:{update.nonce}",),
-            sender=update.sender,
+            sender=f"{update.operator or ''}/{update.sender}",
             seq=update.seq,
             ts_ms=update.ts_ms,
             now_ms=self.now_ms(),
@@ -453,6 +485,7 @@ class VehicleAgent:
             {
                 "source": "message",
                 "sender": update.sender,
+                "operator": update.operator,
                 "values": values,
                 "region": update.region,
             },
@@ -481,7 +514,9 @@ class VehicleAgent:
     # --- time ---------------------------------------------------------------------
 
     def tick(self) -> None:
-        """One time step: the simulated world moves, the controller steps if due."""
+        """One time step: the simulated world moves, the controller steps if due (and
+        the counts of rejected messages due for the log are written)."""
+        self.rejections.flush_due()
         if self.sim is None:
             record = self._step_if_due("arrival")
             if record is not None:

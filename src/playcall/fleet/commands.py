@@ -241,6 +241,13 @@ def vehicle_command(
     show_default=True,
     help="Seconds to wait for every vehicle to acknowledge (0: do not wait).",
 )
+@click.option(
+    "--operator",
+    "operator_name",
+    metavar="NAME",
+    help="Call as this operator of the fleet file's `operators:`, signed with its key "
+    "(default: the only one listed; without `operators:`, the fleet key).",
+)
 @CONNECT_OPTION
 @_handled
 def call_command(
@@ -250,9 +257,11 @@ def call_command(
     team: str | None,
     cancel: bool,
     wait: float,
+    operator_name: str | None,
     connect: tuple[str, ...],
 ) -> None:
-    """Call PLAY on a vehicle or a team (authenticated with the fleet's operator key).
+    """Call PLAY on a vehicle or a team, signed with the operator's key (the fleet
+    file's `operators:`, else the fleet's operator key).
 
     The call is sent again until every vehicle acknowledges it (vehicles apply a call
     once) or --wait seconds pass. Exit code 0 when every vehicle acknowledged, 1 when
@@ -269,6 +278,12 @@ def call_command(
         raise click.UsageError("give a PLAY, or --cancel")
     fleet = load_fleet(fleet_file)
     key = fleet.key()
+    if operator_name is None and len(fleet.operator_names) > 1:
+        raise click.UsageError(
+            f"say who calls: --operator NAME, one of {', '.join(fleet.operator_names)}"
+        )
+    operator_name = operator_name or fleet.default_operator
+    operator_key = fleet.operator_key(operator_name, key)
     members = (vehicle,) if vehicle is not None else fleet.team(team or "")
     if vehicle is not None:
         fleet.vehicle(vehicle)
@@ -282,7 +297,7 @@ def call_command(
     bus = ZenohBus.open(fleet.zenoh, "tool", connect=_endpoints(connect))
     try:
         monitor = FleetMonitor(fleet, bus, key=key).start()
-        operator = Operator(fleet, bus, key=key)
+        operator = Operator(fleet, bus, key=operator_key, name=operator_name)
         call = operator.make_call(play, vehicle=vehicle, team=team)
         operator.send(call)
         acked = monitor.acknowledged(call, members)
@@ -327,7 +342,12 @@ def call_command(
 @click.option("--interval", type=float, default=0.5, show_default=True, help="Refresh period.")
 @click.option("--duration", type=float, help="With --watch: stop after this many seconds.")
 @click.option(
-    "--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True
+    "--format",
+    "fmt",
+    type=click.Choice(["table", "json"]),
+    default="table",
+    show_default=True,
+    help="table: one row per vehicle; json: one object per vehicle.",
 )
 @click.option(
     "--timeout", type=float, default=1.5, show_default=True, help="Seconds to wait for answers."
@@ -389,7 +409,7 @@ def status_command(
                 title = f"fleet {fleet.name} ({time.strftime('%H:%M:%S')})"
                 if watch and sys.stdout.isatty():
                     click.echo("\x1b[2J\x1b[H", nl=False)
-                click.echo(render_table(statuses, title=title), nl=False)
+                click.echo(render_table(statuses, title=title, roles=fleet.world.roles), nl=False)
 
         show()
         if watch:
@@ -426,12 +446,37 @@ def status_command(
     type=click.Path(dir_okay=False),
     help="Mission log (SQLite; default: <fleet>-mission.db here).",
 )
-@click.option("--status-every", type=float, default=2.0, show_default=True)
+@click.option(
+    "--status-every",
+    type=float,
+    default=2.0,
+    show_default=True,
+    help="Seconds between two status tables on the terminal.",
+)
 @click.option("--listen", multiple=True, metavar="ENDPOINT", help="--zenoh: listen here.")
 @click.option(
     "--workdir",
     type=click.Path(file_okay=False),
     help="--zenoh: directory for the controllers and the agents' stderr (default: temp).",
+)
+@click.option(
+    "--foxglove",
+    "foxglove_port",
+    type=click.IntRange(0, 65535),
+    is_flag=False,
+    flag_value=8765,
+    default=None,
+    metavar="[PORT]",
+    help="Serve the fleet live to Foxglove on ws://127.0.0.1:PORT (default 8765; 0: any "
+    "free port): map, vehicles, plays, behaviors, sensors, alerts (docs/ros2.md; needs "
+    "playcall[ros2]).",
+)
+@click.option(
+    "--ros2",
+    is_flag=True,
+    help="Also publish every vehicle's state on the ROS 2 topic /<vehicle>/playcall/state "
+    "and take signed calls on /<vehicle>/playcall/call, over DDS on loopback "
+    "(docs/ros2.md; needs playcall[ros2]).",
 )
 @_handled
 def fleet_command(
@@ -442,12 +487,15 @@ def fleet_command(
     status_every: float,
     listen: tuple[str, ...],
     workdir: str | None,
+    foxglove_port: int | None = None,
+    ros2: bool = False,
 ) -> None:
     """Run the whole simulated fleet of FLEET_FILE on this machine.
 
     Plays the fleet file's `script` of calls; other terminals can call plays and watch
     with `playcall call` and `playcall status` when it runs with --zenoh.
     """
+    from playcall.errors import plural
     from playcall.fleet.loader import load_fleet
     from playcall.fleet.operator import render_table
     from playcall.fleet.runner import EmbeddedFleet, ProcessFleet
@@ -467,9 +515,17 @@ def fleet_command(
             fleet, workdir=workdir, key=key, log_path=log_path, listen=_endpoints(listen)
         )
     mode = "embedded" if embedded else f"zenoh, listening on {', '.join(runner_listen(runner))}"
-    click.echo(f"fleet {fleet.name}: {len(fleet.vehicles)} vehicles ({mode}); log {log_path}")
+    count = plural(len(fleet.vehicles), "vehicle")
+    click.echo(f"fleet {fleet.name}: {count} ({mode}); log {log_path}")
     interrupted = False
+    views = None
     try:
+        if foxglove_port is not None or ros2:
+            from playcall.ros2.views import open_views
+
+            views = open_views(runner, foxglove_port=foxglove_port, ros2=ros2)
+            for line in views.lines:
+                click.echo(line)
         runner.start()
         begin = time.monotonic()
         next_status = begin + status_every
@@ -483,15 +539,20 @@ def fleet_command(
                 next_status += status_every
                 elapsed = time.monotonic() - begin
                 title = f"[{elapsed:6.1f}s]"
-                click.echo(render_table(runner.monitor.snapshot(), title=title), nl=False)
+                table = render_table(
+                    runner.monitor.snapshot(), title=title, roles=fleet.world.roles
+                )
+                click.echo(table, nl=False)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         statuses = runner.monitor.snapshot()
+        if views is not None:
+            views.close()
         runner.close()
         if scratch is not None:
             scratch.cleanup()
-    click.echo(render_table(statuses, title="final"), nl=False)
+    click.echo(render_table(statuses, title="final", roles=fleet.world.roles), nl=False)
     click.echo(f"mission log: {log_path} (check it with `playcall replay {log_path}`)")
     if interrupted:
         click.echo("interrupted", err=True)
@@ -504,10 +565,30 @@ def runner_listen(runner: Any) -> tuple[str, ...]:
 @click.command("replay")
 @click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option(
-    "--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True
+    "--format",
+    "fmt",
+    type=click.Choice(["text", "json"]),
+    default="text",
+    show_default=True,
+    help="text: one line per mission; json: every mission's comparison.",
+)
+@click.option(
+    "--mcap",
+    "mcap_file",
+    type=click.Path(dir_okay=False),
+    help="Also write every record to this MCAP file (playcall_msgs types, else JSON; "
+    "docs/ros2.md; needs playcall[ros2]).",
+)
+@click.option(
+    "--rosbag2",
+    "rosbag2_dir",
+    type=click.Path(file_okay=False),
+    help="Also write every record to this new rosbag2 directory (needs playcall[ros2]).",
 )
 @_handled
-def replay_command(logs: tuple[str, ...], fmt: str) -> None:
+def replay_command(
+    logs: tuple[str, ...], fmt: str, mcap_file: str | None = None, rosbag2_dir: str | None = None
+) -> None:
     """Re-run the missions of the LOGS (feeding the logged inputs to fresh executors of
     the logged controllers) and check that they reproduce the same transitions.
 
@@ -515,6 +596,15 @@ def replay_command(logs: tuple[str, ...], fmt: str) -> None:
     """
     from playcall.fleet.missionlog import replay
 
+    if mcap_file is not None or rosbag2_dir is not None:
+        from playcall.ros2.mcap_export import export_mcap, export_rosbag2
+
+        if mcap_file is not None:
+            done = export_mcap(logs, mcap_file)
+            click.echo(done.summary("MCAP"), err=fmt == "json")
+        if rosbag2_dir is not None:
+            done = export_rosbag2(logs, rosbag2_dir)
+            click.echo(done.summary("rosbag2"), err=fmt == "json")
     result = replay([Path(p) for p in logs])
     if fmt == "json":
         divergence = result.divergence

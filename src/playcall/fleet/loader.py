@@ -21,11 +21,14 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from playcall.errors import Diagnostic, InputError, SourceLocation
 from playcall.fleet.model import (
     DEFAULT_KEY_ENV,
+    DEFAULT_TLS_ENDPOINT,
     Fleet,
     KeySource,
     LogSettings,
+    OperatorSpec,
     ScriptCall,
     SecuritySettings,
+    TlsSettings,
     VehicleSpec,
     ZenohSettings,
 )
@@ -57,6 +60,7 @@ from playcall.sim.continuous import (
     TargetSpec,
     WorldSettings,
 )
+from playcall.team.model import TeamConstraint
 
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*\Z")
 """Fleet, vehicle and team names: safe as key expression chunks (no / * $ # ?)."""
@@ -68,6 +72,7 @@ TOP_KEYS = (
     "key",
     "key_file",
     "key_env",
+    "operators",
     "vehicles",
     "teams",
     "world",
@@ -76,6 +81,7 @@ TOP_KEYS = (
     "log",
     "state_rate",
     "script",
+    "constraints",
 )
 VEHICLE_KEYS = ("playbook", "controller", "start", "speed", "description")
 WORLD_KEYS = (
@@ -97,10 +103,12 @@ TARGET_KEYS = ("name", "at", "sensor")
 FAULT_KEYS = ("at", "vehicle", "fail", "leak", "restore", "for")
 RANDOM_KEYS = ("rate", "kinds", "leak_rate", "for", "seed")
 ROLE_KEYS = ("fuel", "storage", "target", "sensor", "refuel", "deliver", "search")
-ZENOH_KEYS = ("mode", "listen", "connect", "multicast_scouting", "gossip", "lease_ms")
+ZENOH_KEYS = ("mode", "listen", "connect", "multicast_scouting", "gossip", "lease_ms", "tls")
+TLS_KEYS = ("ca", "cert", "key")
 SECURITY_KEYS = ("window_s", "max_skew_s")
 LOG_KEYS = ("synchronous", "states")
 SCRIPT_KEYS = ("at", "call", "vehicle", "team")
+OPERATOR_KEYS = ("name", "key", "key_file", "key_env")
 ENDPOINT = re.compile(
     r"(tcp|udp|tls|quic|ws|unixsock-stream)/(\[[0-9a-fA-F:.]+\]|[^/:\[\]]+):(\d+)\Z"
 )
@@ -311,6 +319,7 @@ class _FleetLoader:
                 r.string(top["description"].value, "description", "the description", '"..."') or ""
             )
         key_source = self.key(top)
+        operators = self.operators(top)
         vehicles = self.vehicles(top, origin)
         ids = [v.id for v in vehicles]
         teams = self.teams(top, ids)
@@ -332,6 +341,7 @@ class _FleetLoader:
                 or 2.0
             )
         script = self.script(top, vehicles, dict(teams))
+        constraints = self.constraints(top, vehicles, dict(teams))
         if r.errors:
             return None
         return Fleet(
@@ -348,62 +358,160 @@ class _FleetLoader:
             script=tuple(script),
             description=description,
             playbooks=tuple(self.playbooks.items()),
+            operators=tuple(operators),
+            constraints=tuple(constraints),
         )
 
     # --- sections -----------------------------------------------------------------
 
     def key(self, top: dict[str, Entry]) -> KeySource:
+        """The fleet key (``key``, ``key_file`` or ``key_env``; default the variable
+        PLAYCALL_FLEET_KEY): it signs the vehicles' messages and, without ``operators:``,
+        the calls of the single operator."""
+        source = self.key_fields(top, "", "the operator key", example_env=DEFAULT_KEY_ENV)
+        return source if source is not None else KeySource("env", DEFAULT_KEY_ENV)
+
+    def key_fields(
+        self, entries: dict[str, Entry], path: str, what: str, *, example_env: str
+    ) -> KeySource | None:
+        """The key given by one of ``key``, ``key_file``, ``key_env`` in ``entries``
+        (None: none given, or unusable; every problem reported): an inline key of at
+        least 16 bytes, a key file that exists (relative to the fleet file), or the name
+        of an environment variable (read when the fleet starts)."""
         r = self.r
-        given = [k for k in ("key", "key_file", "key_env") if k in top]
+        given = [k for k in ("key", "key_file", "key_env") if k in entries]
         if len(given) > 1:
             for k in given[1:]:
                 r.error(
-                    top[k].key_node,
-                    k,
+                    entries[k].key_node,
+                    join_path(path, k),
                     "key-conflict",
-                    f"the operator key is given twice ({', '.join(given)})",
+                    f"{what} is given twice ({', '.join(given)})",
                     "keep one of key, key_file and key_env",
                 )
         if not given:
-            return KeySource("env", DEFAULT_KEY_ENV)
+            return None
         which = given[0]
-        node = top[which].value
-        location = node_location(node, self.source, which)
-        text = r.string(node, which, f"`{which}`", '"a-long-random-secret"')
+        field = join_path(path, which)
+        node = entries[which].value
+        location = node_location(node, self.source, field)
+        text = r.string(node, field, f"`{which}`", '"a-long-random-secret"')
         if text is None:
-            return KeySource("env", DEFAULT_KEY_ENV)
+            return None
         if which == "key":
             if len(text.encode("utf-8")) < 16:
                 r.error(
                     node,
-                    which,
+                    field,
                     "weak-key",
-                    f"the operator key is {len(text.encode('utf-8'))} bytes; "
-                    "it must be at least 16",
+                    f"{what} is {len(text.encode('utf-8'))} bytes; it must be at least 16",
                     "use a long random secret, e.g. the output of "
                     "`python -c 'import secrets; print(secrets.token_hex(32))'`",
                 )
             return KeySource("inline", text, location)
         if which == "key_file":
-            path = self.base / text
-            if not path.is_file():
+            file = self.base / text
+            if not file.is_file():
                 r.error(
                     node,
-                    which,
+                    field,
                     "file-not-found",
-                    f"key file not found: {path}",
+                    f"key file not found: {file}",
                     "check the path (relative to the fleet file)",
                 )
-            return KeySource("file", str(path), location)
+            return KeySource("file", str(file), location)
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", text):
             r.error(
                 node,
-                which,
+                field,
                 "bad-name",
                 f"'{text}' is not an environment variable name",
-                f"for example key_env: {DEFAULT_KEY_ENV}",
+                f"for example key_env: {example_env}",
             )
         return KeySource("env", text, location)
+
+    def operators(self, top: dict[str, Entry]) -> list[OperatorSpec]:
+        """``operators:``, a list of ``{name, key | key_file | key_env}``: who may call
+        plays, each with a key of its own, checked as strictly as the fleet key; names
+        unique (they are what calls are attributed to), inline keys distinct."""
+        r = self.r
+        if "operators" not in top:
+            return []
+        example = "[{name: alice, key_env: ALICE_KEY}]"
+        node = top["operators"].value
+        items = r.seq(node, "operators", "operators", example)
+        if items is None:
+            return []
+        if not items:
+            r.error(
+                node,
+                "operators",
+                "empty",
+                "operators: lists nobody, so no call could be signed",
+                f"list the operators, e.g. operators: {example}, or remove operators: to "
+                "sign calls with the fleet key",
+            )
+            return []
+        out: list[OperatorSpec] = []
+        names: dict[str, Node] = {}
+        inline: dict[str, str] = {}
+        for index, item in enumerate(items):
+            path = f"operators[{index}]"
+            entries = r.mapping(item, path, "an operator", "{name: alice, key_env: ALICE_KEY}")
+            if entries is None:
+                continue
+            r.check_keys(entries, OPERATOR_KEYS, path, "an operator")
+            name: str | None = None
+            if "name" in entries:
+                name = r.name(entries["name"].value, f"{path}.name", "an operator name", "alice")
+            else:
+                r.error(
+                    item,
+                    f"{path}.name",
+                    "missing-key",
+                    "an operator has no 'name'",
+                    "add 'name: NAME' (the name its calls are attributed to)",
+                )
+            who = f"operator {name}" if name else f"operator {index + 1}"
+            source = self.key_fields(entries, path, f"{who}'s key", example_env="ALICE_KEY")
+            if not any(k in entries for k in ("key", "key_file", "key_env")):
+                r.error(
+                    item,
+                    f"{path}.key_env",
+                    "missing-key",
+                    f"{who} has no key",
+                    "give it one of key_env: VARIABLE, key_file: FILE or key: SECRET "
+                    "(its own, not the fleet key)",
+                )
+            if name is not None and name in names:
+                first = names[name].start_mark.line + 1
+                r.error(
+                    entries["name"].value,
+                    f"{path}.name",
+                    "duplicate-entry",
+                    f"operator {name} is listed twice (first at line {first})",
+                    "remove one of the two, or rename one",
+                )
+                continue
+            if name is not None:
+                names[name] = entries["name"].value
+            if source is not None and source.kind == "inline":
+                other = inline.get(source.value)
+                if other is not None:
+                    r.error(
+                        entries["key"].value,
+                        f"{path}.key",
+                        "same-key",
+                        f"{who} has the same key as operator {other}",
+                        "give each operator a key of its own: calls are attributed by the "
+                        "key that signs them",
+                    )
+                    continue
+                if name is not None:
+                    inline[source.value] = name
+            if name is not None and source is not None:
+                out.append(OperatorSpec(name, source, node_location(item, self.source, path)))
+        return out
 
     def vehicles(self, top: dict[str, Entry], origin: SourceLocation) -> list[VehicleSpec]:
         r = self.r
@@ -998,8 +1106,13 @@ class _FleetLoader:
                 )
             elif text is not None:
                 mode = text  # type: ignore[assignment]
-        listen = self.endpoints(entries, "listen", default.listen)
-        connect = self.endpoints(entries, "connect", default.connect)
+        tls = self.tls(entries)
+        if tls is not None:  # nothing listens or connects in plain TCP
+            default = ZenohSettings(
+                listen=(DEFAULT_TLS_ENDPOINT,), connect=(DEFAULT_TLS_ENDPOINT,), tls=tls
+            )
+        listen = self.endpoints(entries, "listen", default.listen, tls="tls" in entries)
+        connect = self.endpoints(entries, "connect", default.connect, tls="tls" in entries)
         multicast = default.multicast_scouting
         if "multicast_scouting" in entries:
             value = r.boolean(
@@ -1019,10 +1132,55 @@ class _FleetLoader:
                 entries["lease_ms"].value, "zenoh.lease_ms", "zenoh.lease_ms", "1000", low=100
             )
             lease = number if number is not None else lease
-        return ZenohSettings(mode, listen, connect, multicast, gossip, lease)
+        return ZenohSettings(mode, listen, connect, multicast, gossip, lease, tls)
+
+    def tls(self, entries: dict[str, Entry]) -> TlsSettings | None:
+        """``zenoh.tls: {ca, cert, key}``: PEM files relative to the fleet file, each
+        checked now (exists, readable, PEM of the right kind; docs/fleet.md "TLS")."""
+        from playcall.fleet.tls import check_pem_file
+
+        r = self.r
+        if "tls" not in entries:
+            return None
+        example = "{ca: certs/ca.pem, cert: certs/fleet.pem, key: certs/fleet-key.pem}"
+        node = entries["tls"].value
+        section = r.mapping(node, "zenoh.tls", "zenoh.tls", example)
+        if section is None:
+            return None
+        r.check_keys(section, TLS_KEYS, "zenoh.tls", "zenoh.tls")
+        paths: dict[str, Path] = {}
+        for field_ in TLS_KEYS:
+            path = f"zenoh.tls.{field_}"
+            if field_ not in section:
+                r.error(
+                    node,
+                    path,
+                    "missing-key",
+                    f"zenoh.tls has no '{field_}' (it needs ca, cert and key)",
+                    f"add '{field_}: FILE.pem' (see docs/fleet.md, section TLS)",
+                )
+                continue
+            value = section[field_].value
+            text = r.string(value, path, path, f"certs/{field_}.pem")
+            if text is None:
+                continue
+            resolved = (self.base / text).resolve()
+            problem = check_pem_file(resolved, field_, self.base / text)  # type: ignore[arg-type]
+            if problem is not None:
+                r.error(value, path, problem.code, problem.message, problem.fix)
+                continue
+            paths[field_] = resolved
+        if len(paths) != len(TLS_KEYS):
+            return None
+        return TlsSettings(paths["ca"], paths["cert"], paths["key"])
 
     def endpoints(
-        self, entries: dict[str, Entry], key: str, default: tuple[str, ...]
+        self,
+        entries: dict[str, Entry],
+        key: str,
+        default: tuple[str, ...],
+        *,
+        tls: bool = False,
     ) -> tuple[str, ...]:
         r = self.r
         if key not in entries:
@@ -1042,6 +1200,17 @@ class _FleetLoader:
                     "bad-endpoint",
                     f"'{text}' is not a Zenoh endpoint PROTOCOL/HOST:PORT",
                     "for example tcp/127.0.0.1:7447",
+                )
+                continue
+            if tls and match.group(1) != "tls":
+                r.error(
+                    item,
+                    f"{path}[{index}]",
+                    "plain-endpoint",
+                    f"'{text}' is not a TLS endpoint, and with zenoh.tls nothing may "
+                    f"{'listen' if key == 'listen' else 'connect'} in plain "
+                    f"{match.group(1).upper()}",
+                    f"write tls/{text.split('/', 1)[1]}",
                 )
                 continue
             out.append(text)
@@ -1236,6 +1405,24 @@ class _FleetLoader:
                     )
                 )
         return sorted(out, key=lambda c: c.at)
+
+    def constraints(
+        self, top: dict[str, Entry], vehicles: list[VehicleSpec], teams: dict[str, list[str]]
+    ) -> list[TeamConstraint]:
+        """``constraints:``, the team constraints (read by :mod:`playcall.team.constraints`,
+        docs/team.md), against the vehicles' playbooks and the teams."""
+        from playcall.team.constraints import read_constraints
+
+        def playbook_of(spec: VehicleSpec) -> Playbook | None:
+            if spec.playbook is None:
+                return None
+            key = spec.playbook.resolve()
+            return next((p for k, p in self.playbooks.items() if k.resolve() == key), None)
+
+        playbooks = {v.id: playbook_of(v) for v in vehicles}
+        unloaded = {v.id for v in vehicles if v.playbook is not None and playbooks[v.id] is None}
+        node = top["constraints"].value if "constraints" in top else None
+        return read_constraints(self.r, node, self.text, self.source, playbooks, unloaded, teams)
 
 
 def entries_location(node: Node, source: str) -> SourceLocation:

@@ -2,7 +2,9 @@
 
 Every message is one JSON object (UTF-8). Authenticated messages carry ``mac``: the
 HMAC-SHA256, in lowercase hex, of the *canonical JSON* of the object without ``mac``
-(keys sorted, no spaces, UTF-8, no NaN), under the fleet's operator key. Each sender
+(keys sorted, no spaces, UTF-8, no NaN): play calls under the key of the operator they
+name (``operator``; the fleet-wide key is operator :data:`DEFAULT_OPERATOR` when the
+fleet file lists no ``operators:``), everything else under the fleet key. Each sender
 numbers its messages (``seq``, from 0 for every sender ID); play calls and sensor
 injections also carry a timestamp (``ts_ms``, milliseconds since the Unix epoch), a
 random ``nonce``, and calls a ``call_id``, so that a receiver can drop duplicates,
@@ -26,6 +28,9 @@ MAX_MESSAGE_BYTES = 65536
 MAX_LOG_MESSAGE_BYTES = 64 * 1024 * 1024  # a boot record carries the controller
 MAX_NAME = 128
 PREFIX = "playcall"
+DEFAULT_OPERATOR = "operator"
+"""The operator of a fleet without an ``operators:`` list: the fleet-wide key signs its
+calls, and a call that names no operator is its."""
 
 
 # --- key expressions ------------------------------------------------------------------
@@ -135,8 +140,9 @@ def decode(payload: bytes, *, limit: int = MAX_MESSAGE_BYTES) -> dict[str, Any]:
     return data
 
 
-def verify(key: bytes, data: Mapping[str, Any]) -> None:
-    """Check the message's ``mac``: :class:`Rejected` ("unauthenticated", "forged")."""
+def verify(key: bytes, data: Mapping[str, Any], *, whose: str = "the fleet key") -> None:
+    """Check the message's ``mac`` under ``key`` (``whose`` names it in the detail):
+    :class:`Rejected` ("unauthenticated", "forged")."""
     mac = data.get("mac")
     if mac is None:
         raise Rejected("unauthenticated", "no mac")
@@ -148,7 +154,33 @@ def verify(key: bytes, data: Mapping[str, Any]) -> None:
     except (TypeError, ValueError) as error:
         raise Rejected("malformed", f"cannot canonicalise: {error}") from None
     if not hmac.compare_digest(expected, mac.lower()):
-        raise Rejected("forged", "the mac does not match the fleet key")
+        raise Rejected("forged", f"the mac does not match {whose}")
+
+
+def operator_of(data: Mapping[str, Any], default: str | None = DEFAULT_OPERATOR) -> str | None:
+    """The operator a message names (``operator``), ``default`` when it names none;
+    :class:`Rejected` ("malformed") when the field is not a name. Read before the MAC
+    is checked, to choose the key: the name is only claimed until then."""
+    name = data.get("operator")
+    if name is None:
+        return default
+    if not isinstance(name, str) or not name or len(name) > MAX_NAME:
+        raise Rejected("malformed", "operator must be an operator's name")
+    return name
+
+
+def claimed_sender(data: Mapping[str, Any] | None) -> str:
+    """Who a (possibly rejected) message says it is from, for aggregating rejections:
+    its ``operator``/``sender`` (or ``vehicle``), truncated; ``unknown`` when it names
+    nobody. Never authenticated: only a label."""
+    if data is None:
+        return "unknown"
+    parts = [
+        value[:MAX_NAME]
+        for value in (data.get("operator"), data.get("sender") or data.get("vehicle"))
+        if isinstance(value, str) and value
+    ]
+    return "/".join(parts) or "unknown"
 
 
 # --- schemas ----------------------------------------------------------------------------
@@ -167,7 +199,8 @@ def _require(data: Mapping[str, Any], name: str, kind: type) -> Any:
 
 @dataclass(frozen=True, slots=True)
 class Call:
-    """An operator's play call (``play`` None cancels the play)."""
+    """An operator's play call (``play`` None cancels the play), signed with the key of
+    ``operator``, the name it is attributed to."""
 
     fleet: str
     call_id: str
@@ -178,6 +211,7 @@ class Call:
     play: str | None
     vehicle: str | None = None
     team: str | None = None
+    operator: str = DEFAULT_OPERATOR
 
     @property
     def target(self) -> dict[str, str]:
@@ -194,6 +228,7 @@ class Call:
             "nonce": self.nonce,
             "target": self.target,
             "play": self.play,
+            "operator": self.operator,
         }
 
     def signed(self, key: bytes) -> dict[str, Any]:
@@ -228,13 +263,16 @@ def parse_call(data: Mapping[str, Any]) -> Call:
         play=play,
         vehicle=vehicle,
         team=team,
+        operator=operator_of(data) or DEFAULT_OPERATOR,
     )
 
 
 @dataclass(frozen=True, slots=True)
 class SensorUpdate:
     """Sensor readings (or a fault injection) for one vehicle; ``region`` optionally
-    reports the region a real vehicle is in."""
+    reports the region a real vehicle is in. An injection by an operator names it
+    (``operator``) and is signed with its key; readings of the vehicle's own hardware
+    name no operator and are signed with the fleet key."""
 
     fleet: str
     vehicle: str
@@ -244,6 +282,7 @@ class SensorUpdate:
     nonce: str
     values: tuple[tuple[str, bool | None], ...]
     region: str | None = None
+    operator: str | None = None
 
     def body(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -258,6 +297,8 @@ class SensorUpdate:
         }
         if self.region is not None:
             out["region"] = self.region
+        if self.operator is not None:
+            out["operator"] = self.operator
         return out
 
     def signed(self, key: bytes) -> dict[str, Any]:
@@ -293,6 +334,7 @@ def parse_sensors(data: Mapping[str, Any]) -> SensorUpdate:
         nonce=_require(data, "nonce", str),
         values=tuple(checked),
         region=region,
+        operator=operator_of(data, None),
     )
 
 
@@ -396,6 +438,7 @@ class Freshness:
 
 
 __all__ = [
+    "DEFAULT_OPERATOR",
     "MAX_MESSAGE_BYTES",
     "Call",
     "Freshness",
@@ -403,11 +446,13 @@ __all__ = [
     "Rejected",
     "SensorUpdate",
     "canonical",
+    "claimed_sender",
     "decode",
     "encode",
     "mac_of",
     "new_id",
     "new_nonce",
+    "operator_of",
     "parse_call",
     "parse_sensors",
     "parse_state",

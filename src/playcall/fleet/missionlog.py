@@ -10,6 +10,13 @@ survives a power loss, at the cost of one fsync per record. Several processes ma
 one log file on one machine (WAL allows one writer at a time; others wait up to
 :data:`BUSY_TIMEOUT_MS`).
 
+Closing: the last writer to close a log checkpoints it and switches it back to rollback
+mode (``journal_mode=DELETE``), so a finished log is one file, with no ``-wal`` or
+``-shm`` beside it, that readers open read-only without creating either (the next
+writer switches it to WAL again). Readers (:func:`read_records`, :func:`replay`) never
+write: a log in WAL mode without a ``-wal`` file (closed by an older writer) is read as
+immutable, so reading it leaves nothing behind either.
+
 Every record names its ``source`` (a vehicle ID, or ``operator:<id>``), the writer's
 ``boot`` (one per start of an agent or operator) and a ``seq`` that counts from 0 for
 every (source, boot) without gaps, so a record can be inserted twice harmlessly
@@ -23,6 +30,7 @@ every variable's value, the executor's events) must equal the logged one.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import sqlite3
@@ -36,7 +44,7 @@ from typing import Any, Literal
 
 from playcall.controller.jsonio import controller_from_json, controller_to_json
 from playcall.controller.symbolic import AnyController
-from playcall.errors import Diagnostic, InputError, PlaycallError, SourceLocation
+from playcall.errors import Diagnostic, InputError, PlaycallError, SourceLocation, plural
 
 SCHEMA_VERSION = 1
 BUSY_TIMEOUT_MS = 10_000
@@ -282,10 +290,19 @@ class MissionLog:
         ]
 
     def close(self) -> None:
+        """Close the log; the last writer also checkpoints it and leaves it in rollback
+        mode, one file without ``-wal`` and ``-shm`` (see the module docstring). Other
+        writers still at work make the switch fail at once, harmlessly: the last of
+        them does it."""
         with self._lock:
-            if self._conn is not None:
-                self._conn.close()
-                self._conn = None
+            conn, self._conn = self._conn, None
+        if conn is None:
+            return
+        with contextlib.suppress(sqlite3.Error):
+            conn.execute("PRAGMA busy_timeout = 0")  # others writing: do not wait for them
+            conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+            conn.execute("PRAGMA journal_mode = DELETE")
+        conn.close()
 
     def __enter__(self) -> MissionLog:
         return self
@@ -302,6 +319,22 @@ class MissionLog:
 # --- reading ------------------------------------------------------------------------------
 
 
+def _closed_wal(path: Path) -> bool:
+    """Whether ``path`` is a database in WAL mode that nobody is writing: its header says
+    WAL (file format bytes 18 and 19 are 2) and there is no ``-wal`` beside it. A
+    read-only connection to it would create ``-wal`` and ``-shm`` and could not remove
+    them; with nothing in a WAL, the file alone is the whole database."""
+    try:
+        with path.open("rb") as stream:
+            header = stream.read(20)
+    except OSError:
+        return False
+    wal = path.with_name(path.name + "-wal")
+    return header[:16] == b"SQLite format 3\x00" and header[18:20] == b"\x02\x02" and (
+        not wal.exists()
+    )
+
+
 def _open_read(path: Path) -> sqlite3.Connection:
     if not path.is_file():
         raise InputError(
@@ -315,7 +348,11 @@ def _open_read(path: Path) -> sqlite3.Connection:
             ]
         )
     try:
-        conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=BUSY_TIMEOUT_MS / 1000)
+        conn = sqlite3.connect(
+            f"{path.resolve().as_uri()}?mode=ro{'&immutable=1' if _closed_wal(path) else ''}",
+            uri=True,
+            timeout=BUSY_TIMEOUT_MS / 1000,
+        )
         conn.execute("SELECT count(*) FROM events").fetchone()
         conn.execute("SELECT count(*) FROM controllers").fetchone()
     except sqlite3.Error as error:
@@ -416,8 +453,9 @@ class ReplayResult:
     def summary(self) -> str:
         if self.divergence is None:
             return (
-                f"replay OK: {self.transitions} transitions of {len(self.vehicles)} vehicle(s) "
-                f"in {self.boots} run(s) reproduced exactly ({self.records} records)"
+                f"replay OK: {plural(self.transitions, 'transition')} of "
+                f"{plural(len(self.vehicles), 'vehicle')} in {plural(self.boots, 'run')} "
+                f"reproduced exactly ({plural(self.records, 'record')})"
             )
         return "replay DIVERGES at " + self.divergence.describe()
 

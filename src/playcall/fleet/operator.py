@@ -1,24 +1,26 @@
 """The operator's side: play calls, sensor injections, and the live picture of the fleet.
 
 :class:`Operator` signs and sends play calls (to a vehicle or a team) and sensor
-injections; a call can be sent again unchanged (same call ID and nonce: vehicles apply it
-once). :class:`FleetMonitor` follows the fleet: every vehicle's latest authenticated
-state (duplicates and reordered states dropped by (boot, seq)), its liveliness (a
-vehicle whose token disappears is *lost* at once), and optionally records the vehicles'
-log feed and its own events into a mission log. :func:`render_table` draws the status
-table that ``playcall status`` prints.
+injections, each in the name of an operator and under its key; a call can be sent again
+unchanged (same call ID and nonce: vehicles apply it once). :class:`FleetMonitor`
+follows the fleet: every vehicle's latest authenticated state (duplicates and reordered
+states dropped by (boot, seq)), its liveliness (a vehicle whose token disappears is
+*lost* at once), and optionally records the vehicles' log feed and its own events into a
+mission log (rejected messages at a bounded rate, :mod:`playcall.fleet.rejections`).
+:func:`render_table` draws the status table that ``playcall status`` prints.
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 from playcall.fleet.bus import Bus, Handle
 from playcall.fleet.messages import (
+    DEFAULT_OPERATOR,
     MAX_LOG_MESSAGE_BYTES,
     Call,
     Keys,
@@ -32,7 +34,9 @@ from playcall.fleet.messages import (
     verify,
 )
 from playcall.fleet.missionlog import MissionLog, MissionLogError, Record
-from playcall.fleet.model import Fleet
+from playcall.fleet.model import Fleet, FleetError
+from playcall.fleet.rejections import RejectionLog
+from playcall.sim.continuous import ENERGY, Roles, energy_sensor
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,6 +51,8 @@ class VehicleStatus:
     found_at: float | None = None
     states: int = 0
     boots: int = 0
+    # the play of the last state of the previous boot (what a restarted vehicle ran)
+    previous_play: str | None = None
 
     @property
     def region(self) -> str | None:
@@ -62,7 +68,10 @@ class VehicleStatus:
 
 
 class Operator:
-    """Sends authenticated calls and sensor injections on a bus."""
+    """Sends authenticated calls and sensor injections on a bus, in the name of
+    ``name`` (signed with ``key``, that operator's key) or, per message, of another
+    operator of ``credentials`` (name → key; a console signs each signed-in operator's
+    calls with that operator's key)."""
 
     def __init__(
         self,
@@ -73,10 +82,14 @@ class Operator:
         sender: str | None = None,
         log: MissionLog | None = None,
         clock: Callable[[], float] = time.time,
+        name: str = DEFAULT_OPERATOR,
+        credentials: Mapping[str, bytes] | None = None,
     ) -> None:
         self.fleet = fleet
         self.bus = bus
         self.key = key
+        self.name = name
+        self.credentials: dict[str, bytes] = {**(credentials or {}), name: key}
         self.keys = Keys(fleet.name)
         self.sender = sender or new_id("operator-")
         self.boot = self.sender
@@ -92,15 +105,51 @@ class Operator:
             self._seq += 1
         return seq
 
+    @classmethod
+    def of_fleet(
+        cls,
+        fleet: Fleet,
+        bus: Bus,
+        *,
+        fleet_key: bytes | None = None,
+        name: str | None = None,
+        sender: str | None = None,
+        log: MissionLog | None = None,
+    ) -> Operator:
+        """Operator ``name`` of ``fleet`` (default: its first listed operator, else
+        "operator") with its key from the fleet file (without ``operators:`` the fleet
+        key: ``fleet_key`` if given, else read from the file's key source)."""
+        chosen = name or fleet.default_operator
+        key = fleet.operator_key(chosen, fleet_key)
+        return cls(fleet, bus, key=key, name=chosen, sender=sender, log=log)
+
+    def key_of_operator(self, name: str | None) -> bytes:
+        """The key that signs ``name``'s messages (None: this operator's)."""
+        key = self.credentials.get(name or self.name)
+        if key is None:
+            raise FleetError(
+                f"no key for operator {name!r} here; the operators known are "
+                f"{', '.join(self.credentials)}"
+            )
+        return key
+
     def make_call(
-        self, play: str | None, *, vehicle: str | None = None, team: str | None = None
+        self,
+        play: str | None,
+        *,
+        vehicle: str | None = None,
+        team: str | None = None,
+        operator: str | None = None,
     ) -> Call:
+        """A new call in the name of ``operator`` (None: this operator's name)."""
         if (vehicle is None) == (team is None):
             raise ValueError("call a vehicle or a team")
         if vehicle is not None:
             self.fleet.vehicle(vehicle)
         if team is not None:
             self.fleet.team(team)
+        name = operator or self.name
+        self.key_of_operator(name)
         return Call(
             fleet=self.fleet.name,
             call_id=new_id("call-"),
@@ -111,6 +160,7 @@ class Operator:
             play=play,
             vehicle=vehicle,
             team=team,
+            operator=name,
         )
 
     def key_of(self, call: Call) -> str:
@@ -119,8 +169,10 @@ class Operator:
         return self.keys.team_call(call.team or "")
 
     def send(self, call: Call) -> None:
-        """Publish ``call`` (again: vehicles apply a call ID once)."""
-        self.bus.publish(self.key_of(call), encode(call.signed(self.key)))
+        """Publish ``call``, signed with its operator's key (again: vehicles apply a call
+        ID once)."""
+        key = self.key_of_operator(call.operator)
+        self.bus.publish(self.key_of(call), encode(call.signed(key)))
         if self.log is not None:
             self.log.write(self.source, self.boot, "call-sent", call.body(), vehicle=call.vehicle)
 
@@ -140,9 +192,13 @@ class Operator:
         values: dict[str, bool | None],
         *,
         region: str | None = None,
+        operator: str | None = None,
     ) -> SensorUpdate:
-        """Send sensor readings (a fault injection for a simulated vehicle)."""
+        """Send sensor readings (a fault injection for a simulated vehicle) in the name
+        of ``operator`` (None: this operator's name), signed with its key."""
         self.fleet.vehicle(vehicle)
+        name = operator or self.name
+        key = self.key_of_operator(name)
         update = SensorUpdate(
             fleet=self.fleet.name,
             vehicle=vehicle,
@@ -152,8 +208,9 @@ class Operator:
             nonce=new_nonce(),
             values=tuple(sorted(values.items())),
             region=region,
+            operator=name,
         )
-        self.bus.publish(self.keys.sensors(vehicle), encode(update.signed(self.key)))
+        self.bus.publish(self.keys.sensors(vehicle), encode(update.signed(key)))
         return update
 
 
@@ -187,6 +244,7 @@ class FleetMonitor:
         self.tasks: list[dict[str, Any]] = []
         self.events: list[tuple[float, str, str]] = []  # (monotonic, vehicle, event)
         self._listeners: list[Callable[[VehicleStatus], None]] = []
+        self.rejections = RejectionLog(lambda data: self._write("rejected", data))
 
     def start(self) -> FleetMonitor:
         self._handles.append(self.bus.subscribe(self.keys.all_states, self._on_state))
@@ -200,6 +258,7 @@ class FleetMonitor:
         for handle in reversed(self._handles):
             handle.close()
         self._handles.clear()
+        self.rejections.flush()
 
     def on_change(self, listener: Callable[[VehicleStatus], None]) -> None:
         self._listeners.append(listener)
@@ -244,14 +303,15 @@ class FleetMonitor:
 
     # --- callbacks ----------------------------------------------------------------
 
-    def _reject(self, reason: str, key: str, detail: str = "") -> None:
+    def _reject(self, reason: str, key: str, detail: str = "", channel: str = "state") -> None:
         with self._cond:
             self.rejected[reason] = self.rejected.get(reason, 0) + 1
-        self._write(
-            "rejected", {"channel": "state", "key": key, "reason": reason, "detail": detail}
-        )
+        # the sender: the vehicle the key names (any chunk matches */state)
+        sender = (self.keys.vehicle_of(key) or key)[:128]
+        self.rejections.add(sender, reason, {"channel": channel, "key": key, "detail": detail})
 
     def _on_state(self, key: str, payload: bytes) -> None:
+        self.rejections.flush_due()
         try:
             data = decode(payload)
             verify(self.key, data)
@@ -273,8 +333,12 @@ class FleetMonitor:
             if current.boot == boot and seq <= current.seq:
                 return  # a duplicate, or older than what we have
             new_boot = current.boot != boot
+            previous_play = current.previous_play
+            if new_boot:
+                previous_play = current.play
             changed = replace(
                 current,
+                previous_play=previous_play,
                 boot=boot,
                 seq=seq,
                 state=state,
@@ -293,7 +357,7 @@ class FleetMonitor:
             data = decode(payload)
             verify(self.key, data)
         except Rejected as rejected:
-            self._reject(rejected.reason, key, rejected.detail)
+            self._reject(rejected.reason, key, rejected.detail, "tasks")
             return
         with self._cond:
             self.tasks.append(data)
@@ -330,10 +394,10 @@ class FleetMonitor:
             verify(self.key, data)
             record = Record.from_json(data["record"])
         except Rejected as rejected:
-            self._reject(rejected.reason, key, rejected.detail)
+            self._reject(rejected.reason, key, rejected.detail, "log")
             return
         except (MissionLogError, KeyError, TypeError) as error:
-            self._reject("malformed", key, str(error))
+            self._reject("malformed", key, str(error), "log")
             return
         controller = data.get("controller")
         if isinstance(controller, str) and controller:
@@ -369,16 +433,18 @@ def _sensors(status: VehicleStatus) -> str:
     return ",".join(shown) or "-"
 
 
-def _where(status: VehicleStatus) -> str:
+def _where(status: VehicleStatus, roles: Roles | None = None) -> str:
     """Where the vehicle is: its region (when it is not yet in the controller's goal
-    region), position and fuel when simulated."""
+    region), position and tank when simulated. The tank goes by the name of the
+    vehicle's sensor of the fuel role (``roles``: Fuel, Battery ...), else "energy"."""
     state = status.state or {}
     physical = state.get("physical_region")
     text = f"in {physical} " if physical and physical != state.get("region") else ""
     sim = state.get("sim")
     if sim:
         x, y = sim.get("position", [0, 0])
-        text += f"({x:.1f},{y:.1f}) fuel {sim.get('fuel', 0):.0f}"
+        tank = energy_sensor(state.get("sensors") or {}, roles) or ENERGY
+        text += f"({x:.1f},{y:.1f}) {tank} {sim.get('fuel', 0):.0f}"
     return text.strip() or "-"
 
 
@@ -394,13 +460,16 @@ COLUMNS: tuple[Column, ...] = (
 )
 
 
-def render_table(statuses: Sequence[VehicleStatus], *, title: str = "") -> str:
+def render_table(
+    statuses: Sequence[VehicleStatus], *, title: str = "", roles: Roles | None = None
+) -> str:
+    """The status table; ``roles`` (the fleet's ``world.roles``) names the tank."""
     lines = [title] if title else []
     lines.append("  ".join(c.title.ljust(c.width) for c in COLUMNS).rstrip())
     for status in statuses:
         cells = []
         for column in COLUMNS:
-            text = column.value(status)
+            text = _where(status, roles) if column.value is _where else column.value(status)
             if (status.state or {}).get("fallback") and column.title == "play":
                 text += " [FALLBACK]"
             cells.append(text.ljust(column.width))

@@ -78,7 +78,7 @@ class EmbeddedFleet:
         self.log_states = log_states
         self.bus = self.network.bus()
         self.monitor = FleetMonitor(fleet, self.bus, key=self.key, log=self.log)
-        self.operator = Operator(fleet, self.bus, key=self.key, log=self.log)
+        self.operator = Operator.of_fleet(fleet, self.bus, fleet_key=self.key, log=self.log)
         self.agents: dict[str, VehicleAgent] = {}
         self._threads: dict[str, threading.Thread] = {}
         self._buses: dict[str, EmbeddedBus] = {}
@@ -188,7 +188,7 @@ class ProcessFleet:
         self.monitor = FleetMonitor(
             fleet, self.bus, key=self.key, log=self.log, record_feed=record_feed
         )
-        self.operator = Operator(fleet, self.bus, key=self.key, log=self.log)
+        self.operator = Operator.of_fleet(fleet, self.bus, fleet_key=self.key, log=self.log)
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
         self._stderr: dict[str, IO[bytes]] = {}
         self._controller_files: dict[str, Path] = {}

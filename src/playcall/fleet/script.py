@@ -6,9 +6,11 @@
 * **A call is sent again until every target acknowledged it** (its state names the call;
   vehicles apply a call ID once, so the repeats are harmless), every ``resend_every``
   seconds, for as long as the fleet runs: a vehicle that comes up late still gets it.
-* **A restarted vehicle gets its play back**: when a vehicle's boot changes after it
-  acknowledged a scripted call, the runner calls that play on it again (a new call: the
-  restarted agent knows the old call ID as spent).
+* **A restarted vehicle gets its play back** (:class:`PlayKeeper`): the play a vehicle
+  last ran (its states say which; a state names only applied, so acknowledged, plays),
+  whoever called it (the script, `playcall call`, the console), is called on it again
+  when it comes back with a new boot and no play (a new call: the restarted agent knows
+  the old call ID as spent). A cancelled play is not restored.
 """
 
 from __future__ import annotations
@@ -21,7 +23,32 @@ from playcall.fleet.messages import Call
 from playcall.fleet.model import Fleet, ScriptCall
 from playcall.fleet.operator import FleetMonitor, Operator
 
-__all__ = ["ScriptRunner"]
+__all__ = ["PlayKeeper", "ScriptRunner"]
+
+
+@dataclass
+class PlayKeeper:
+    """Says which restarted vehicles should get their play back (:meth:`restarted`): the
+    monitor keeps, per vehicle, the play of the last state of its previous boot
+    (``VehicleStatus.previous_play``), so no state in between is missed."""
+
+    monitor: FleetMonitor
+    _restored: set[tuple[str, str | None]] = field(default_factory=set)
+
+    def restarted(self) -> list[tuple[str, str]]:
+        """(vehicle, play) for each vehicle back from a restart with no play whose previous
+        boot last ran ``play``; each boot is returned once (the caller calls the play)."""
+        due: list[tuple[str, str]] = []
+        for status in self.monitor.snapshot():
+            if not status.alive or status.state is None or status.boots < 2:
+                continue
+            key = (status.vehicle, status.boot)
+            if key in self._restored:
+                continue
+            self._restored.add(key)
+            if status.previous_play is not None and status.play is None:
+                due.append((status.vehicle, status.previous_play))
+        return due
 
 
 @dataclass
@@ -43,12 +70,14 @@ class ScriptRunner:
     started_at: float | None = None
     _pending: list[ScriptCall] = field(default_factory=list)
     _outstanding: list[_Outstanding] = field(default_factory=list)
-    _plays: dict[str, tuple[str | None, str | None]] = field(default_factory=dict)
+    keeper: PlayKeeper | None = None
     _created: float = 0.0
 
     def __post_init__(self) -> None:
         self._pending = sorted(self.fleet.script, key=lambda c: c.at)
         self._created = self.clock()
+        if self.keeper is None:
+            self.keeper = PlayKeeper(self.monitor)
 
     @property
     def mission_time(self) -> float | None:
@@ -80,10 +109,6 @@ class ScriptRunner:
         still: list[_Outstanding] = []
         for entry in self._outstanding:
             acked = self.monitor.acknowledged(entry.call, entry.members)
-            for member, done in acked.items():
-                if done:
-                    boot = self.monitor.status(member).boot
-                    self._plays[member] = (entry.call.play, boot)
             if all(acked.values()):
                 continue
             if now >= entry.next_send:
@@ -102,15 +127,12 @@ class ScriptRunner:
         self._outstanding = [e for e in self._outstanding if e.members]
 
     def _restore(self, now: float) -> None:
-        for member, (play, boot) in list(self._plays.items()):
-            status = self.monitor.status(member)
-            if play is None or not status.alive or status.state is None or status.boot == boot:
-                continue
+        assert self.keeper is not None
+        for member, play in self.keeper.restarted():
             if any(member in e.members for e in self._outstanding):
-                continue
+                continue  # a newer call is on its way to it
             call = self.operator.call(play, vehicle=member)
             self._outstanding.append(_Outstanding(call, (member,), now + self.resend_every, None))
-            self._plays[member] = (play, status.boot)
 
     @property
     def outstanding(self) -> Sequence[str]:

@@ -14,6 +14,11 @@ reconnection. Roles:
 
 With ``zenoh.mode: client`` everybody is a client of the Zenoh router(s) at
 ``zenoh.connect`` (``zenohd``), for deployments over several networks.
+
+With ``zenoh.tls`` (:mod:`playcall.fleet.tls`) every link is TLS with mutual
+authentication: the endpoints must be ``tls/`` (also those given on the command line),
+each participant presents the fleet's certificate, and Zenoh may open links of no other
+protocol, so nothing listens or connects in plain TCP.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from typing import Any, Literal
 from playcall.errors import PlaycallError
 from playcall.fleet.bus import Callback, Handle, QueryHandler, TokenCallback
 from playcall.fleet.model import ZenohSettings
+from playcall.fleet.tls import PROTOCOL, require_tls, zenoh_tls_json
 
 Role = Literal["operator", "vehicle", "tool"]
 
@@ -53,7 +59,10 @@ def config_json(
     listen: Sequence[str] | None = None,
     connect: Sequence[str] | None = None,
 ) -> dict[str, Any]:
-    """The Zenoh configuration of a participant, as the JSON values to insert."""
+    """The Zenoh configuration of a participant, as the JSON values to insert.
+
+    Raises :class:`~playcall.fleet.model.FleetError` when the fleet uses TLS and an
+    endpoint (of the fleet file or given here) does not."""
     if settings.mode == "client":
         mode = "client"
         default_listen: Sequence[str] = ()
@@ -64,10 +73,19 @@ def config_json(
         mode, default_listen, default_connect = "peer", (), settings.connect
     else:
         mode, default_listen, default_connect = "client", (), settings.connect
+    listen_endpoints = list(listen if listen is not None else default_listen)
+    connect_endpoints = list(connect if connect is not None else default_connect)
+    tls: dict[str, Any] = {}
+    if settings.tls is not None:
+        require_tls(listen_endpoints + connect_endpoints)
+        tls = {
+            "transport/link/tls": zenoh_tls_json(settings.tls),
+            "transport/link/protocols": [PROTOCOL],  # no link of another protocol
+        }
     return {
         "mode": mode,
-        "listen/endpoints": list(listen if listen is not None else default_listen),
-        "connect/endpoints": list(connect if connect is not None else default_connect),
+        "listen/endpoints": listen_endpoints,
+        "connect/endpoints": connect_endpoints,
         "scouting/multicast/enabled": settings.multicast_scouting,
         "scouting/gossip/enabled": settings.gossip,
         "transport/link/tx/lease": settings.lease_ms,
@@ -77,6 +95,7 @@ def config_json(
             "period_max_ms": 1000,
             "period_increase_factor": 2,
         },
+        **tls,
     }
 
 

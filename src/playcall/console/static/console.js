@@ -574,8 +574,11 @@
       const fuel = v.fuel ?? 0;
       const storage = v.storage ?? 0;
       const reserve = state.fleet.world.fuel_reserve ?? 0.2;
-      out.push(el("div", { class: "k", text: "Fuel / data" }), el("div", { class: "v small" },
-        el("span", { class: `meter${fuel <= reserve ? " low" : ""}`, title: `fuel ${(100 * fuel).toFixed(0)} %` },
+      // the tank is called by the vehicle's own sensor (Fuel, Battery ...), else "energy"
+      const energy = kit.energy || "energy";
+      const tank = energy.charAt(0).toUpperCase() + energy.slice(1);
+      out.push(el("div", { class: "k", text: `${tank} / data` }), el("div", { class: "v small" },
+        el("span", { class: `meter${fuel <= reserve ? " low" : ""}`, title: `${energy} ${(100 * fuel).toFixed(0)} %` },
           el("span", { style: `width:${(100 * fuel).toFixed(1)}%` })),
         `${(100 * fuel).toFixed(0)} %  `,
         el("span", { class: "meter storage", title: `storage ${(100 * storage).toFixed(0)} %` },

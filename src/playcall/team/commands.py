@@ -1,0 +1,489 @@
+"""``playcall team``: team constraints in joint mode (docs/team.md).
+
+* ``playcall team check FLEET [--team NAME]``: the team's product specification,
+  synthesized as one controller and verified; the one-screen summary;
+* ``playcall team explain FLEET``: why the team constraints cannot be met: a minimal
+  core in team terms, a counter-play per vehicle, suggestions;
+* ``playcall team simulate FLEET [--steps N] [--seed S]``: the coordinator runs the
+  joint controller against a random environment; every team constraint is checked on
+  the run;
+* ``playcall team spec FLEET``: the product specification (text or JSON).
+
+Exit codes as everywhere: 0 realizable (ok), 1 unrealizable, 2 invalid input or usage,
+3 internal error (a synthesized controller that breaks a team constraint is a bug).
+Only these commands print.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+import time
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
+
+import click
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+EXIT_UNREALIZABLE = 1
+EXIT_INTERNAL = 3
+
+
+def _handled(func: F) -> F:
+    """:func:`playcall.cli.handle_errors`, looked up when the command runs."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from playcall.cli import handle_errors
+
+        return handle_errors(func)(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _ms(seconds: float) -> str:
+    return f"{seconds * 1000:.0f} ms" if seconds < 10 else f"{seconds:.1f} s"
+
+
+def _table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]]) -> list[str]:
+    widths = [max([len(header[k]), *(len(r[k]) for r in rows)]) for k in range(len(header))]
+
+    def line(cells: tuple[str, ...]) -> str:
+        return "  ".join(c.ljust(widths[k]) for k, c in enumerate(cells)).rstrip()
+
+    return [line(header)] + [line(r) for r in rows]
+
+
+def _load(fleet_file: str, team: str | None) -> tuple[Any, Any, float]:
+    """The fleet, its team's product and the seconds it took (load, compile, build)."""
+    from playcall.fleet.loader import load_fleet
+    from playcall.team.product import product_of_fleet
+
+    t0 = time.perf_counter()
+    fleet = load_fleet(fleet_file)
+    product = product_of_fleet(fleet, team)
+    return fleet, product, time.perf_counter() - t0
+
+
+def _headline(product: Any, fleet_file: str, verdict: str) -> str:
+    return (
+        f"{product.name} ({fleet_file}): {verdict}, joint controller of "
+        f"{', '.join(product.vehicles)}"
+    )
+
+
+def _constraint_lines(product: Any) -> list[str]:
+    lines = [f"  team constraints: {len(product.constraints) or 'none'}"]
+    for c in product.constraints:
+        where = f" (line {c.location.line})" if c.location is not None and c.location.line else ""
+        lines.append(f"    - {c.name}: {c.summary()}{where}")
+    for c in product.skipped:
+        lines.append(f"    - {c.name}: skipped, it concerns none of the team's vehicles")
+    return lines
+
+
+def _variables_line(spec: Any) -> str:
+    from playcall.errors import plural
+
+    def bits(v: Any) -> int:
+        return 1 if v.kind == "bool" else max(1, (v.domain_size - 1).bit_length())
+
+    ins, outs = spec.inputs, spec.outputs
+    return (
+        f"  variables: {plural(len(ins), 'input')} ({plural(sum(bits(v) for v in ins), 'bit')}), "
+        f"{plural(len(outs), 'output')} ({plural(sum(bits(v) for v in outs), 'bit')})"
+    )
+
+
+TEAM_OPTION = click.option(
+    "--team",
+    "team",
+    metavar="NAME",
+    help="A team of the fleet file (default: every vehicle of the fleet).",
+)
+MODE_OPTION = click.option(
+    "--mode",
+    type=click.Choice(["joint"]),
+    default="joint",
+    show_default=True,
+    help="joint: one controller for the whole team, from the product of its playbooks "
+    "and the team constraints.",
+)
+SEMANTICS_OPTION = click.option(
+    "--semantics",
+    type=click.Choice(["slugs", "robotics"]),
+    default="slugs",
+    show_default=True,
+    help="Initial-state semantics of the GR(1) game (as for `playcall check`).",
+)
+
+
+@click.group("team", context_settings={"help_option_names": ["-h", "--help"]})
+def team_command() -> None:
+    """Team constraints across vehicles: joint synthesis (docs/team.md).
+
+    A fleet file's `constraints:` (at_most, coverage, separation, formulas over
+    uav-1.R_CS-style names) are guarantees of the whole team. In joint mode the team's
+    playbooks and its constraints become one GR(1) specification, synthesized and
+    verified as one controller that a coordinator runs for the team.
+    """
+
+
+@team_command.command("check", short_help="Synthesize and verify the team's joint controller")
+@click.argument("fleet_file", metavar="FLEET", type=click.Path(dir_okay=False))
+@TEAM_OPTION
+@MODE_OPTION
+@SEMANTICS_OPTION
+@click.option("--no-verify", is_flag=True, help="Skip the independent verification.")
+@click.option(
+    "--realizability-only",
+    is_flag=True,
+    help="Only decide realizability (no controller, no verification).",
+)
+@_handled
+def check_command(
+    fleet_file: str,
+    team: str | None,
+    mode: str,
+    semantics: str,
+    no_verify: bool,
+    realizability_only: bool,
+) -> None:
+    """Synthesize and verify the joint controller of FLEET's team; print a summary.
+
+    Exit code 0 when the team constraints can be guaranteed (realizable), 1 when not
+    (with an unrealizable core; `playcall team explain` says more), 2 for an invalid
+    fleet file.
+    """
+    from playcall.errors import plural
+
+    _fleet, product, load_seconds = _load(fleet_file, team)
+    spec = product.spec
+    if realizability_only:
+        from playcall.synthesis import SolverOptions, solve
+
+        t0 = time.perf_counter()
+        solution = solve(
+            spec,
+            semantics=semantics,  # type: ignore[arg-type]
+            options=SolverOptions(realizability_only=True),
+        )
+        seconds = time.perf_counter() - t0
+        verdict = "REALIZABLE" if solution.realizable else "UNREALIZABLE"
+        click.echo(_headline(product, fleet_file, verdict))
+        for line in _constraint_lines(product):
+            click.echo(line)
+        click.echo(_variables_line(spec))
+        click.echo(f"  time: load+compile {_ms(load_seconds)}, realizability {_ms(seconds)}")
+        if not solution.realizable:
+            sys.exit(EXIT_UNREALIZABLE)
+        return
+    from playcall.pipeline import VacuousSpecification
+    from playcall.team.joint import synthesize_team
+
+    try:
+        result = synthesize_team(product, semantics=semantics, verify=not no_verify)
+    except VacuousSpecification as error:
+        click.echo(_headline(product, fleet_file, f"VACUOUS: {error.vacuity.headline}"))
+        for element in error.vacuity.core:
+            click.echo(f"    - {element.render()}")
+        sys.exit(EXIT_UNREALIZABLE)
+    synthesis = result.synthesis
+    click.echo(
+        _headline(product, fleet_file, "REALIZABLE" if result.realizable else "UNREALIZABLE")
+    )
+    for line in _constraint_lines(product):
+        click.echo(line)
+    click.echo(_variables_line(spec))
+    counts = [len(spec.part(p)) for p in ("env_init", "env_safety", "env_liveness")]
+    gcounts = [len(spec.part(p)) for p in ("sys_init", "sys_safety", "sys_liveness")]
+    click.echo(
+        f"  formulas: assumptions {counts[0]} init, {counts[1]} safety, {counts[2]} liveness; "
+        f"guarantees {gcounts[0]} init, {gcounts[1]} safety, {gcounts[2]} liveness"
+    )
+    phases = [("load+compile", load_seconds), *synthesis.timings]
+    click.echo("  time: " + ", ".join(f"{n} {_ms(s)}" for n, s in phases))
+    sizes = result.sizes()
+    if result.controller is not None:
+        c = result.controller
+        click.echo(
+            f"  controller: symbolic, {c.node_count:,} BDD nodes (moves {c.move_nodes:,}), "
+            f"{plural(c.goal_count, 'goal')}, winning region "
+            f"{plural(len(c.winning), 'BDD node', grouped=True)}; solver peak "
+            f"{sizes.get('solver peak', 0):,} live nodes"
+        )
+    if synthesis.verification is not None:
+        click.echo(f"  {synthesis.verification.summary()}")
+    if not result.realizable:
+        from playcall.verify.explain import minimal_core
+
+        # a core within a few seconds (`playcall team explain` finds a minimal one)
+        budget = max(3.0, dict(synthesis.timings).get("realizability", 0.0) * 10)
+        core, minimal, _checks = minimal_core(spec, semantics, budget_seconds=budget)
+        if core:
+            label = "unrealizable core" if minimal else "unrealizable subset (not minimized)"
+            click.echo(f"  {label}:")
+            for element in core:
+                click.echo(f"    - {element.render()}")
+        click.echo(
+            f"  Run `playcall team explain {fleet_file}` for a counter-play and suggestions."
+        )
+        sys.exit(EXIT_UNREALIZABLE)
+
+
+def _cell(view: Any, health: set[str]) -> str:
+    sensors = [n for n, v in view.sensors if v and n not in health]
+    sensors += [f"!{n}" for n, v in view.sensors if not v and n in health]
+    parts = [view.play or "-", view.region or "-", ",".join(view.behaviors) or "-"]
+    if sensors:
+        parts.append("[" + ",".join(sensors) + "]")
+    return " ".join(parts)
+
+
+def _health(product: Any) -> set[str]:
+    return {v.name for m in product.members for v in m.spec.variables if v.role == "health"}
+
+
+@team_command.command(
+    "explain", short_help="Why the team constraints cannot be met: core, counter-play"
+)
+@click.argument("fleet_file", metavar="FLEET", type=click.Path(dir_okay=False))
+@TEAM_OPTION
+@MODE_OPTION
+@SEMANTICS_OPTION
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["text", "json"]),
+    default="text",
+    show_default=True,
+    help="text: the core, the counter-play and suggestions; json: the same.",
+)
+@_handled
+def explain_command(fleet_file: str, team: str | None, mode: str, semantics: str, fmt: str) -> None:
+    """Explain why FLEET's team constraints cannot be guaranteed, in team terms.
+
+    A minimal unrealizable core (each vehicle's parts named VEHICLE.NAME, the team
+    constraints by name and fleet-file line), a counter-play (every vehicle, step by
+    step) and suggestions. Exit code 0 when realizable, 1 when not.
+    """
+    from playcall.team.joint import explain_team
+
+    _fleet, product, _seconds = _load(fleet_file, team)
+    result = explain_team(product, semantics=semantics)
+    explanation = result.explanation
+    if fmt == "json":
+        data = explanation.to_json()
+        data["team"] = {
+            "vehicles": list(product.vehicles),
+            "constraints": [c.name for c in product.constraints],
+            "core_constraints": [c.name for c in result.core_constraints()],
+        }
+        data["suggestions"] = list(data["suggestions"]) + [
+            {
+                "code": s.code,
+                "message": s.message,
+                "fix": s.fix,
+                "location": None
+                if s.location is None
+                else {
+                    "file": s.location.file,
+                    "line": s.location.line,
+                    "column": s.location.column,
+                },
+            }
+            for s in result.suggestions
+        ]
+        click.echo(json.dumps(data, indent=1))
+    else:
+        _print_explanation(result, fleet_file)
+    if not result.realizable:
+        sys.exit(EXIT_UNREALIZABLE)
+
+
+def _print_explanation(result: Any, fleet_file: str) -> None:
+    product = result.product
+    explanation = result.explanation
+    if explanation.vacuity is not None:
+        click.echo(_headline(product, fleet_file, f"VACUOUS: {explanation.vacuity.headline}"))
+        for element in explanation.vacuity.core:
+            click.echo(f"    - {element.render()}")
+        return
+    if explanation.realizable:
+        click.echo(_headline(product, fleet_file, "REALIZABLE") + "; nothing to explain")
+        return
+    click.echo(_headline(product, fleet_file, "UNREALIZABLE"))
+    click.echo("")
+    qualifier = "minimal " if explanation.minimal else ""
+    click.echo(
+        f"A {qualifier}unrealizable core ({len(explanation.core)} of "
+        f"{len(explanation.elements)} parts; removing any one of them makes the team "
+        "realizable):"
+    )
+    for element in explanation.core:
+        click.echo(f"  - {element.render()}")
+    cp = explanation.counterplay
+    if cp is not None:
+        click.echo("")
+        click.echo(f"Counter-play: {cp.summary}")
+        health = _health(product)
+        rows = []
+        for step in cp.steps:
+            views = product.views(dict(step.values))
+            cells = tuple(_cell(views[v], health) for v in product.vehicles)
+            note = f"<- {step.note}" if step.note else ""
+            rows.append((str(step.step), *cells, note))
+        lines = _table(("step", *product.vehicles, ""), rows)
+        click.echo("  (each vehicle: play region behaviors [sensors off nominal])")
+        click.echo("  " + lines[0])
+        for step, line in zip(cp.steps, lines[1:], strict=True):
+            click.echo("  " + line)
+            if step.core:
+                click.echo("        [core] " + "; ".join(e.description for e in step.core))
+        if cp.reason == "liveness" and cp.loop_start is not None:
+            click.echo(f"  ... steps {cp.loop_start}-{len(cp.steps) - 1} repeat forever")
+    suggestions = (*explanation.suggestions, *result.suggestions)
+    if suggestions:
+        click.echo("")
+        click.echo("Suggestions:")
+        for suggestion in suggestions:
+            where = f"{suggestion.location}: " if suggestion.location else ""
+            click.echo(f"  - {where}{suggestion.message}")
+            click.echo(f"    fix: {suggestion.fix}")
+
+
+@team_command.command(
+    "simulate", short_help="Run the joint controller by a coordinator, random inputs"
+)
+@click.argument("fleet_file", metavar="FLEET", type=click.Path(dir_okay=False))
+@TEAM_OPTION
+@MODE_OPTION
+@click.option(
+    "--steps",
+    type=click.IntRange(min=1, max=100_000),
+    default=40,
+    show_default=True,
+    help="Steps of the joint controller.",
+)
+@click.option(
+    "--seed", type=int, default=0, show_default=True, help="Seed of the random environment."
+)
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["table", "json"]),
+    default="table",
+    show_default=True,
+    help="table: one row per step, one column per vehicle; json: the steps and checks.",
+)
+@_handled
+def simulate_command(
+    fleet_file: str, team: str | None, mode: str, steps: int, seed: int, fmt: str
+) -> None:
+    """Run FLEET's joint controller by a coordinator against a random environment.
+
+    Each step every vehicle's call and sensors may change at random (reproducibly for a
+    seed), within the environment assumptions; the coordinator steps the joint
+    controller and hands each vehicle its region and behaviors. Every team constraint is
+    then checked on the run. Exit code 0; 1 when the team is unrealizable; 3 when a
+    constraint is broken (a bug in playcall).
+    """
+    from playcall.errors import UnrealizableError
+    from playcall.pipeline import synthesized_controller
+    from playcall.team.coordinator import check_run, simulate_team
+
+    _fleet, product, _seconds = _load(fleet_file, team)
+    try:
+        controller = synthesized_controller(product.spec, vehicles=product.vehicles)
+    except UnrealizableError:
+        click.echo(
+            _headline(product, fleet_file, "UNREALIZABLE")
+            + f"; run `playcall team explain {fleet_file}`",
+            err=True,
+        )
+        sys.exit(EXIT_UNREALIZABLE)
+    run = simulate_team(product, controller, steps=steps, seed=seed)
+    checks = check_run(run)
+    if fmt == "json":
+        data = {
+            "team": product.name,
+            "vehicles": list(product.vehicles),
+            "seed": seed,
+            "steps": [
+                {
+                    "step": s.step,
+                    "state": s.state,
+                    "vehicles": {
+                        v: {
+                            "play": s.views[v].play,
+                            "region": s.views[v].region,
+                            "behaviors": list(s.views[v].behaviors),
+                            "sensors": dict(s.views[v].sensors),
+                        }
+                        for v in product.vehicles
+                    },
+                    "events": [e.describe() for e in s.events],
+                }
+                for s in run.steps
+            ],
+            "checks": [
+                {"constraint": c.constraint.name, "held": c.held, "violations": list(c.violations)}
+                for c in checks
+            ],
+        }
+        click.echo(json.dumps(data, indent=1))
+    else:
+        health = _health(product)
+        rows = [
+            (
+                str(s.step),
+                *(_cell(s.views[v], health) for v in product.vehicles),
+                "; ".join(e.describe() for e in s.events),
+            )
+            for s in run.steps
+        ]
+        click.echo(
+            f"{product.name}: the coordinator runs the joint controller of "
+            f"{', '.join(product.vehicles)} for {steps} steps (seed {seed})"
+        )
+        click.echo("  (each vehicle: play region behaviors [sensors off nominal])")
+        for line in _table(("step", *product.vehicles, ""), rows):
+            click.echo("  " + line)
+        for c in checks:
+            state = "held at every step" if c.held else f"BROKEN at steps {list(c.violations)}"
+            click.echo(f"  {c.constraint.name}: {state} ({c.constraint.summary()})")
+    if any(not c.held for c in checks):
+        click.echo(
+            "internal error: the verified joint controller broke a team constraint (a bug "
+            "in playcall; please report it)",
+            err=True,
+        )
+        sys.exit(EXIT_INTERNAL)
+
+
+@team_command.command("spec", short_help="Print the team's product specification")
+@click.argument("fleet_file", metavar="FLEET", type=click.Path(dir_okay=False))
+@TEAM_OPTION
+@MODE_OPTION
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["text", "json"]),
+    default="text",
+    show_default=True,
+    help="text: the parts with provenance; json: docs/spec-json.md.",
+)
+@_handled
+def spec_command(fleet_file: str, team: str | None, mode: str, fmt: str) -> None:
+    """Print the product specification of FLEET's team (every vehicle's parts renamed
+    VEHICLE.NAME, and the team constraints)."""
+    from playcall.spec.render import render_json, render_text
+
+    _fleet, product, _seconds = _load(fleet_file, team)
+    text = render_json(product.spec) if fmt == "json" else render_text(product.spec)
+    click.echo(text, nl=not text.endswith("\n"))
+
+
+__all__ = ["team_command"]
