@@ -519,8 +519,13 @@ def interpret(tool: str, raw: dict[str, Any]) -> dict[str, Any]:
         if rc == 0 and verdict is not None:
             return {**cell, "status": "ok", "realizable": verdict}
         return {**cell, "status": "error", "note": f"slugs exit {rc}: {_error_line(stderr)}"}
-    if rc in (0, 1):  # playcall: 0 realizable, 1 unrealizable
-        cell.update(status="ok", realizable=rc == 0)
+    if rc in (0, 1):  # playcall: 0 realizable, 1 unrealizable (or vacuous)
+        vacuous = rc == 1 and "): VACUOUS" in stdout
+        # a vacuous specification is realizable (slugs says so: it has no vacuity check);
+        # playcall refuses to call it a controller, which the row's note says
+        cell.update(status="ok", realizable=rc == 0 or vacuous)
+        if vacuous:
+            cell["note"] = "playcall: vacuous (the assumptions can be broken by the system)"
         bits = VARIABLES.search(stdout)
         if bits:
             cell["bits"] = f"{bits.group(1)}/{bits.group(2)}"

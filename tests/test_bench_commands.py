@@ -185,6 +185,11 @@ def test_interpret_exit_codes() -> None:
     assert single["bits"] == "1/3"  # counts of one are singular
     no = interpret("playcall", {"status": "done", "wall_s": 1.0, "rc": 1, "stdout": ""})
     assert no["status"] == "ok" and no["realizable"] is False
+    vacuous_out = "f (f.slugsin): VACUOUS: the assumptions can never hold: ...\n"
+    vacuous = interpret(
+        "playcall", {"status": "done", "wall_s": 1.0, "rc": 1, "stdout": vacuous_out}
+    )  # slugs, which has no vacuity check, says realizable: the verdicts agree
+    assert vacuous["realizable"] is True and "vacuous" in vacuous["note"]
     bad = interpret(
         "playcall", {"status": "done", "wall_s": 0.4, "rc": 2, "stderr": "f:1: error: nope\n"}
     )

@@ -12,7 +12,7 @@ import difflib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import yaml
 from yaml.constructor import ConstructorError, SafeConstructor
@@ -67,10 +67,30 @@ def _syntax_fix(problem: str) -> str:
     return "check the YAML syntax here (indentation, quotes, brackets, ': ' after keys)"
 
 
+_FAST_LOADER: Any = getattr(yaml, "CSafeLoader", None)
+"""libyaml's safe loader, when PyYAML was built with it (the wheels are): it composes the
+same nodes with the same marks (line, column, character index; plain scalars have style
+``''`` where the Python loader has ``None``, which no reader tells apart) about 30 times
+faster, which is most of the fixed cost of a small playbook's ``check``."""
+
+
 def compose(text: str, source: str) -> Composed:
-    """Compose ``text`` with PyYAML's safe loader; YAML errors become a Diagnostic."""
+    """Compose ``text`` with PyYAML's safe loader; YAML errors become a Diagnostic.
+
+    The text is composed by libyaml when it is available; a text libyaml refuses is
+    composed again by the Python loader, whose error messages the diagnostics (and their
+    fixes) are written for, so that a syntax error reads the same either way."""
+    root: Node | None = None
+    fast = False
+    if _FAST_LOADER is not None:
+        try:
+            root = yaml.compose(text, Loader=_FAST_LOADER)
+            fast = True
+        except yaml.YAMLError:
+            pass  # the Python loader says what is wrong, below
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        if not fast:
+            root = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem_text = exc.problem or ""
