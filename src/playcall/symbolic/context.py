@@ -143,6 +143,18 @@ def _width(var: Variable) -> int:
     return (var.domain_size - 1).bit_length()
 
 
+SMALL_BITS = 64
+"""A specification with at most this many state bits (inputs and outputs, current values
+only) gets a small CUDD manager unless its options say otherwise: :data:`SMALL_MEMORY_BYTES`
+as CUDD's memory estimate and :data:`SMALL_CACHE_SLOTS` computed-table entries to start
+with (CUDD grows the table when it is hit often). dd's defaults (1 GiB, a large table)
+take about 6 ms to set up and 1-6 ms to free, which is most of the solve time of a small
+playbook and is paid again by every check an unrealizable core makes. Larger
+specifications keep dd's defaults."""
+SMALL_MEMORY_BYTES = 64 * 2**20
+SMALL_CACHE_SLOTS = 2**12
+
+
 class SymbolicContext:
     """A CUDD manager holding the current and next bits of a list of variables, with
     cached renaming maps, cubes and literals, and valuation ↔ BDD conversions.
@@ -150,6 +162,11 @@ class SymbolicContext:
     Valuations are ``dict[str, int]``: booleans 0/1, enums the value's index, integers the
     value itself.
     """
+
+    @staticmethod
+    def bit_count_of(variables: Sequence[Variable]) -> int:
+        """The state bits (current values) that ``variables`` take."""
+        return sum(_width(v) for v in variables)
 
     def __init__(
         self,
@@ -163,9 +180,12 @@ class SymbolicContext:
         file was written with, instead of ``options.variable_order``."""
         self.options = options if options is not None else ContextOptions()
         self._cudd = load_cudd()
-        self.bdd: Any = new_manager(self.options.memory_bytes, self.options.cache_slots)
-        self.bdd.configure(reordering=False)
         self.variables: tuple[Variable, ...] = tuple(variables)
+        memory, cache = self.options.memory_bytes, self.options.cache_slots
+        if memory is None and cache is None and self.bit_count_of(self.variables) <= SMALL_BITS:
+            memory, cache = SMALL_MEMORY_BYTES, SMALL_CACHE_SLOTS
+        self.bdd: Any = new_manager(memory, cache)
+        self.bdd.configure(reordering=False)
         names = [v.name for v in self.variables]
         if len(set(names)) != len(names):
             raise ValueError("duplicate variable names")
