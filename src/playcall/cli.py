@@ -156,6 +156,7 @@ COMMAND_SECTIONS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
             ("simulate", "Run a controller through a scenario; check its expectations"),
             ("test", "Run every scenario beside the playbooks; pass/fail summary"),
             ("step", "Step the controller by hand; ask why, see the options"),
+            ("derive", "Derive fuel thresholds by region from the vehicle model"),
             ("schema", "Print the playbook JSON Schema (for editors)"),
         ),
     ),
@@ -1619,6 +1620,9 @@ def _register_fleet_commands() -> None:
     from playcall.team.commands import team_command
 
     main.add_command(team_command)
+    from playcall.derive.commands import derive_command
+
+    main.add_command(derive_command)
 
 
 _register_fleet_commands()

@@ -1825,6 +1825,8 @@ class _Loader(NodeReader):
                 regions=list(self.regions),
                 behaviors=list(self.behaviors),
                 health_sensors=[n for n, d in self.sensors.items() if d.kind == "health"],
+                playbook=name or None,
+                warn=self.warn,
             )
             vehicle_model = read[0] if read is not None else None
 

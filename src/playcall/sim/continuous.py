@@ -264,10 +264,16 @@ class RegionMap:
         self._graphs: dict[str, tuple[list[Point], list[list[int]]]] = {}
         self._crossings: dict[tuple[str, str], list[Point]] = {}
 
+    vehicle: VehicleModel | None = None
+    """The vehicle model of the playbook the map is from (its ``vehicle:`` section): what
+    a :class:`ContinuousVehicle` flies by default, over the world's parameters."""
+
     @classmethod
     def from_playbook(cls, playbook: Playbook) -> RegionMap:
         polygons = {r.name: r.polygon for r in playbook.regions}
-        return cls(polygons, playbook.hub, dict(playbook.adjacency))
+        regions = cls(polygons, playbook.hub, dict(playbook.adjacency))
+        regions.vehicle = playbook.vehicle
+        return regions
 
     # --- queries --------------------------------------------------------------------
 
@@ -306,6 +312,11 @@ class RegionMap:
     def flyable(self, region: str) -> Any:
         """The region shrunk by :attr:`margin`: where route waypoints lie."""
         return self._inner[region]
+
+    def path_within(self, region: str, start: Point, end: Point) -> list[Point]:
+        """The waypoints a route flies inside ``region`` from ``start`` to ``end`` (both
+        moved just inside it first; ``start`` itself is not included)."""
+        return self._within(region, start, end)
 
     def leg_graph(self, region: str) -> tuple[list[Point], list[list[int]], Any]:
         """How a route runs inside ``region``: the bend points (the vertices of the
@@ -652,9 +663,10 @@ class ContinuousVehicle:
     controller through a :class:`Stepper`.
 
     Its physics is ``model`` (a :class:`~playcall.playbook.model.VehicleModel`; by default
-    the world's, :meth:`WorldSettings.vehicle_model`), flown at ``speed`` when that is
-    given. With per-region ``model.fuel_thresholds`` the fuel sensor reads false at or
-    below the threshold in force (:meth:`reserve`) instead of one global reserve."""
+    the playbook's ``vehicle:`` section, :attr:`RegionMap.vehicle`, over the world's,
+    :meth:`WorldSettings.vehicle_model`), flown at ``speed`` when that is given. With
+    per-region ``model.fuel_thresholds`` the fuel sensor reads false at or below the
+    threshold in force (:meth:`reserve`) instead of one global reserve."""
 
     def __init__(
         self,
@@ -673,7 +685,12 @@ class ContinuousVehicle:
         self.regions = regions
         self.world = world
         self.start = start
-        chosen = model if model is not None else world.vehicle_model()
+        if model is not None:
+            chosen = model
+        elif regions.vehicle is not None:  # the playbook's vehicle: over the world's
+            chosen = world.vehicle_model().overlay(regions.vehicle)
+        else:
+            chosen = world.vehicle_model()
         if speed is not None and speed != chosen.speed:
             chosen = replace(chosen, speed=speed)
         self.model = chosen
