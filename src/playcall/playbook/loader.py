@@ -20,6 +20,7 @@ from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from types import ModuleType
 from typing import Literal
 
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
@@ -28,7 +29,6 @@ from playcall.errors import Diagnostic, InputError, SourceLocation
 from playcall.limits import CODE as LIMIT_CODE
 from playcall.limits import LIMITS_DOC, MAX_POLYGON_VERTICES, MAX_REGIONS
 from playcall.ltl.ast import names
-from playcall.playbook import geometry
 from playcall.playbook.formulas import Vocabulary, check_formula
 from playcall.playbook.model import (
     AdjacencyMode,
@@ -163,6 +163,14 @@ _ALLOWED_STANDARD_TAGS = frozenset(
 _TIMESTAMP_TAG = STANDARD_TAG_PREFIX + "timestamp"
 _NEGATIONS = ("!", "¬", "~")
 _PARAMETER_BUDGET = 10_000
+
+
+def _geometry() -> ModuleType:
+    """:mod:`playcall.playbook.geometry`, imported on first use: it loads shapely (and
+    numpy), about 100 ms that a playbook without polygons does not need."""
+    from playcall.playbook import geometry
+
+    return geometry
 
 
 def _plural(kind: str) -> str:
@@ -736,7 +744,7 @@ class _Loader(NodeReader):
             points.append(point)
         if not ok:
             return None
-        problem = geometry.polygon_problem(points)
+        problem = _geometry().polygon_problem(points)
         if problem is not None:
             self.error(
                 node,
@@ -1473,7 +1481,7 @@ class _Loader(NodeReader):
         whole = hub is not None and all(n in drawn for n in self.regions if n != hub)
         if not whole:
             drawn.pop(hub or "", None)
-        found = geometry.contacts(drawn, hub if whole else None)
+        found = _geometry().contacts(drawn, hub if whole else None)
         order = list(self.regions)
         lines = {pair: item.start_mark.line + 1 for pair, (item, _) in listed.items()}
         for (a, b), (item, item_path) in listed.items():
@@ -1529,7 +1537,7 @@ class _Loader(NodeReader):
         if not ok or self.bad_polygons or hub is None:
             return None
         polygons = {n: r.polygon for n, r in self.regions.items() if r.polygon is not None}
-        derived = geometry.derive_adjacency(
+        derived = _geometry().derive_adjacency(
             polygons, list(self.regions), hub, self.options.adjacency_tolerance
         )
         for overlap in derived.overlaps:
@@ -1801,7 +1809,7 @@ class _Loader(NodeReader):
             )
         if mode != "geometry":
             drawn = {n: r.polygon for n, r in self.regions.items() if r.polygon is not None}
-            for overlap in geometry.overlapping_pairs(drawn, hub):
+            for overlap in _geometry().overlapping_pairs(drawn, hub):
                 self.warn(
                     self.region_polygon_nodes[overlap.second],
                     f"regions.{overlap.second}.polygon",
