@@ -8,6 +8,7 @@ from .conftest import ROOT
 
 ORDER = [
     "errors",
+    "limits",
     "ltl",
     "playbook",
     "spec",
@@ -20,13 +21,23 @@ ORDER = [
     "runtime",
     "codegen",
     "sim",
+    "derive",
+    "team",
     "fleet",
     "console",
+    "ros2",
     "demo",
     "cli",
 ]
-# the click commands of the fleet and the console reuse the CLI's error handling
-ALLOWED = {("fleet/commands.py", "cli"), ("console/commands.py", "cli")}
+# the click commands that live beside their packages are the CLI layer: they reuse the
+# CLI's error handling and drive packages further down the list (the fleet command starts
+# the ROS 2 views, the team command reads fleet files)
+COMMAND_MODULES = {
+    "fleet/commands.py",
+    "console/commands.py",
+    "team/commands.py",
+    "derive/commands.py",
+}
 
 
 def test_imports_flow_down_the_pipeline() -> None:
@@ -35,12 +46,13 @@ def test_imports_flow_down_the_pipeline() -> None:
     for path in package.rglob("*.py"):
         rel = path.relative_to(package)
         owner = rel.parts[0].removesuffix(".py")
-        if owner not in ORDER:
+        if owner == "__init__":  # the public API re-exports every stage
             continue
+        assert owner in ORDER, f"{rel}: add its package to ORDER (and docs/architecture.md)"
         for match in re.finditer(r"^\s*(?:from|import) playcall\.(\w+)", path.read_text(), re.M):
             dep = match.group(1)
             upward = dep in ORDER and ORDER.index(dep) > ORDER.index(owner)
-            if upward and (rel.as_posix(), dep) not in ALLOWED:
+            if upward and rel.as_posix() not in COMMAND_MODULES:
                 bad.append(f"{rel} imports playcall.{dep}")
     assert bad == []
 
