@@ -323,6 +323,10 @@ class _ConstraintReader:
                 continue
             r.check_keys(fields, CONSTRAINT_KEYS, path, "a team constraint")
             kinds = [k for k in CONSTRAINT_KINDS if k in fields]
+            if not kinds and any(
+                k not in CONSTRAINT_KEYS and suggest(k, CONSTRAINT_KINDS) for k in fields
+            ):
+                continue  # a misspelt kind: reported with its "did you mean" already
             if not kinds:
                 r.error(
                     item,

@@ -267,16 +267,21 @@ class ConstraintCheck:
         return not self.violations
 
 
-def check_run(run: TeamRun) -> tuple[ConstraintCheck, ...]:
-    """Every team constraint of the run's product, checked on every step of the run
-    (:mod:`playcall.spec.evaluate`, independent of the BDDs)."""
+def check_run(
+    run: TeamRun, constraints: Sequence[TeamConstraint] | None = None
+) -> tuple[ConstraintCheck, ...]:
+    """Every team constraint of the run's product (or ``constraints``, which may be
+    constraints the run's controller was not made for: the same vehicles' names are
+    all they need), checked on every step of the run (:mod:`playcall.spec.evaluate`,
+    independent of the BDDs)."""
     from playcall.spec.evaluate import evaluate, holds_safety
     from playcall.team.compile import compile_constraint
 
     enums = EnumTable(run.product.spec)
     out: list[ConstraintCheck] = []
     values = [dict(s.values) for s in run.steps]
-    for constraint in run.product.constraints:
+    chosen = run.product.constraints if constraints is None else tuple(constraints)
+    for constraint in chosen:
         broken: set[int] = set()
         goals: list[int] = []
         for part, item in compile_constraint(constraint).formulas:
