@@ -22,6 +22,7 @@ ORDER = [
     "codegen",
     "sim",
     "derive",
+    "evaluate",
     "team",
     "fleet",
     "console",
@@ -37,6 +38,7 @@ COMMAND_MODULES = {
     "console/commands.py",
     "team/commands.py",
     "derive/commands.py",
+    "evaluate/commands.py",
 }
 
 

@@ -146,7 +146,7 @@ def test_the_link_checker_sees_links() -> None:
 def test_semantics_numbers_every_fix() -> None:
     text = (ROOT / "docs" / "semantics.md").read_text("utf-8")
     numbers = [int(n) for n in re.findall(r"^### Fix (\d+):", text, re.MULTILINE)]
-    assert numbers == [1, 2, 3, 4, 5, 6, 7]
+    assert numbers == [1, 2, 3, 4, 5, 6, 7, 8]
     for template in ("(1)", "(2)", "(3)", "(4)", "(5)", "(6)", "(7)", "(8)"):
         assert template in text
 

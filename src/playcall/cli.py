@@ -157,6 +157,7 @@ COMMAND_SECTIONS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
             ("test", "Run every scenario beside the playbooks; pass/fail summary"),
             ("step", "Step the controller by hand; ask why, see the options"),
             ("derive", "Derive fuel thresholds by region from the vehicle model"),
+            ("evaluate", "Simulated missions with erring sensors; the effect of confirm"),
             ("schema", "Print the playbook JSON Schema (for editors)"),
         ),
     ),
@@ -1623,6 +1624,9 @@ def _register_fleet_commands() -> None:
     from playcall.derive.commands import derive_command
 
     main.add_command(derive_command)
+    from playcall.evaluate.commands import evaluate_command
+
+    main.add_command(evaluate_command)
 
 
 _register_fleet_commands()

@@ -31,6 +31,7 @@ from playcall.limits import LIMITS_DOC, MAX_POLYGON_VERTICES, MAX_REGIONS
 from playcall.ltl.ast import names
 from playcall.playbook.formulas import Vocabulary, check_formula
 from playcall.playbook.model import (
+    MAX_CONFIRM,
     AdjacencyMode,
     Behavior,
     Contingency,
@@ -44,7 +45,9 @@ from playcall.playbook.model import (
     SensorKind,
     SensorLiteral,
     UserFormula,
+    confirm_counter,
     conflicting_demands,
+    hold_counter,
     may_fire_together,
 )
 from playcall.playbook.vehicle import read_vehicle_model
@@ -107,7 +110,7 @@ TOP_KEYS: tuple[str, ...] = (
 REQUIRED_TOP_KEYS: tuple[str, ...] = ("playbook", "vehicles", "regions", "behaviors", "plays")
 REGION_KEYS: tuple[str, ...] = ("polygon", "description")
 BEHAVIOR_KEYS: tuple[str, ...] = ("task", "parameters", "description")
-SENSOR_KEYS: tuple[str, ...] = ("kind", "description", "holds_until", "restored_by")
+SENSOR_KEYS: tuple[str, ...] = ("kind", "description", "holds_until", "restored_by", "hold")
 PLAY_KEYS: tuple[str, ...] = (
     "behavior_1",
     "region_1",
@@ -116,6 +119,7 @@ PLAY_KEYS: tuple[str, ...] = (
     "region_2",
     "health",
     "description",
+    "confirm",
 )
 CONTINGENCY_KEYS: tuple[str, ...] = (
     "health_false",
@@ -213,6 +217,7 @@ class _SensorDraft:
     holds_until: Node | None
     restored_by: Node | None
     locations: list[tuple[str, SourceLocation]] = field(default_factory=list)
+    hold: Node | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -984,7 +989,7 @@ class _Loader(NodeReader):
                         draft.locations.append(
                             ("description", self.loc(dnode, f"{path}.description"))
                         )
-                    for shorthand in ("holds_until", "restored_by"):
+                    for shorthand in ("holds_until", "restored_by", "hold"):
                         if shorthand in body and not is_null(body[shorthand].value):
                             snode = body[shorthand].value
                             setattr(draft, shorthand, snode)
@@ -1141,6 +1146,20 @@ class _Loader(NodeReader):
                 "add behavior_2 and mission_sensor, or remove region_2",
             )
 
+        confirm: int | None = None
+        if (c_node := present("confirm")) is not None:
+            confirm = self.steps_count(c_node, f"{path}.confirm", "confirm", f"play {command}")
+            if confirm is not None and ms_node is None:
+                self.error(
+                    c_node,
+                    f"{path}.confirm",
+                    "invalid-value",
+                    f"play {command} has confirm: {confirm} but no mission_sensor: confirm "
+                    "counts the steps the mission sensor reads true before behavior_2",
+                    "add mission_sensor and behavior_2 to the play, or remove confirm",
+                )
+                confirm = None
+
         description = ""
         if "description" in body:
             description = (
@@ -1165,7 +1184,73 @@ class _Loader(NodeReader):
             region_2,
             description,
             tuple(locations),
+            confirm,
         )
+
+    def steps_count(self, node: Node, path: str, key: str, owner: str) -> int | None:
+        """A play's ``confirm:`` or a health sensor's ``hold:``: a whole number of steps
+        from 1 (no filter) to MAX_CONFIRM."""
+        value = scalar_value(node) if isinstance(node, ScalarNode) else None
+        if (
+            isinstance(node, ScalarNode)
+            and node.tag == INT_TAG
+            and isinstance(value, int)
+            and not isinstance(value, bool)
+        ):
+            if 1 <= value <= MAX_CONFIRM:
+                return value
+            self.error(
+                node,
+                path,
+                "invalid-value",
+                f"{key} of {owner} must be a number of steps from 1 to {MAX_CONFIRM}, not "
+                f"{value}",
+                f"write {key}: 2 (the sensor must read true for 2 consecutive steps), or "
+                f"remove {key} (1, the default, switches at once)",
+            )
+            return None
+        if (
+            isinstance(node, ScalarNode)
+            and node.tag == STR_TAG
+            and re.fullmatch(r"[-+]?[0-9]+", str(node.value).strip())
+        ):
+            fix = f"write it without quotes: {key}: {str(node.value).strip()}"
+        else:
+            fix = f"write a whole number of steps, e.g. {key}: 2"
+        self.error(
+            node,
+            path,
+            "wrong-type",
+            f"{key} of {owner} must be a whole number of steps, not {describe(node)}",
+            fix,
+        )
+        return None
+
+    def counter_names(self, plays: Sequence[Play], sensors: Sequence[Sensor]) -> None:
+        """The counters of confirm: and hold: are specification variables: their names
+        must not be taken by a declaration (docs/semantics.md, fix 8)."""
+        wanted: list[tuple[str, SourceLocation, str]] = []
+        for play in plays:
+            if play.mission_sensor is not None and (play.confirm or 1) >= 2:
+                wanted.append(
+                    (confirm_counter(play.mission_sensor), play.where("confirm"), "confirm")
+                )
+        for sensor in sensors:
+            if sensor.hold is not None and sensor.hold >= 2:
+                wanted.append((hold_counter(sensor.name), sensor.where("hold"), "hold"))
+        for name, where, key in wanted:
+            kind = self.kind_of(name)
+            if kind is None:
+                continue
+            decl = next(d for d in self.declarations if d.name == name)
+            self.error(
+                where,
+                where.field,
+                "duplicate-name",
+                f"{key} counts with a specification variable named '{name}', but '{name}' is "
+                f"declared as a {kind} at line {decl.location.line}",
+                f"rename the {kind}, e.g. '{_prefixed(name, kind)}'",
+            )
 
     def mission_literal(self, node: Node, path: str) -> SensorLiteral | None:
         text = self.string(node, path, "mission_sensor", self.example("mission-sensor"))
@@ -1754,6 +1839,21 @@ class _Loader(NodeReader):
                     refs[shorthand] = self.ref(
                         snode, f"sensors.{sname}.{shorthand}", "behavior", shorthand
                     )
+            hold: int | None = None
+            if draft.hold is not None:
+                hold = self.steps_count(
+                    draft.hold, f"sensors.{sname}.hold", "hold", f"sensor {sname}"
+                )
+                if hold is not None and draft.kind == "mission":
+                    self.error(
+                        draft.hold,
+                        f"sensors.{sname}.hold",
+                        "invalid-value",
+                        f"hold is for health sensors; {sname} is a mission sensor",
+                        "to make a play wait for a mission sensor, write confirm: "
+                        f"{hold} in the play that uses {sname}, and remove hold here",
+                    )
+                    hold = None
             if draft.kind is not None:
                 sensors.append(
                     Sensor(
@@ -1763,6 +1863,7 @@ class _Loader(NodeReader):
                         refs["holds_until"],
                         refs["restored_by"],
                         tuple(draft.locations),
+                        hold,
                     )
                 )
 
@@ -1840,6 +1941,7 @@ class _Loader(NodeReader):
 
         # plays, contingencies, formulas
         plays = [p for c, e in self.play_entries.items() if (p := self.read_play(c, e))]
+        self.counter_names(plays, sensors)
         contingencies: list[Contingency] = []
         if (node := value("contingencies")) is not None:
             contingencies = self.read_contingencies(node)

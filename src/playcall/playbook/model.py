@@ -78,6 +78,11 @@ class Sensor(_Located):
       DeliverData").
     * ``restored_by: B`` — performing B persistently brings the sensor back:
       □◇(B → S). For a health sensor such as Fuel ("refuelling restores fuel").
+
+    ``hold: k`` (health sensors only; docs/semantics.md, fix 8) is not an assumption but
+    a filter the specification applies: the plays and contingencies see the sensor
+    healthy only after it has read true for k consecutive steps, so one false reading
+    counts as a failure for at least k steps (hysteresis). ``None``: the raw sensor.
     """
 
     name: str
@@ -86,6 +91,7 @@ class Sensor(_Located):
     holds_until: str | None = None
     restored_by: str | None = None
     locations: Locations = ()
+    hold: int | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,9 +105,32 @@ class SensorLiteral:
         return self.sensor if self.positive else f"!{self.sensor}"
 
 
+MAX_CONFIRM = 16
+"""The largest ``confirm:`` of a play and ``hold:`` of a health sensor (a counter of
+k + 1 values in the specification; a filter longer than that is a design error)."""
+
+
+def confirm_counter(literal: SensorLiteral) -> str:
+    """The specification variable that counts the consecutive steps the mission sensor
+    literal has read true (``confirm_Target``, ``confirm_not_Data``); one per literal,
+    shared by every play that confirms it (docs/semantics.md, fix 8)."""
+    return f"confirm_{'' if literal.positive else 'not_'}{literal.sensor}"
+
+
+def hold_counter(sensor: str) -> str:
+    """The specification variable that counts the consecutive steps the health sensor has
+    read true (``hold_Fuel``; docs/semantics.md, fix 8)."""
+    return f"hold_{sensor}"
+
+
 @dataclass(frozen=True, slots=True)
 class Play(_Located):
-    """A Play Structure (Table 1). The play's key in the file is its Command."""
+    """A Play Structure (Table 1). The play's key in the file is its Command.
+
+    ``confirm: k`` (docs/semantics.md, fix 8): the mission sensor literal must read true
+    for k consecutive steps before the play switches to behavior 2 (a counter in the
+    specification); ``None`` (or 1): the paper's template (4), switching at once.
+    """
 
     command: str
     behavior_1: str
@@ -112,6 +141,7 @@ class Play(_Located):
     region_2: str | None = None
     description: str = ""
     locations: Locations = ()
+    confirm: int | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -388,3 +418,24 @@ class Playbook(_Located):
     @property
     def health_sensors(self) -> tuple[Sensor, ...]:
         return tuple(s for s in self.sensors if s.kind == "health")
+
+    def confirm_counters(self) -> tuple[tuple[SensorLiteral, str, int], ...]:
+        """Every mission sensor literal some play confirms (``confirm: k`` with k >= 2):
+        the literal, its counter's name and the largest k, in the order of the plays."""
+        out: dict[str, tuple[SensorLiteral, int]] = {}
+        for play in self.plays:
+            if play.mission_sensor is None or (play.confirm or 1) < 2:
+                continue
+            name = confirm_counter(play.mission_sensor)
+            _, before = out.get(name, (play.mission_sensor, 0))
+            out[name] = (play.mission_sensor, max(before, play.confirm or 1))
+        return tuple((literal, name, k) for name, (literal, k) in out.items())
+
+    def hold_counters(self) -> tuple[tuple[str, str, int], ...]:
+        """Every health sensor with ``hold: k`` (k >= 2): the sensor, its counter's name
+        and k, in the order of the sensors."""
+        return tuple(
+            (s.name, hold_counter(s.name), s.hold)
+            for s in self.health_sensors
+            if s.hold is not None and s.hold >= 2
+        )

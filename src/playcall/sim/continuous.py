@@ -60,6 +60,7 @@ from playcall.errors import PlaycallError
 from playcall.playbook.model import Playbook, VehicleModel
 from playcall.runtime.executor import StepResult
 from playcall.runtime.symbolic import make_executor
+from playcall.sim.classifier import Classifier, ClassifierModel
 
 Point: TypeAlias = tuple[float, float]
 
@@ -79,11 +80,17 @@ class SimulationError(PlaycallError):
 @dataclass(frozen=True, slots=True)
 class TargetSpec:
     """A ground target at a fixed position, seen by the target sensors named in
-    ``sensors`` (every target sensor when empty)."""
+    ``sensors`` (every target sensor when empty), there from time ``appears`` until
+    ``leaves`` (None: for good)."""
 
     name: str
     position: Point
     sensors: tuple[str, ...] = ()
+    appears: float = 0.0
+    leaves: float | None = None
+
+    def present(self, time: float) -> bool:
+        return self.appears <= time + 1e-9 and (self.leaves is None or time < self.leaves)
 
 
 FaultKind: TypeAlias = Literal["fail", "leak", "restore"]
@@ -540,6 +547,11 @@ class Stepper:
     def play(self) -> str | None:
         return next((c for c in self.commands if self._inputs.get(c)), None)
 
+    @property
+    def flying(self) -> bool:
+        """Whether the vehicle is on its way to the goal region of the last step."""
+        return self._pending_arrival
+
     def reset(
         self, sensors: Mapping[str, bool | int] | None = None, *, time: float = 0.0
     ) -> StepRecord:
@@ -666,7 +678,14 @@ class ContinuousVehicle:
     the playbook's ``vehicle:`` section, :attr:`RegionMap.vehicle`, over the world's,
     :meth:`WorldSettings.vehicle_model`), flown at ``speed`` when that is given. With
     per-region ``model.fuel_thresholds`` the fuel sensor reads false at or below the
-    threshold in force (:meth:`reserve`) instead of one global reserve."""
+    threshold in force (:meth:`reserve`) instead of one global reserve.
+
+    With a ``classifier`` (:mod:`playcall.sim.classifier`) the controller reads the
+    sensors through it: one sample every ``classifier.period`` seconds, held in between.
+    The controller then steps at every sample where it is not flying to a goal (reason
+    ``sample``; instead of settling at every tick), so that ``confirm: k`` and ``hold: k``
+    count samples; :attr:`truth` holds the world's true readings. The first sample is
+    taken one period after :meth:`reset` (the start is the initial state (6), known)."""
 
     def __init__(
         self,
@@ -679,8 +698,15 @@ class ContinuousVehicle:
         behaviors_tasks: Mapping[str, str] | None = None,
         speed: float | None = None,
         model: VehicleModel | None = None,
+        classifier: ClassifierModel | None = None,
+        classifier_seed: int | str = 0,
     ) -> None:
         self.vehicle = vehicle
+        self.classifier_model = classifier
+        self._classifier_seed = f"{classifier_seed}/{vehicle}"
+        self.classifier: Classifier | None = None
+        self._next_sample = 0.0
+        self._truth: dict[str, bool] = {}
         self.controller = controller
         self.regions = regions
         self.world = world
@@ -737,6 +763,12 @@ class ContinuousVehicle:
         defaults = self.stepper.executor.default_initial_inputs()
         self._readings = {n: bool(defaults[n]) for n in self.stepper.sensor_names if n in defaults}
         self._readings.update(self._sense())
+        self._truth = dict(self._readings)
+        if self.classifier_model is not None:
+            # the first sample comes one period in: the mission starts in its initial
+            # state (6), which the controller knows, not reads
+            self.classifier = Classifier(self.classifier_model, self._classifier_seed)
+            self._next_sample = self.classifier_model.period
         record = self.stepper.reset(self._readings, time=self.time)
         self._plan()
         if self.region == self.stepper.goal:
@@ -745,7 +777,13 @@ class ContinuousVehicle:
 
     @property
     def readings(self) -> dict[str, bool]:
+        """What the controller reads (through the classifier, when there is one)."""
         return dict(self._readings)
+
+    @property
+    def truth(self) -> dict[str, bool]:
+        """The world's true readings at the last tick (the readings without a classifier)."""
+        return dict(self._truth)
 
     def call(self, play: str | None) -> StepRecord | None:
         """The operator calls ``play`` (None cancels): the controller steps at once."""
@@ -791,12 +829,26 @@ class ContinuousVehicle:
         before = self.region
         self.region = self.regions.region_at(self.body.position)
         readings = self._sense()
+        self._truth.update(readings)
+        sampled = False
+        if self.classifier is not None and self.classifier_model is not None:
+            if self.time >= self._next_sample - 1e-9:
+                readings = self.classifier.sample(self._truth)
+                self._next_sample += self.classifier_model.period
+                sampled = True
+            else:
+                readings = dict(self._readings)
         changes = tuple((n, v) for n, v in sorted(readings.items()) if self._readings.get(n) != v)
         self._readings.update(readings)
         steps: list[StepRecord] = []
         if changes:
             self.stepper.set_sensors(readings)
         reason = self.stepper.due(self.region)
+        if self.classifier is not None:
+            if reason == "settle":
+                reason = None
+            if reason is None and sampled and not self.stepper.flying:
+                reason = "sample"
         if reason is not None:
             steps.append(self._step("sensors" if reason == "inputs" else reason))
         return TickResult(
@@ -819,6 +871,9 @@ class ContinuousVehicle:
 
     def _refresh(self, reason: str) -> StepRecord | None:
         readings = self._sense()
+        self._truth.update(readings)
+        if self.classifier is not None:
+            return None  # the classifier reads the change at its next sample
         self._readings.update(readings)
         if not self.stepper.set_sensors(readings):
             return None
@@ -984,7 +1039,7 @@ class ContinuousVehicle:
                 and any(
                     self.regions.contains(here, t.position)
                     for t in self.world.targets
-                    if not t.sensors or name in t.sensors
+                    if (not t.sensors or name in t.sensors) and t.present(self.time)
                 )
             )
         for name, value in body.overrides.items():

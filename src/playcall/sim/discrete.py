@@ -12,6 +12,7 @@ from playcall.controller.symbolic import AnyController
 from playcall.ltl.printers import to_ascii
 from playcall.runtime.executor import AssumptionViolation, Fallback, RuntimeEvent, StepResult
 from playcall.runtime.symbolic import make_executor
+from playcall.sim.classifier import Classifier
 from playcall.sim.scenario import Scenario
 from playcall.sim.trace import Lanes, Trace, TraceEvent, TraceStep
 from playcall.spec.model import GR1Spec
@@ -71,7 +72,11 @@ def trace_step(controller: AnyController, result: StepResult, step: int) -> Trac
 
 
 def simulate(controller: AnyController, scenario: Scenario) -> tuple[Trace, TraceStep]:
-    """Run ``scenario``; return the trace (one step per reaction) and the initial state."""
+    """Run ``scenario``; return the trace (one step per reaction) and the initial state.
+
+    With a classifier (the scenario's ``classifier:``) the events set the true sensor
+    values and the controller reads them through it, one sample per step; the trace shows
+    what the controller read."""
     executor = make_executor(controller)
     start = executor.reset()
     initial = trace_step(controller, start, -1)
@@ -79,6 +84,10 @@ def simulate(controller: AnyController, scenario: Scenario) -> tuple[Trace, Trac
     commands = [v.name for v in controller.spec.variables if v.role == "command"]
     pending = list(scenario.events)
     steps: list[TraceStep] = []
+    sensors = [
+        v.name for v in controller.spec.variables if v.owner == "env" and v.role != "command"
+    ]
+    classifier = Classifier(scenario.classifier, scenario.seed) if scenario.classifier else None
     for t in range(scenario.steps):
         while pending and pending[0].at <= t:
             event = pending.pop(0)
@@ -89,7 +98,10 @@ def simulate(controller: AnyController, scenario: Scenario) -> tuple[Trace, Trac
                     world[event.call] = 1
             for name, value in event.set:
                 world[name] = int(value)
-        result = executor.step(dict(world))
+        inputs = dict(world)
+        if classifier is not None:
+            inputs.update(classifier.sample({n: bool(world[n]) for n in sensors}))
+        result = executor.step(inputs)
         steps.append(trace_step(controller, result, t))
     title = scenario.title or controller.name
     return Trace(title, lanes_of(controller), tuple(steps)), initial

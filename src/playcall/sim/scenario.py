@@ -13,6 +13,12 @@
     expect:                                        # optional: what the vehicle must do
       - {by: 3, region: R_BC}                      # (playcall.sim.expect, docs/testing.md)
       - {never: fallback}
+    classifier: ../camera.yaml                     # optional: sensors that err (docs/evaluate.md)
+    seed: 7                                        # optional: the classifier's draws
+
+With a ``classifier:`` the events set the world's *true* sensor values and the controller
+reads them through the classifier (:mod:`playcall.sim.classifier`), one sample per step,
+drawn with ``seed`` (default 0): the same file and seed give the same run.
 
 Semantics (docs/runtime.md): the controller starts in its initial state (no play, mission
 sensors false, health sensors true, in the start region). Steps are numbered from 0; at
@@ -45,6 +51,7 @@ from playcall.playbook.yamlsrc import (
     scalar_value,
     suggest,
 )
+from playcall.sim.classifier import ClassifierModel, load_classifier
 from playcall.sim.expect import (
     Expectation,
     Vocabulary,
@@ -71,6 +78,7 @@ CODES: dict[str, str] = {
     "scenario-unknown-kind": "an event kind that the executor does not report",
     "scenario-expect-shape": "an expectation without a mode, with two, or without a condition",
     "scenario-playbook": "the `playbook:` key names no readable file",
+    "scenario-classifier": "the `classifier:` key names no readable file",
 }
 """The stable codes of scenario diagnostics (``Diagnostic.code``); never rename one."""
 
@@ -108,9 +116,12 @@ class Scenario:
     description: str = ""
     playbook_ref: str | None = None
     playbook_location: SourceLocation | None = None
+    classifier: ClassifierModel | None = None
+    classifier_ref: str | None = None
+    seed: int = 0
 
 
-_KEYS = ("title", "description", "playbook", "steps", "events", "expect")
+_KEYS = ("title", "description", "playbook", "steps", "events", "expect", "classifier", "seed")
 _EVENT_KEYS = ("at", "call", "set")
 
 
@@ -254,6 +265,53 @@ def parse_scenario(
     if "expect" in fields:
         expect, problems = read_expectations(fields["expect"], source, steps, vocabulary)
         reader.errors.extend(problems)
+    classifier: ClassifierModel | None = None
+    classifier_ref: str | None = None
+    if "classifier" in fields:
+        node = fields["classifier"]
+        value = scalar_value(node) if isinstance(node, ScalarNode) else None
+        if not isinstance(value, str) or not value.strip():
+            reader.error(
+                node,
+                "classifier",
+                f"classifier must be a path, not {describe(node)}",
+                "write the classifier file's path relative to this file, e.g. "
+                "`classifier: ../camera.yaml`",
+                "scenario-type",
+            )
+        else:
+            base = Path(source).parent if source != "<scenario>" else Path(".")
+            file = Path(os.path.normpath(base / value))
+            if not file.is_file():
+                reader.error(
+                    node,
+                    "classifier",
+                    f"classifier {value!r} does not exist: resolved against the scenario's "
+                    f"folder it is {file}",
+                    "the path is relative to the scenario file's folder; write the "
+                    "classifier file's path from there",
+                    "scenario-classifier",
+                )
+            else:
+                try:
+                    classifier = load_classifier(file, sensors=sensors)
+                    classifier_ref = value
+                except InputError as error:
+                    reader.errors.extend(error.diagnostics)
+    seed = 0
+    if "seed" in fields:
+        node = fields["seed"]
+        value = scalar_value(node) if isinstance(node, ScalarNode) else None
+        if not isinstance(value, int) or isinstance(value, bool):
+            reader.error(
+                node,
+                "seed",
+                f"seed must be a whole number, not {describe(node)}",
+                "write for example `seed: 7`",
+                "scenario-type",
+            )
+        else:
+            seed = value
     if reader.errors:
         raise InputError(reader.errors)
     events.sort(key=lambda e: e.at)
@@ -269,6 +327,9 @@ def parse_scenario(
         description,
         playbook_ref,
         playbook_location,
+        classifier,
+        classifier_ref,
+        seed,
     )
 
 
@@ -566,6 +627,10 @@ def dump_scenario(scenario: Scenario, *, playbook: str | Path | None = None) -> 
     if scenario.expect:
         lines.append("expect:")
         lines.extend(f"  - {e.flow()}" for e in scenario.expect)
+    if scenario.classifier_ref is not None:
+        lines.append(f"classifier: {yaml_quoted(scenario.classifier_ref)}")
+    if scenario.seed:
+        lines.append(f"seed: {scenario.seed}")
     return "\n".join(lines) + "\n"
 
 

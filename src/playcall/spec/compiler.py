@@ -23,7 +23,10 @@ gives each one's reason and the way back to the paper's form):
 5. exclusive behaviors as an option (``exclusive_behaviors: true``);
    (6 concerns the shipped example, not the compiler)
 7. contingency priorities: a contingency's (7) applies only while no contingency of
-   higher ``priority:`` is triggered (no priority: the paper's form).
+   higher ``priority:`` is triggered (no priority: the paper's form);
+8. sensor filters: ``confirm: k`` on a play and ``hold: k`` on a health sensor, each a
+   small counter variable of the system (none: the paper's form, and the specification
+   is exactly the one without them).
 """
 
 from __future__ import annotations
@@ -46,7 +49,7 @@ from playcall.ltl.ast import (
     neg,
     temporal_depth,
 )
-from playcall.playbook.model import Playbook, UserFormula
+from playcall.playbook.model import Playbook, UserFormula, confirm_counter
 from playcall.spec import templates
 from playcall.spec.model import GR1Spec, Provenance, SpecFormula, Variable
 
@@ -103,6 +106,31 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
             variables.append(
                 Variable(behavior.name, "sys", role="behavior", description=behavior.description)
             )
+    confirms = playbook.confirm_counters()
+    holds = playbook.hold_counters()
+    for literal, counter, high in confirms:
+        variables.append(
+            Variable(
+                counter,
+                "sys",
+                "int",
+                0,
+                high,
+                description=f"steps {literal} has read true in a row (confirm, at most {high})",
+            )
+        )
+    for sensor_name, counter, high in holds:
+        variables.append(
+            Variable(
+                counter,
+                "sys",
+                "int",
+                0,
+                high,
+                description=f"steps {sensor_name} has read true in a row (hold, at most {high})",
+            )
+        )
+    health_views = {name: templates.counted(counter, k) for name, counter, k in holds}
 
     env_init: list[SpecFormula] = []
     env_safety: list[SpecFormula] = []
@@ -144,6 +172,10 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
         )
         if play.mission_sensor is not None and play.behavior_2 is not None:
             prov = _with_template(prov, "(4)")
+            confirmed = None
+            if (play.confirm or 1) >= 2:
+                counter = confirm_counter(play.mission_sensor)
+                confirmed = templates.counted(counter, play.confirm or 1)
             safety, liveness = templates.play_with_mission_sensor(
                 play.command,
                 play.behavior_1,
@@ -153,16 +185,23 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
                 play.region_2,
                 play.health,
                 prov,
+                confirmed=confirmed,
+                health_views=health_views,
             )
         elif play.region_1 is not None:
             prov = _with_template(prov, "(3)")
             safety, liveness = templates.play_with_region(
-                play.command, play.behavior_1, play.region_1, play.health, prov
+                play.command,
+                play.behavior_1,
+                play.region_1,
+                play.health,
+                prov,
+                health_views=health_views,
             )
         else:
             prov = _with_template(prov, "(2)")
-            safety, liveness = templates.play_minimal(
-                play.command, play.behavior_1, play.health, prov
+            safety, liveness = templates.play_with_region(
+                play.command, play.behavior_1, None, play.health, prov, health_views=health_views
             )
         behavior_rules.extend(safety)
         sys_liveness.append(liveness)
@@ -185,6 +224,7 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
             prov,
             triggered=opts.contingency == "triggered",
             masked_by=[(m.health_false, m.health_true) for m in masks],
+            health_views=health_views,
         )
         behavior_rules.append(safety_c)
         sys_liveness.append(liveness_c)
@@ -218,6 +258,41 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
     env_init.append(env0)
     sys_init.append(sys0)
 
+    # the counters of confirm: and hold: (docs/semantics.md, fix 8)
+    for literal, counter, high in confirms:
+        users = [
+            p
+            for p in playbook.plays
+            if p.mission_sensor == literal and (p.confirm or 1) >= 2
+        ]
+        prov = Provenance(
+            "confirm",
+            str(literal),
+            "",
+            users[0].where("confirm"),
+            f"{counter} counts the steps {literal} has read true in a row (up to {high}); "
+            + ", ".join(f"{p.command} switches at {p.confirm}" for p in users),
+        )
+        counter_init, counter_safety = templates.confirmation_counter(
+            templates.Literal(literal.sensor, literal.positive), counter, high, prov
+        )
+        sys_init.append(counter_init)
+        sys_safety.extend(counter_safety)
+    for sensor_name, counter, high in holds:
+        prov = Provenance(
+            "hold",
+            sensor_name,
+            "",
+            playbook.sensor(sensor_name).where("hold"),
+            f"{sensor_name} counts as healthy only after {high} true readings in a row "
+            f"({counter})",
+        )
+        counter_init, counter_safety = templates.confirmation_counter(
+            templates.Literal(sensor_name), counter, high, prov, held=True
+        )
+        sys_init.append(counter_init)
+        sys_safety.extend(counter_safety)
+
     # sensor shorthands (docs/semantics.md, fix 4)
     for sensor in playbook.sensors:
         if sensor.holds_until:
@@ -231,6 +306,21 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
             body = Implies(
                 conj([Var(sensor.name), neg(Var(sensor.holds_until))]), Next(Var(sensor.name))
             )
+            confirmed = _confirmed_reading(playbook, sensor.name)
+            if confirmed is not None:
+                # fix 8: every play confirms the sensor, so only a confirmed reading must
+                # persist; a flicker before confirmation breaks no assumption
+                prov = Provenance(
+                    prov.kind,
+                    prov.name,
+                    prov.template,
+                    prov.location,
+                    f"{sensor.name}, once confirmed, stays true until {sensor.holds_until} is "
+                    "performed",
+                )
+                body = Implies(
+                    conj([confirmed, neg(Var(sensor.holds_until))]), Next(Var(sensor.name))
+                )
             env_safety.append(SpecFormula(body, (prov,), f"sensor:{sensor.name}:holds_until"))
         if sensor.restored_by:
             prov = Provenance(
@@ -266,6 +356,25 @@ def compile_playbook(playbook: Playbook) -> GR1Spec:
         options=options,
         source=playbook.source,
     )
+
+
+def _confirmed_reading(playbook: Playbook, sensor: str) -> Formula | None:
+    """``c >= k`` when every play that reads the mission sensor ``sensor`` confirms it
+    positively (``confirm: k``, k the smallest of them), else None (docs/semantics.md,
+    fix 8: ``holds_until`` then constrains only confirmed readings)."""
+    users = [
+        p
+        for p in playbook.plays
+        if p.mission_sensor is not None and p.mission_sensor.sensor == sensor
+    ]
+    if not users or not all(
+        p.mission_sensor is not None and p.mission_sensor.positive and (p.confirm or 1) >= 2
+        for p in users
+    ):
+        return None
+    literal = users[0].mission_sensor
+    assert literal is not None
+    return templates.counted(confirm_counter(literal), min(p.confirm or 1 for p in users))
 
 
 def _with_template(prov: Provenance, template: str) -> Provenance:

@@ -14,14 +14,18 @@ over one behavior (docs/semantics.md, fix 2) is not a template; it is done by th
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from playcall.ltl.ast import (
+    Arith,
+    Compare,
     ExactlyOne,
     Formula,
     Iff,
     Implies,
+    IntConst,
+    IntVar,
     Next,
     Var,
     conj,
@@ -44,6 +48,17 @@ class Literal:
 
 def _all(names: Sequence[str]) -> list[Formula]:
     return [Var(n) for n in names]
+
+
+HealthViews = Mapping[str, Formula]
+"""What the templates read for a health sensor held with ``hold: k`` (docs/semantics.md,
+fix 8): its counter's "held healthy" formula instead of the raw proposition."""
+
+
+def _health(names: Sequence[str], views: HealthViews | None) -> list[Formula]:
+    if not views:
+        return _all(names)
+    return [views.get(n, Var(n)) for n in names]
 
 
 def regions_map(
@@ -88,17 +103,20 @@ def play_with_region(
     region_1: str | None,
     health: Sequence[str],
     provenance: Provenance,
+    *,
+    health_views: HealthViews | None = None,
 ) -> tuple[tuple[SpecFormula, ...], SpecFormula]:
     """Equation (3): □(B1 ↔ (C ∧ R1 ∧ ⋀H)) and □◇((C ∧ ⋀H) → B1).
 
-    With ``region_1=None`` this is equation (2).
+    With ``region_1=None`` this is equation (2). ``health_views`` replaces the held
+    health sensors (fix 8); without it the formulas are exactly these.
     """
     region = [Var(region_1)] if region_1 else []
-    condition = conj([Var(command), *region, *_all(health)])
+    condition = conj([Var(command), *region, *_health(health, health_views)])
     safety = SpecFormula(
         Iff(Var(behavior_1), condition), (provenance,), f"play:{command}:{behavior_1}"
     )
-    trigger = conj([Var(command), *_all(health)])
+    trigger = conj([Var(command), *_health(health, health_views)])
     liveness = SpecFormula(
         Implies(trigger, Var(behavior_1)), (provenance,), f"play:{command}:liveness"
     )
@@ -114,22 +132,31 @@ def play_with_mission_sensor(
     region_2: str | None,
     health: Sequence[str],
     provenance: Provenance,
+    *,
+    confirmed: Formula | None = None,
+    health_views: HealthViews | None = None,
 ) -> tuple[tuple[SpecFormula, ...], SpecFormula]:
     """Equation (4), R1 and R2 each optional:
 
     □(B1 ↔ (C ∧ ⋀H ∧ R1 ∧ ¬M)),  □(B2 ↔ (C ∧ ⋀H ∧ R2 ∧ M)),
     □◇((C ∧ ⋀H) → (B1 ∨ B2)).
+
+    ``confirmed`` (``confirm: k``, docs/semantics.md, fix 8) stands for M: the formula
+    "M has read true for k consecutive steps" of :func:`confirmation_counter`;
+    ``health_views`` replaces the held health sensors. Without them the formulas are
+    exactly the paper's.
     """
     r1 = [Var(region_1)] if region_1 else []
     r2 = [Var(region_2)] if region_2 else []
-    m = mission.formula()
-    first = conj([Var(command), *_all(health), *r1, neg(m)])
-    second = conj([Var(command), *_all(health), *r2, m])
+    m = mission.formula() if confirmed is None else confirmed
+    healthy = _health(health, health_views)
+    first = conj([Var(command), *healthy, *r1, neg(m)])
+    second = conj([Var(command), *healthy, *r2, m])
     safety = (
         SpecFormula(Iff(Var(behavior_1), first), (provenance,), f"play:{command}:{behavior_1}"),
         SpecFormula(Iff(Var(behavior_2), second), (provenance,), f"play:{command}:{behavior_2}"),
     )
-    trigger = conj([Var(command), *_all(health)])
+    trigger = conj([Var(command), *healthy])
     liveness = SpecFormula(
         Implies(trigger, disj([Var(behavior_1), Var(behavior_2)])),
         (provenance,),
@@ -195,6 +222,7 @@ def contingency(
     *,
     triggered: bool = True,
     masked_by: Sequence[tuple[Sequence[str], Sequence[str]]] = (),
+    health_views: HealthViews | None = None,
 ) -> tuple[SpecFormula, SpecFormula]:
     """Equation (7), the Contingency Structure (Hf, Ht, Bc, R).
 
@@ -211,17 +239,94 @@ def contingency(
     of higher priority. Each adds ¬T' = ¬(⋀¬Hf' ∧ ⋀Ht') to the safety condition and to the
     liveness trigger, so the template applies only while none of them is triggered; with
     none (the default) the formulas are exactly those above.
+
+    ``health_views`` (fix 8) replaces every held health sensor, in Hf, Ht and the masks,
+    by its "held healthy" formula: a held sensor counts as failed until it has read true
+    for k consecutive steps.
     Returns (safety, liveness).
     """
-    failed = [neg(Var(h)) for h in health_false]
+    views = health_views
+    failed = [neg(h) for h in _health(health_false, views)]
     region_part = [Var(region)] if region else []
-    masks = [neg(conj([*(neg(Var(h)) for h in hf), *_all(ht)])) for hf, ht in masked_by]
-    condition = conj(region_part + (failed if triggered else []) + _all(health_true) + masks)
+    masks = [
+        neg(conj([*(neg(h) for h in _health(hf, views)), *_health(ht, views)]))
+        for hf, ht in masked_by
+    ]
+    condition = conj(
+        region_part + (failed if triggered else []) + _health(health_true, views) + masks
+    )
     safety = SpecFormula(
         Iff(Var(behavior), condition), (provenance,), f"contingency:{label}:{behavior}"
     )
-    trigger = conj(failed + _all(health_true) + masks)
+    trigger = conj(failed + _health(health_true, views) + masks)
     liveness = SpecFormula(
         Implies(trigger, Var(behavior)), (provenance,), f"contingency:{label}:liveness"
     )
     return safety, liveness
+
+
+def counted(counter: str, k: int) -> Formula:
+    """``counter >= k``: the literal a counter counts has read true for the last k steps
+    (docs/semantics.md, fix 8)."""
+    return Compare(">=", IntVar(counter), IntConst(k))
+
+
+def confirmation_counter(
+    literal: Literal,
+    counter: str,
+    high: int,
+    provenance: Provenance,
+    *,
+    held: bool = False,
+) -> tuple[SpecFormula, tuple[SpecFormula, ...]]:
+    """The counter of ``confirm: k`` and ``hold: k`` (docs/semantics.md, fix 8): a system
+    variable c in 0..high that counts the consecutive steps the literal L has read true,
+    saturating at ``high``. The system sets it from the inputs it has seen, so the
+    controller computes it and the verifier checks it like every other guarantee.
+
+    Safety (the next value from the next input):
+
+        □(¬◯L → ◯c = 0)     □((◯L ∧ c < high) → ◯c = c + 1)     □((◯L ∧ c = high) → ◯c = high)
+
+    Initial: (L → c = 1) ∧ (¬L → c = 0) for a confirmation (no reading before the first
+    step counts), (L → c = high) ∧ (¬L → c = 0) for a hold (``held``: the sensor was
+    healthy before the mission, as (6) assumes). Returns (initial, safety formulas).
+    """
+    c = IntVar(counter)
+    c_next = IntVar(counter, primed=True)
+    lit = literal.formula()
+    lit_next = Next(lit)
+    top = IntConst(high)
+    start = high if held else 1
+    label = f"{'hold' if held else 'confirm'}:{counter}"
+    init = SpecFormula(
+        conj(
+            [
+                Implies(lit, Compare("=", c, IntConst(start))),
+                Implies(neg(lit), Compare("=", c, IntConst(0))),
+            ]
+        ),
+        (provenance,),
+        f"{label}:init",
+    )
+    safety = (
+        SpecFormula(
+            Implies(neg(lit_next), Compare("=", c_next, IntConst(0))),
+            (provenance,),
+            f"{label}:reset",
+        ),
+        SpecFormula(
+            Implies(
+                conj([lit_next, Compare("<", c, top)]),
+                Compare("=", c_next, Arith("+", c, IntConst(1))),
+            ),
+            (provenance,),
+            f"{label}:count",
+        ),
+        SpecFormula(
+            Implies(conj([lit_next, Compare("=", c, top)]), Compare("=", c_next, top)),
+            (provenance,),
+            f"{label}:saturate",
+        ),
+    )
+    return init, safety
