@@ -67,14 +67,25 @@ def _run(cli: Sequence[str], cwd: Path = ROOT) -> subprocess.CompletedProcess[st
 def test_isr_team_is_realizable_and_verified(team: tuple[TeamProduct, SymbolicController]) -> None:
     product, controller = team
     assert product.vehicles == ("uav-1", "uav-2", "uav-3")
-    assert [c.name for c in product.constraints] == ["one-at-cs", "bc-watched"]
-    at_most, coverage = product.constraints
+    assert [c.name for c in product.constraints] == [
+        "one-at-cs",
+        "bc-watched",
+        "refuel-to-full",
+        "refuelling-ends",
+    ]
+    at_most, coverage = product.constraints[:2]
     assert isinstance(at_most, AtMost) and at_most.vehicles == product.vehicles
     assert isinstance(coverage, Coverage) and coverage.vehicles == BC_TEAM
     # the team constraints are part of the spec the controller is verified against
     labels = {f.label for _, items in controller.spec.parts() for f in items}
     team_labels = {label for label in labels if label.startswith("team:")}
-    assert team_labels == {"team:one-at-cs", "team:bc-watched:hold", "team:bc-watched:reach"}
+    assert {"team:one-at-cs", "team:bc-watched:hold", "team:bc-watched:reach"} <= team_labels
+    assert {label.split(":")[1] for label in team_labels} == {
+        "one-at-cs",
+        "bc-watched",
+        "refuel-to-full",
+        "refuelling-ends",
+    }
     verdict = verify_symbolic(controller)
     assert verdict.ok, verdict.summary()
     assert verdict.goals == len(controller.spec.sys_liveness) == 13
@@ -418,6 +429,8 @@ def test_team_json_outputs() -> None:
     assert {c["constraint"]: c["held"] for c in run["checks"]} == {
         "one-at-cs": True,
         "bc-watched": True,
+        "refuel-to-full": True,
+        "refuelling-ends": True,
     }
     for step in run["steps"]:
         assert [v["region"] for v in step["vehicles"].values()].count("R_CS") <= 1

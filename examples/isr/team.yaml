@@ -28,11 +28,25 @@ constraints:
   - name: bc-watched
     coverage: {team: bc-team, region: R_BC, while: TrackTargetBC}
     description: one UAV of bc-team stays over the building complex while it tracks
+  # a refuel takes time: a UAV low on fuel at the station stays until its tank is full,
+  # and the station does fill it (without these, "refuelled" would mean one visit)
+  - name: refuel-to-full
+    guarantee: "G ((uav-1.R_CS & !uav-1.Fuel -> X uav-1.R_CS) & (uav-2.R_CS & !uav-2.Fuel -> X uav-2.R_CS) & (uav-3.R_CS & !uav-3.Fuel -> X uav-3.R_CS))"
+    description: a UAV refuelling at the station stays there until its tank is full
+  - name: refuelling-ends
+    assumption: "G F (!uav-1.Refuel | uav-1.Fuel) & G F (!uav-2.Refuel | uav-2.Fuel) & G F (!uav-3.Refuel | uav-3.Fuel)"
+    description: the station fills a tank in finite time
 
 world:
   seed: 7
   targets:
     - {name: truck, at: [8, 2]}           # in the building complex R_BC
+  # the demo (docs/team.md): playcall fleet examples/isr/team.yaml --duration 40
+  # both trackers run low on fuel at once; they refuel one after the other, and R_BC
+  # stays watched
+  faults:
+    - {at: 12, vehicle: uav-1, fail: Fuel}
+    - {at: 12, vehicle: uav-2, fail: Fuel}
 
 script:
   - {at: 2, call: TrackTargetBC, team: bc-team}

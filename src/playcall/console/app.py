@@ -206,6 +206,8 @@ class Console:
         self.kits: dict[str, VehicleKit] = fleet_kits(self.fleet)
         self.live = LiveState(self.fleet, self.kits, mission_time=backend.mission_time)
         self.live.attach(backend.monitor)
+        if backend.team is not None:
+            self.live.attach_team(backend.team)
         self.sessions = Sessions(backend.operator_keys if self.fleet.operators else backend.key)
         self.secure_cookie = secure_cookie
         self.ack_timeout = ack_timeout
@@ -244,6 +246,7 @@ class Console:
             Route("/api/vehicles/{vehicle}/sensors", self.inject, methods=["POST"]),
             Route("/api/teams/{team}/call", self.call_team, methods=["POST"]),
             Route("/api/alerts", self.alerts, methods=["GET"]),
+            Route("/api/team", self.team, methods=["GET"]),
             Route("/api/activity", self.activity, methods=["GET"]),
             Route("/api/playbooks", self.playbooks, methods=["GET"]),
             Route("/api/playbooks/check", self.check_draft, methods=["POST"]),
@@ -478,6 +481,16 @@ class Console:
                 {"team": name, "members": list(members), "plays": self.team_plays(members)}
                 for name, members in self.fleet.teams
             ],
+            "constraints": [
+                {
+                    "name": c.name,
+                    "kind": c.kind,
+                    "summary": c.summary(),
+                    "vehicles": list(c.vehicles),
+                    "description": c.description,
+                }
+                for c in self.fleet.constraints
+            ],
             "map": {
                 "layers": layers,
                 "bounds": [minx, miny, maxx, maxy],
@@ -549,6 +562,17 @@ class Console:
 
     async def alerts(self, request: Request) -> Response:
         return JSONResponse(self.live.alerts(self._after(request)))
+
+    async def team(self, request: Request) -> Response:
+        del request
+        status = self.live.team()
+        if status is None:
+            raise ApiError(
+                404,
+                f"fleet {self.fleet.name} has no team constraints (docs/team.md): there is "
+                "no team coordinator",
+            )
+        return JSONResponse(status)
 
     async def activity(self, request: Request) -> Response:
         return JSONResponse(self.live.activity(self._after(request)))

@@ -16,7 +16,6 @@ own), and the mission log that calls are attributed in.
 
 from __future__ import annotations
 
-import queue
 import threading
 import time
 from collections.abc import Mapping, Sequence
@@ -24,78 +23,19 @@ from pathlib import Path
 from typing import Any
 
 from playcall.controller.symbolic import AnyController
-from playcall.fleet.agent import VehicleAgent
+from playcall.fleet.agent import ScaledAgent, VehicleAgent
 from playcall.fleet.bus import Bus
 from playcall.fleet.messages import new_id
 from playcall.fleet.missionlog import MissionLog
 from playcall.fleet.model import Fleet, FleetError
 from playcall.fleet.operator import FleetMonitor, Operator
 from playcall.fleet.runner import EmbeddedFleet
-from playcall.sim.continuous import StepRecord
+from playcall.fleet.teamrun import TeamRuntime
 
 MIN_STATE_RATE = 5.0
 """State messages per second at least, in the embedded fleet (for smooth motion)."""
 
 MAX_TIME_SCALE = 50.0
-
-
-class ScaledAgent(VehicleAgent):
-    """A vehicle agent whose world runs ``time_scale`` times faster than the wall clock.
-
-    The simulation itself is unchanged (same fixed step ``world.dt``, same results): only
-    the wall-clock period between two ticks is ``world.dt / time_scale``. State messages
-    keep their wall-clock rate, and a step with executor events (an assumption violation,
-    a fallback) is published at once. Message freshness is judged on the wall clock.
-    """
-
-    time_scale: float = 1.0
-
-    def _on_step(self, record: StepRecord) -> None:
-        super()._on_step(record)
-        if record.events and record.reason != "reset":
-            # a state message carries the events of the last step only: publish this
-            # one before a later step (several may run per loop) hides its events
-            self._publish_state("change")
-
-    def run(self, duration: float | None = None, stop: threading.Event | None = None) -> None:
-        dt = self.world.dt / self.time_scale
-        period = 1.0 / self.state_rate
-        begin = time.monotonic()
-        next_tick = begin + dt
-        next_state = begin + period
-        while not self._stop.is_set() and not (stop is not None and stop.is_set()):
-            now = time.monotonic()
-            if duration is not None and now - begin >= duration:
-                break
-            wait = max(0.0, min(next_tick, next_state) - now)
-            if duration is not None:
-                wait = min(wait, max(0.0, begin + duration - now))
-            try:
-                item: tuple[str, str, bytes] | None = self._inbox.get(timeout=min(wait, 0.25))
-            except queue.Empty:
-                item = None
-            while item is not None:
-                self.handle(*item)
-                try:
-                    item = self._inbox.get_nowait()
-                except queue.Empty:
-                    item = None
-            now = time.monotonic()
-            ticks = 0
-            while now >= next_tick and ticks < 20:  # catch up a little, then skip
-                self.tick()
-                ticks += 1
-                next_tick += dt
-            if now - next_tick > 5 * dt:
-                self._count("overrun")
-                next_tick = now + dt
-            if self._dirty:
-                self._publish_state("change")
-            if now >= next_state:
-                self._publish_state("periodic")
-                next_state += period
-                if now - next_state > period:
-                    next_state = now + period
 
 
 class ScaledEmbeddedFleet(EmbeddedFleet):
@@ -109,8 +49,7 @@ class ScaledEmbeddedFleet(EmbeddedFleet):
         operator_keys: Mapping[str, bytes] | None = None,
         **kwargs: Any,
     ) -> None:
-        super().__init__(fleet, **kwargs)
-        self.time_scale = time_scale
+        super().__init__(fleet, time_scale=time_scale, **kwargs)
         self.operator_keys = operator_keys
 
     def start_vehicle(self, vehicle: str) -> VehicleAgent:
@@ -150,6 +89,7 @@ class ConsoleBackend:
     operator: Operator
     log: MissionLog | None
     time_scale: float = 1.0
+    team: TeamRuntime | None = None  # the team's coordinator (fleets with constraints)
 
     def __init__(
         self, fleet: Fleet, key: bytes, operator_keys: Mapping[str, bytes] | None = None
@@ -242,6 +182,7 @@ class EmbeddedBackend(ConsoleBackend):
         )
         self.log = self.runner.log
         self.monitor = self.runner.monitor
+        self.team = self.runner.team
         self.operator = self._make_operator(self.runner.bus)
 
     def start(self) -> EmbeddedBackend:
@@ -290,14 +231,22 @@ class ZenohBackend(ConsoleBackend):
             fleet, bus, key=self.key, log=self.log, record_feed=self.log is not None
         )
         self.operator = self._make_operator(bus)
+        # as the fleet's operator the console directs a constrained team; joined to
+        # another operator's fleet, that operator does
+        if self.role == "operator" and fleet.constraints:
+            self.team = TeamRuntime(fleet, bus, self.monitor, key=self.key, log=self.log)
 
     def start(self) -> ZenohBackend:
         self.started = time.monotonic()
         self.monitor.start()
+        if self.team is not None:
+            self.team.start()
         self.monitor.refresh(timeout=1.0)
         return self
 
     def close(self) -> None:
+        if self.team is not None:
+            self.team.close()
         self.monitor.close()
         self.bus.close()
         if self.log is not None:

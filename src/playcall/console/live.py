@@ -10,7 +10,10 @@ and never renumbered, so a client asks for "everything after N".
 
 Alerts are raised on: a health sensor that fails (and is restored), a contingency
 that takes over from the play (and hands back), an assumption violation or fallback
-of the controller, and a vehicle that is lost (and found again).
+of the controller, and a vehicle that is lost (and found again). With a team
+coordinator (:meth:`LiveState.attach_team`) its picture of the team constraints is
+part of the state (``team``) and its alerts (a vehicle it relies on lost, the safe
+fallback, a cover lost) are alerts too.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from typing import Any
 
 from playcall.fleet.model import Fleet
 from playcall.fleet.operator import FleetMonitor, VehicleStatus
+from playcall.fleet.teamrun import TeamRuntime
 from playcall.playbook.model import Playbook
 from playcall.sim.continuous import ENERGY, energy_sensor
 
@@ -220,6 +224,8 @@ class LiveState:
         self.version = 0
         self._listeners: list[Callable[[], None]] = []
         self._monitor: FleetMonitor | None = None
+        self._team: TeamRuntime | None = None
+        self.team_version = 0
 
     # --- wiring -------------------------------------------------------------------
 
@@ -230,6 +236,34 @@ class LiveState:
             if status.alive is not None or status.state is not None:
                 self.update(status)
         return self
+
+    def attach_team(self, team: TeamRuntime) -> LiveState:
+        """Show the team coordinator's constraints and raise its alerts."""
+        self._team = team
+        team.on_change(self._team_changed)
+        for alert in team.alerts:
+            self._team_changed(alert)
+        return self
+
+    def _team_changed(self, alert: dict[str, Any] | None) -> None:
+        # called on the coordinator's thread, holding its lock: take only ours here
+        # (readers ask the coordinator for its status before they take ours)
+        with self._lock:
+            if alert is not None:
+                self._alert(
+                    self.mission_time(),
+                    alert.get("vehicle"),
+                    str(alert["kind"]),
+                    str(alert["level"]),
+                    str(alert["message"]),
+                )
+            self.team_version += 1
+            self.version += 1
+        self._notify()
+
+    def team(self) -> dict[str, Any] | None:
+        """The team coordinator's status (None without team constraints)."""
+        return self._team.status() if self._team is not None else None
 
     def on_change(self, listener: Callable[[], None]) -> None:
         self._listeners.append(listener)
@@ -470,9 +504,10 @@ class LiveState:
         with self._lock:
             return _tail(self._activity, self._activity_count, after)
 
-    def _snapshot(self) -> dict[str, Any]:
+    def _snapshot(self, team: dict[str, Any] | None = None) -> dict[str, Any]:
         vehicles = self._vehicles
         return {
+            "team": team,
             "version": self.version,
             "time": round(self.mission_time(), 3),
             "vehicles": [self._vehicle_json(e) for e in vehicles.values()],
@@ -489,23 +524,30 @@ class LiveState:
             trails={v: e.trail_count for v, e in self._vehicles.items()},
             alerts=self._alert_count,
             activity=self._activity_count,
+            team=self.team_version,
         )
 
     def snapshot(self) -> dict[str, Any]:
         """Everything, for a new client."""
+        team = self.team()
         with self._lock:
-            return self._snapshot()
+            return self._snapshot(team)
 
     def snapshot_and_cursor(self) -> tuple[dict[str, Any], Cursor]:
         """A snapshot and the cursor just after it (for :meth:`changes`)."""
+        team = self.team()
         with self._lock:
-            return self._snapshot(), self._cursor()
+            return self._snapshot(team), self._cursor()
 
     def changes(self, cursor: Cursor) -> list[dict[str, Any]]:
         """The WebSocket messages that bring a client at ``cursor`` up to date (and
         advance the cursor)."""
         out: list[dict[str, Any]] = []
+        team = self.team() if self._team is not None else None
         with self._lock:
+            if team is not None and cursor.team != self.team_version:
+                cursor.team = self.team_version
+                out.append({"type": "team", "team": team})
             for vid, entry in self._vehicles.items():
                 if entry.version == cursor.versions.get(vid):
                     continue
@@ -538,6 +580,7 @@ class Cursor:
     trails: dict[str, int]
     alerts: int
     activity: int
+    team: int = -1
 
 
 __all__ = [

@@ -337,6 +337,13 @@ def openapi_document(fleet: str) -> dict[str, Any]:
         "/api/alerts": get(
             "Alerts", {"type": "array", "items": _ref("Alert")}, 400, parameters=[AFTER]
         ),
+        "/api/team": get(
+            "The team coordinator's picture of the team constraints (docs/team.md): who "
+            "holds each shared region and who waits for it, each coverage indicator, the "
+            "safe fallback, the team alerts",
+            {"type": "object"},
+            404,
+        ),
         "/api/activity": get(
             "Calls and injections made through the console, with who made them",
             {"type": "array", "items": _ref("Activity")},

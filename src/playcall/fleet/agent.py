@@ -35,8 +35,10 @@ from typing import Any
 
 from playcall.controller.symbolic import AnyController
 from playcall.fleet.bus import Bus, Handle
+from playcall.fleet.directed import DirectedStepper, directed_vehicles
 from playcall.fleet.messages import (
     DEFAULT_OPERATOR,
+    Directive,
     Freshness,
     Keys,
     Rejected,
@@ -46,6 +48,7 @@ from playcall.fleet.messages import (
     new_id,
     operator_of,
     parse_call,
+    parse_directive,
     parse_sensors,
     sign,
     verify,
@@ -204,6 +207,10 @@ class VehicleAgent:
         self._started_ms = 0
         self._calls: Freshness | None = None
         self._sensors: Freshness | None = None
+        self._directives: Freshness | None = None
+        # a vehicle named by a team constraint answers with the coordinator's directives
+        # (the joint controller's outputs for it) instead of its own controller's
+        self.directed = vehicle in directed_vehicles(fleet)
         self._last_call: str | None = None
         self._physical: str | None = None
         self._dirty = True
@@ -230,6 +237,11 @@ class VehicleAgent:
             self.stepper = self.sim.stepper
         else:
             self.stepper = Stepper(controller)
+        if self.directed:
+            directed = DirectedStepper(controller)
+            if self.sim is not None:
+                self.sim.stepper = directed
+            self.stepper = directed
         self.counters: dict[str, int] = {}
         self.last: StepRecord | None = None
         self._lock = threading.Lock()
@@ -260,6 +272,7 @@ class VehicleAgent:
         skew = int(security.max_skew_s * 1000)
         self._calls = Freshness(window_ms=window, skew_ms=skew, started_ms=self._started_ms)
         self._sensors = Freshness(window_ms=window, skew_ms=skew, started_ms=self._started_ms)
+        self._directives = Freshness(window_ms=window, skew_ms=skew, started_ms=self._started_ms)
         self._remember_calls(window)
         text, digest = controller_json(self.controller)
         self._controller_text, self._controller_digest = text, digest
@@ -275,6 +288,7 @@ class VehicleAgent:
                 "simulate": self.simulate,
                 "start": list(self.spec.start) if self.spec.start else None,
                 "teams": list(self.teams),
+                "directed": self.directed,
                 "pid": os.getpid(),
                 "host": socket.gethostname(),
             },
@@ -287,6 +301,10 @@ class VehicleAgent:
         for team in self.teams:
             self._handles.append(self.bus.subscribe(keys.team_call(team), self._queue("call")))
         self._handles.append(self.bus.subscribe(keys.sensors(self.vehicle), self._queue("sensors")))
+        if self.directed:
+            self._handles.append(
+                self.bus.subscribe(keys.directive(self.vehicle), self._queue("directive"))
+            )
         self._handles.append(self.bus.declare_queryable(keys.state(self.vehicle), self._answer))
         self._publish_state("start")
         self._handles.append(self.bus.declare_token(keys.alive(self.vehicle)))
@@ -403,6 +421,8 @@ class VehicleAgent:
             self._verify(kind, data)
             if kind == "call":
                 self._on_call(key, data)
+            elif kind == "directive":
+                self._on_directive(key, data)
             else:
                 self._on_sensors(key, data)
         except Rejected as rejected:
@@ -501,6 +521,30 @@ class VehicleAgent:
             self._on_step(record)
         self._dirty = True
 
+    def _on_directive(self, key: str, data: Mapping[str, Any]) -> None:
+        """The coordinator's answer for this vehicle (signed with the fleet key, fresh,
+        in order): applied at the next step (simulated: the next tick)."""
+        directive = parse_directive(data)
+        if directive.fleet != self.fleet.name:
+            raise Rejected("wrong-fleet", f"directive for fleet {directive.fleet!r}")
+        if directive.vehicle != self.vehicle or key != self.keys.directive(self.vehicle):
+            raise Rejected("wrong-target", f"directive for {directive.vehicle} on {key}")
+        assert self._directives is not None and isinstance(self.stepper, DirectedStepper)
+        self._directives.check(
+            ids=(f"nonce:{directive.nonce}",),
+            sender=directive.sender,
+            seq=directive.seq,
+            ts_ms=directive.ts_ms,
+            now_ms=self.now_ms(),
+        )
+        self.stepper.direct(directive)
+        self._count("directives")
+        if self.sim is None:
+            record = self._step_if_due("directive")
+            if record is not None:
+                self._on_step(record)
+        self._dirty = True
+
     def _step_if_due(self, reason: str) -> StepRecord | None:
         due = self.stepper.due(self._physical)
         if due is None:
@@ -522,7 +566,12 @@ class VehicleAgent:
             if record is not None:
                 self._on_step(record)
             return
+        before = self._physical
         result = self.sim.tick()
+        if result.region_changed:  # where the body is: what team constraints are about
+            self._record(
+                "region", {"from": before, "to": result.region}, sim_time=result.time
+            )
         for fault in result.faults:
             self._record("fault", {"fault": fault}, sim_time=result.time)
         if result.sensor_changes:
@@ -543,8 +592,18 @@ class VehicleAgent:
         with self._lock:
             self.last = record
         self._count("steps")
-        kind = "reset" if record.reason == "reset" else "transition"
-        self._record(kind, record.to_json(), step=record.step, sim_time=record.time)
+        data = record.to_json()
+        if record.reason == "reset":
+            kind = "reset"
+        elif isinstance(self.stepper, DirectedStepper):
+            # the joint controller's answer, not this vehicle's controller's: replay
+            # checks it on the coordinator's records (docs/team.md)
+            kind = "directed"
+            applied = self.stepper.applied
+            data["directive"] = _directive_json(applied)
+        else:
+            kind = "transition"
+        self._record(kind, data, step=record.step, sim_time=record.time)
         for event_kind, description in record.events:
             if event_kind in FALLBACK_KINDS:
                 self._record(
@@ -608,6 +667,12 @@ class VehicleAgent:
             "last_call": self._last_call,
             "physical_region": self._physical,
             "sim": self.sim.snapshot() if self.sim is not None else None,
+            "directed": self.directed,
+            "directive": (
+                _directive_json(self.stepper.applied)
+                if isinstance(self.stepper, DirectedStepper)
+                else None
+            ),
         }
 
     def _publish_state(self, reason: str) -> None:
@@ -674,6 +739,81 @@ class VehicleAgent:
         return seq
 
 
+def _directive_json(directive: Directive | None) -> dict[str, Any] | None:
+    if directive is None:
+        return None
+    return {
+        "sender": directive.sender,
+        "seq": directive.seq,
+        "step": directive.step,
+        "team": directive.team,
+        "reason": directive.reason,
+    }
+
+
+class ScaledAgent(VehicleAgent):
+    """A vehicle agent whose world runs ``time_scale`` times faster than the wall clock.
+
+    The simulation itself is unchanged (same fixed step ``world.dt``, same results): only
+    the wall-clock period between two ticks is ``world.dt / time_scale``. State messages
+    keep their wall-clock rate, and a step with executor events (an assumption violation,
+    a fallback) is published at once. Message freshness is judged on the wall clock.
+    """
+
+    time_scale: float = 1.0
+
+    def _on_step(self, record: StepRecord) -> None:
+        super()._on_step(record)
+        if record.events and record.reason != "reset":
+            # a state message carries the events of the last step only: publish this
+            # one before a later step (several may run per loop) hides its events
+            self._publish_state("change")
+
+    def run(self, duration: float | None = None, stop: threading.Event | None = None) -> None:
+        dt = self.world.dt / self.time_scale
+        period = 1.0 / self.state_rate
+        begin = time.monotonic()
+        next_tick = begin + dt
+        next_state = begin + period
+        while not self._stop.is_set() and not (stop is not None and stop.is_set()):
+            now = time.monotonic()
+            if duration is not None and now - begin >= duration:
+                break
+            wait = max(0.0, min(next_tick, next_state) - now)
+            if duration is not None:
+                wait = min(wait, max(0.0, begin + duration - now))
+            try:
+                item: tuple[str, str, bytes] | None = self._inbox.get(timeout=min(wait, 0.25))
+            except queue.Empty:
+                item = None
+            while item is not None:
+                self.handle(*item)
+                try:
+                    item = self._inbox.get_nowait()
+                except queue.Empty:
+                    item = None
+            now = time.monotonic()
+            ticks = 0
+            while now >= next_tick and ticks < 20:  # catch up a little, then skip
+                self.tick()
+                ticks += 1
+                next_tick += dt
+                if self._dirty and self.directed:
+                    # a directed vehicle's coordinator decides on what it reports: a
+                    # region entered or left is published before the next tick
+                    self._publish_state("change")
+            if now - next_tick > 5 * dt:
+                self._count("overrun")
+                next_tick = now + dt
+            if self._dirty:
+                self._publish_state("change")
+            if now >= next_state:
+                self._publish_state("periodic")
+                next_state += period
+                if now - next_state > period:
+                    next_state = now + period
+
+
 def main() -> None:  # pragma: no cover - exercised through subprocesses
     from playcall.fleet.commands import vehicle_command
 
@@ -684,4 +824,10 @@ if __name__ == "__main__":  # pragma: no cover
     main()
 
 
-__all__ = ["VehicleAgent", "check_controller", "load_vehicle_controller", "synthesize_playbook"]
+__all__ = [
+    "ScaledAgent",
+    "VehicleAgent",
+    "check_controller",
+    "load_vehicle_controller",
+    "synthesize_playbook",
+]

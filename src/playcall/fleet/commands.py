@@ -455,6 +455,14 @@ def status_command(
 )
 @click.option("--listen", multiple=True, metavar="ENDPOINT", help="--zenoh: listen here.")
 @click.option(
+    "--time-scale",
+    type=float,
+    default=1.0,
+    show_default=True,
+    help="--embedded: simulated seconds per wall-clock second (up to 50); the script's "
+    "times are mission seconds. The simulation is unchanged, only faster.",
+)
+@click.option(
     "--workdir",
     type=click.Path(file_okay=False),
     help="--zenoh: directory for the controllers and the agents' stderr (default: temp).",
@@ -489,24 +497,31 @@ def fleet_command(
     workdir: str | None,
     foxglove_port: int | None = None,
     ros2: bool = False,
+    time_scale: float = 1.0,
 ) -> None:
     """Run the whole simulated fleet of FLEET_FILE on this machine.
 
     Plays the fleet file's `script` of calls; other terminals can call plays and watch
-    with `playcall call` and `playcall status` when it runs with --zenoh.
+    with `playcall call` and `playcall status` when it runs with --zenoh. With team
+    `constraints:` the team's coordinator runs here too (docs/team.md): the status
+    shows who holds each shared region and whether each covered region is covered,
+    and every team alert is printed as it happens.
     """
     from playcall.errors import plural
     from playcall.fleet.loader import load_fleet
     from playcall.fleet.operator import render_table
     from playcall.fleet.runner import EmbeddedFleet, ProcessFleet
+    from playcall.fleet.teamrun import render_team
 
     fleet = load_fleet(fleet_file)
+    if time_scale != 1.0 and not embedded:
+        raise click.UsageError("--time-scale runs the embedded fleet only (not --zenoh)")
     key = fleet.key()
     log_path = Path(log_file) if log_file else Path(f"{fleet.name}-mission.db")
     runner: EmbeddedFleet | ProcessFleet
     scratch: tempfile.TemporaryDirectory[str] | None = None
     if embedded:
-        runner = EmbeddedFleet(fleet, key=key, log_path=log_path)
+        runner = EmbeddedFleet(fleet, key=key, log_path=log_path, time_scale=time_scale)
     else:
         if workdir is None:
             scratch = tempfile.TemporaryDirectory(prefix="playcall-fleet-")
@@ -517,6 +532,13 @@ def fleet_command(
     mode = "embedded" if embedded else f"zenoh, listening on {', '.join(runner_listen(runner))}"
     count = plural(len(fleet.vehicles), "vehicle")
     click.echo(f"fleet {fleet.name}: {count} ({mode}); log {log_path}")
+    team = runner.team
+    if team is not None:
+        click.echo(
+            f"team coordinator: the joint controller of {', '.join(team.vehicles)} "
+            f"({plural(len(team.constraints), 'team constraint')}) directs them"
+        )
+    alerts_shown = 0
     interrupted = False
     views = None
     try:
@@ -534,6 +556,14 @@ def fleet_command(
                 target = call.vehicle or f"team {call.team}"
                 mission = runner.script.mission_time or 0.0
                 click.echo(f"[{mission:6.1f}s] call {call.play} -> {target}")
+            if team is not None:
+                for alert in team.alerts:
+                    if alert["id"] < alerts_shown:
+                        continue
+                    alerts_shown = alert["id"] + 1
+                    mission = runner.script.mission_time or 0.0
+                    level = "TEAM ALERT" if alert["level"] == "danger" else "team"
+                    click.echo(f"[{mission:6.1f}s] {level}: {alert['message']}")
             time.sleep(0.05)
             if time.monotonic() >= next_status:
                 next_status += status_every
@@ -543,16 +573,21 @@ def fleet_command(
                     runner.monitor.snapshot(), title=title, roles=fleet.world.roles
                 )
                 click.echo(table, nl=False)
+                if team is not None:
+                    click.echo(render_team(team.status()), nl=False)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         statuses = runner.monitor.snapshot()
+        final_team = team.status() if team is not None else None
         if views is not None:
             views.close()
         runner.close()
         if scratch is not None:
             scratch.cleanup()
     click.echo(render_table(statuses, title="final", roles=fleet.world.roles), nl=False)
+    if final_team is not None:
+        click.echo(render_team(final_team), nl=False)
     click.echo(f"mission log: {log_path} (check it with `playcall replay {log_path}`)")
     if interrupted:
         click.echo("interrupted", err=True)

@@ -61,6 +61,11 @@ class Keys:
     def alive(self, vehicle: str) -> str:
         return f"{self.root}/{vehicle}/alive"
 
+    def directive(self, vehicle: str) -> str:
+        """Where a team's coordinator sends a directed vehicle its part of the joint
+        controller's answer (docs/team.md, "In the fleet")."""
+        return f"{self.root}/{vehicle}/directive"
+
     @property
     def log(self) -> str:
         return f"{self.root}/log"
@@ -338,6 +343,96 @@ def parse_sensors(data: Mapping[str, Any]) -> SensorUpdate:
     )
 
 
+@dataclass(frozen=True, slots=True)
+class Directive:
+    """A coordinator's answer for one directed vehicle (docs/team.md, "In the fleet"):
+    the values of the vehicle's outputs (its own names: ``region``, its behaviors) that
+    the joint controller chose at joint ``step`` (controller ``state``, None in the joint
+    controller's fallback), with the kinds of that step's executor ``events``. Signed
+    with the fleet key: only the operator's station and the vehicles hold it, so an
+    operator who can call plays cannot steer a vehicle by hand."""
+
+    fleet: str
+    vehicle: str
+    sender: str
+    seq: int
+    ts_ms: int
+    nonce: str
+    step: int
+    state: int | None
+    values: tuple[tuple[str, int], ...]
+    team: str = ""
+    reason: str = ""
+    events: tuple[str, ...] = ()
+
+    def body(self) -> dict[str, Any]:
+        return {
+            "type": "directive",
+            "fleet": self.fleet,
+            "vehicle": self.vehicle,
+            "sender": self.sender,
+            "seq": self.seq,
+            "ts_ms": self.ts_ms,
+            "nonce": self.nonce,
+            "step": self.step,
+            "state": self.state,
+            "values": dict(self.values),
+            "team": self.team,
+            "reason": self.reason,
+            "events": list(self.events),
+        }
+
+    def signed(self, key: bytes) -> dict[str, Any]:
+        return sign(key, self.body())
+
+
+def parse_directive(data: Mapping[str, Any]) -> Directive:
+    if data.get("type") != "directive":
+        raise Rejected("malformed", "type is not 'directive'")
+    values = _require(data, "values", dict)
+    if len(values) > 256:
+        raise Rejected("malformed", "too many output values")
+    checked: list[tuple[str, int]] = []
+    for name, value in values.items():
+        if not isinstance(name, str) or len(name) > MAX_NAME:
+            raise Rejected("malformed", "output names must be strings")
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+            raise Rejected("malformed", f"output {name} must be an integer >= 0")
+        checked.append((name, value))
+    state = data.get("state")
+    if state is not None and (not isinstance(state, int) or isinstance(state, bool)):
+        raise Rejected("malformed", "state must be an integer or null")
+    events = data.get("events", [])
+    if not isinstance(events, list) or not all(
+        isinstance(e, str) and len(e) <= MAX_NAME for e in events
+    ):
+        raise Rejected("malformed", "events must be a list of names")
+    seq = _require(data, "seq", int)
+    ts = _require(data, "ts_ms", int)
+    step = _require(data, "step", int)
+    if seq < 0 or ts < 0 or step < 0:
+        raise Rejected("malformed", "seq, ts_ms and step must be >= 0")
+    team = data.get("team", "")
+    reason = data.get("reason", "")
+    for name, text in (("team", team), ("reason", reason)):
+        if not isinstance(text, str) or len(text) > MAX_NAME:
+            raise Rejected("malformed", f"field {name!r} must be a short string")
+    return Directive(
+        fleet=_require(data, "fleet", str),
+        vehicle=_require(data, "vehicle", str),
+        sender=_require(data, "sender", str),
+        seq=seq,
+        ts_ms=ts,
+        nonce=_require(data, "nonce", str),
+        step=step,
+        state=state,
+        values=tuple(sorted(checked)),
+        team=team,
+        reason=reason,
+        events=tuple(events),
+    )
+
+
 def parse_state(data: Mapping[str, Any]) -> dict[str, Any]:
     """Check the fields of a state message that the operator relies on."""
     if data.get("type") != "state":
@@ -441,6 +536,7 @@ __all__ = [
     "DEFAULT_OPERATOR",
     "MAX_MESSAGE_BYTES",
     "Call",
+    "Directive",
     "Freshness",
     "Keys",
     "Rejected",
@@ -454,6 +550,7 @@ __all__ = [
     "new_nonce",
     "operator_of",
     "parse_call",
+    "parse_directive",
     "parse_sensors",
     "parse_state",
     "sign",

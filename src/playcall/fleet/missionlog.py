@@ -33,6 +33,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import re
 import sqlite3
 import threading
 import time
@@ -92,6 +93,12 @@ KINDS = (
     "vehicle-found",  # ... appear
     "call-sent",  # the operator sent a call
     "stop",  # an agent stops
+    "region",  # a simulated vehicle's body entered another region
+    "directed",  # a directed vehicle applied its coordinator's directive (docs/team.md)
+    "team-directive",  # the coordinator sent a vehicle its part of a joint step
+    "team-hold",  # the coordinator holds a directive back until a constraint allows it
+    "team-alert",  # a team alert: a vehicle the coordinator relies on lost, a cover lost
+    "team-fallback",  # the team's safe fallback starts or ends
 )
 
 
@@ -464,6 +471,33 @@ def _events(result: Any) -> list[str]:
     return [e.kind for e in result.events]
 
 
+def _team_aliases(boot: Record) -> dict[str, str]:
+    """A team coordinator's boot (``team`` and ``vehicles`` in its data): an alias per
+    vehicle ID. Its joint controller names variables ``uav-1.region``, which the formula
+    reader of controller files does not take (a ``-`` in a name), so it is read with the
+    IDs aliased (``team_v0.region``) and its answers compared under the real names."""
+    vehicles = boot.data.get("vehicles")
+    if "team" not in boot.data or not isinstance(vehicles, list):
+        return {}
+    return {str(v): f"team_v{k}" for k, v in enumerate(vehicles)}
+
+
+def _alias_text(text: str, aliases: Mapping[str, str]) -> str:
+    for vehicle in sorted(aliases, key=len, reverse=True):
+        pattern = r"(?<![\w.-])" + re.escape(vehicle) + r"\."
+        text = re.sub(pattern, aliases[vehicle] + ".", text)
+    return text
+
+
+def _unalias(values: Mapping[str, int], aliases: Mapping[str, str]) -> dict[str, int]:
+    back = {alias + ".": vehicle + "." for vehicle, alias in aliases.items()}
+    out: dict[str, int] = {}
+    for name, value in values.items():
+        head, dot, rest = name.partition(".")
+        out[back.get(head + dot, head + dot) + rest if dot else name] = value
+    return out
+
+
 def replay(paths: Sequence[str | Path]) -> ReplayResult:
     """Re-run every vehicle run of the logs and compare (see the module docstring)."""
     from playcall.runtime.executor import ExecutorError
@@ -510,8 +544,10 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
                 ),
                 len(records),
             )
+        aliases = _team_aliases(boot)
         if digest not in loaded:
-            loaded[digest] = controller_from_json(json.loads(controllers[digest]), f"log:{digest}")
+            text = _alias_text(controllers[digest], aliases) if aliases else controllers[digest]
+            loaded[digest] = controller_from_json(json.loads(text), f"log:{digest}")
         executor = make_executor(loaded[digest])
         started = False
         for record in run:
@@ -519,6 +555,8 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
                 continue
             data = record.data
             inputs = {str(k): int(v) for k, v in dict(data.get("inputs", {})).items()}
+            if aliases:
+                inputs = {_alias_text(k, aliases): v for k, v in inputs.items()}
             try:
                 if record.kind == "reset":
                     result = executor.reset(inputs)
@@ -563,7 +601,7 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
             got = {
                 "step": result.step,
                 "state": result.state,
-                "values": dict(result.values),
+                "values": _unalias(result.values, aliases) if aliases else dict(result.values),
                 "events": _events(result),
             }
             if logged != got:

@@ -8,7 +8,10 @@
 
 Both give an :class:`~playcall.fleet.operator.Operator` and a
 :class:`~playcall.fleet.operator.FleetMonitor`, can kill and restart a vehicle, play the
-fleet file's ``script`` of calls, and write one mission log.
+fleet file's ``script`` of calls, and write one mission log. When the fleet file has
+team ``constraints:``, both also run the team's coordinator
+(:class:`~playcall.fleet.teamrun.TeamRuntime`, ``team``): the vehicles the constraints
+name are directed by the joint controller (docs/team.md, "In the fleet").
 """
 
 from __future__ import annotations
@@ -24,13 +27,19 @@ from pathlib import Path
 from typing import IO, Any
 
 from playcall.controller.jsonio import save_controller
-from playcall.controller.symbolic import AnyController
-from playcall.fleet.agent import VehicleAgent, check_controller, load_vehicle_controller
+from playcall.controller.symbolic import AnyController, SymbolicController
+from playcall.fleet.agent import (
+    ScaledAgent,
+    VehicleAgent,
+    check_controller,
+    load_vehicle_controller,
+)
 from playcall.fleet.bus import EmbeddedBus, EmbeddedNetwork
 from playcall.fleet.missionlog import MissionLog
 from playcall.fleet.model import Fleet, FleetError, ScriptCall
 from playcall.fleet.operator import FleetMonitor, Operator
 from playcall.fleet.script import ScriptRunner
+from playcall.fleet.teamrun import TeamRuntime
 
 
 def fleet_controllers(
@@ -56,6 +65,25 @@ def fleet_controllers(
     return out
 
 
+MAX_TIME_SCALE = 50.0
+"""The embedded fleet's world runs at most this many times faster than the wall clock."""
+
+
+def _team_runtime(
+    fleet: Fleet,
+    bus: Any,
+    monitor: FleetMonitor,
+    key: bytes,
+    log: MissionLog | None,
+    controller: SymbolicController | None,
+) -> TeamRuntime | None:
+    """The fleet's team coordinator when its file has team constraints (its joint
+    controller synthesized and verified now, or from the controller cache)."""
+    if not fleet.constraints:
+        return None
+    return TeamRuntime(fleet, bus, monitor, key=key, log=log, controller=controller)
+
+
 class EmbeddedFleet:
     """All agents in this process (see the module docstring)."""
 
@@ -68,10 +96,17 @@ class EmbeddedFleet:
         controllers: Mapping[str, AnyController] | None = None,
         state_rate: float | None = None,
         log_states: bool | None = None,
+        time_scale: float = 1.0,
+        team_controller: SymbolicController | None = None,
     ) -> None:
+        if not 0 < time_scale <= MAX_TIME_SCALE:
+            raise FleetError(
+                f"the time scale must be in (0, {MAX_TIME_SCALE:g}]; got {time_scale:g}"
+            )
         self.fleet = fleet
         self.key = key if key is not None else fleet.key()
         self.controllers = fleet_controllers(fleet, controllers)
+        self.time_scale = time_scale
         self.network = EmbeddedNetwork()
         self.log = MissionLog(log_path, synchronous=fleet.log.synchronous) if log_path else None
         self.state_rate = state_rate
@@ -82,10 +117,18 @@ class EmbeddedFleet:
         self.agents: dict[str, VehicleAgent] = {}
         self._threads: dict[str, threading.Thread] = {}
         self._buses: dict[str, EmbeddedBus] = {}
-        self.script = ScriptRunner(fleet, self.operator, self.monitor)
+        scale = time_scale
+        self.script = ScriptRunner(
+            fleet, self.operator, self.monitor, clock=lambda: time.monotonic() * scale
+        )
+        self.team = _team_runtime(
+            fleet, self.bus, self.monitor, self.key, self.log, team_controller
+        )
 
     def start(self) -> EmbeddedFleet:
         self.monitor.start()
+        if self.team is not None:
+            self.team.start()
         for vehicle in self.fleet.vehicle_ids:
             self.start_vehicle(vehicle)
         return self
@@ -94,7 +137,8 @@ class EmbeddedFleet:
         if vehicle in self._threads and self._threads[vehicle].is_alive():
             raise FleetError(f"vehicle {vehicle} is already running")
         bus = self.network.bus()
-        agent = VehicleAgent(
+        kind = VehicleAgent if self.time_scale == 1.0 else ScaledAgent
+        agent = kind(
             self.fleet,
             vehicle,
             self.controllers[vehicle],
@@ -106,6 +150,8 @@ class EmbeddedFleet:
             log_states=self.log_states,
             close_bus=True,
         )
+        if isinstance(agent, ScaledAgent):
+            agent.time_scale = self.time_scale
         agent.start()
         thread = threading.Thread(target=agent.run, name=f"agent-{vehicle}", daemon=True)
         self.agents[vehicle] = agent
@@ -137,6 +183,8 @@ class EmbeddedFleet:
         return self.script.tick()
 
     def close(self) -> None:
+        if self.team is not None:
+            self.team.close()
         for vehicle in list(self.agents):
             if not self._buses[vehicle].closed:
                 self.stop_vehicle(vehicle)
@@ -168,6 +216,7 @@ class ProcessFleet:
         python: str = sys.executable,
         record_feed: bool = False,
         extra_args: Sequence[str] = (),
+        team_controller: SymbolicController | None = None,
     ) -> None:
         from playcall.fleet.zenohbus import ZenohBus
 
@@ -193,6 +242,9 @@ class ProcessFleet:
         self._stderr: dict[str, IO[bytes]] = {}
         self._controller_files: dict[str, Path] = {}
         self.script = ScriptRunner(fleet, self.operator, self.monitor)
+        self.team = _team_runtime(
+            fleet, self.bus, self.monitor, self.key, self.log, team_controller
+        )
         self._closed = False
 
     def controller_file(self, vehicle: str) -> Path:
@@ -232,6 +284,8 @@ class ProcessFleet:
 
     def start(self) -> ProcessFleet:
         self.monitor.start()
+        if self.team is not None:
+            self.team.start()
         for vehicle in self.fleet.vehicle_ids:
             self.start_vehicle(vehicle)
         return self
@@ -288,6 +342,8 @@ class ProcessFleet:
         if self._closed:
             return
         self._closed = True
+        if self.team is not None:
+            self.team.close()
         for process in self.processes.values():
             if process.poll() is None:
                 process.send_signal(signal.SIGTERM)
@@ -313,4 +369,4 @@ class ProcessFleet:
         self.close()
 
 
-__all__ = ["EmbeddedFleet", "ProcessFleet", "fleet_controllers"]
+__all__ = ["MAX_TIME_SCALE", "EmbeddedFleet", "ProcessFleet", "fleet_controllers"]

@@ -6,8 +6,8 @@ what its sensors read, steps the joint controller once for all of them (a Mealy 
 :class:`~playcall.runtime.symbolic.SymbolicExecutor`, with its assumption monitoring and
 safe fallback), and answers each vehicle's part, in the vehicle's own names: the region
 it must go to and the behaviors it performs (:class:`TeamStep`). A vehicle agent takes
-that answer as its goal; here the vehicles are simulated (:func:`simulate_team`), and the
-fleet's runners may feed it later.
+that answer as its goal; here the vehicles are simulated (:func:`simulate_team`); in the
+fleet, :mod:`playcall.fleet.teamrun` feeds it the vehicles' states and sends the answers.
 
 :func:`simulate_team` plays a random environment against the coordinator: every step
 each vehicle's call and sensors may change at random (seeded, so a run is reproducible),

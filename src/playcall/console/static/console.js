@@ -27,7 +27,8 @@
     wsUp: false,
     retry: 500,
     design: { list: [], current: null, cache: {} },
-    dirty: { map: true, cards: true, timelines: true, alerts: true, activity: true },
+    dirty: { map: true, cards: true, timelines: true, alerts: true, activity: true, constraints: true },
+    team: null,
   };
 
   // --- DOM helpers ---------------------------------------------------------------
@@ -216,7 +217,12 @@
         state.trails = m.trails;
         state.alerts = m.alerts;
         state.activity = m.activity;
+        state.team = m.team || null;
         markAll();
+        break;
+      case "team":
+        state.team = m.team;
+        state.dirty.constraints = true;
         break;
       case "vehicle": {
         const v = m.vehicle;
@@ -268,6 +274,7 @@
     if (d.map) { renderVehiclesOnMap(); d.map = false; }
     if (d.cards) { renderCards(); d.cards = false; }
     if (d.teams) { renderTeams(); d.teams = false; }
+    if (d.constraints) { renderConstraints(); d.constraints = false; }
     if (d.alerts) { renderAlerts(); d.alerts = false; }
     if (d.activity) { renderActivity(); d.activity = false; }
     const now = performance.now();
@@ -650,6 +657,56 @@
       row.appendChild(el("div", { class: "team-members", text: team.members.join(", ") }));
       box.appendChild(row);
     }
+  }
+
+  // --- team constraints (the team coordinator, docs/team.md) -----------------------------
+
+  function constraintRow(c) {
+    const li = el("li", { class: `constraint ${c.kind}`, "data-testid": `constraint-${c.name}` });
+    li.appendChild(el("span", { class: "constraint-name", text: c.name, title: c.summary }));
+    if (c.kind === "at_most" || c.kind === "separation") {
+      for (const r of c.regions) {
+        const who = r.holders.length ? r.holders.join(", ") : "free";
+        const cls = r.ok ? (r.holders.length || r.reserved.length ? "held" : "free") : "broken";
+        const parts = [`${r.region}: ${who}`];
+        if (r.reserved.length) parts.push(`reserved for ${r.reserved.join(", ")} (lost)`);
+        if (r.arriving.length) parts.push(`${r.arriving.join(", ")} arriving`);
+        if (r.waiting.length) parts.push(`${r.waiting.join(", ")} waiting`);
+        li.appendChild(el("span", { class: `holder ${cls}`, text: parts.join(" · ") }));
+      }
+    } else if (c.kind === "coverage") {
+      const texts = {
+        covered: `${c.region} covered by ${c.covered_by.join(", ")}`,
+        reaching: `${c.region}: ${c.play} called, reaching it`,
+        uncovered: `${c.region} NOT covered`,
+        "not-called": `${c.region}: ${c.play} not called`,
+      };
+      li.appendChild(el("span", {
+        class: `indicator ${c.indicator}`, "data-testid": `coverage-${c.name}`,
+        title: c.summary, text: texts[c.indicator] || c.indicator,
+      }));
+      if (c.waiting.length) li.appendChild(el("span", { class: "hint", text: `${c.waiting.join(", ")} waiting for a relief` }));
+    } else {
+      li.appendChild(el("span", { class: "hint", text: c.kind === "guarantee" ? "guaranteed" : "assumed", title: c.summary }));
+    }
+    return li;
+  }
+
+  function renderConstraints() {
+    const panel = $("constraints-panel");
+    const t = state.team;
+    panel.hidden = !t;
+    if (!t) return;
+    $("constraints-step").textContent = t.step === null ? "starting" : `joint step ${t.step}`;
+    const banner = $("team-fallback");
+    const lost = Object.entries(t.lost || {});
+    banner.hidden = !(t.fallback || t.joint_fallback);
+    banner.textContent = t.fallback
+      ? `SAFE FALLBACK: ${lost.map(([v, r]) => `${v} lost, ${r.join(", ") || "nothing"} reserved`).join("; ")}`
+      : (t.joint_fallback ? "the joint controller runs in fallback" : "");
+    const list = $("constraints");
+    clear(list);
+    for (const c of t.constraints) list.appendChild(constraintRow(c));
   }
 
   // --- alerts and activity ---------------------------------------------------------------
