@@ -7,12 +7,17 @@ constraints become one product specification (:func:`build_product`,
 :func:`product_of_fleet`), synthesized and verified as one controller
 (:func:`synthesize_team`), explained in team terms when impossible (:func:`explain_team`),
 and run on the operator side by a :class:`Coordinator` (:func:`simulate_team` against a
-random environment).
+random environment). In **contracts** mode (:mod:`playcall.team.contracts`) every vehicle
+is synthesized alone against token contracts about its neighbours' outputs, one step
+late (:func:`decompose`, :func:`synthesize_contracts`), the contracts are discharged
+soundly (:func:`discharge`) and the vehicles' controllers run composed
+(:func:`simulate_contracts`).
 
 Modules: ``model`` (the constraints), ``names`` (formulas over qualified names),
 ``constraints`` (reading and validating them), ``compile`` (constraints → GR(1) formulas),
 ``product`` (the joint specification), ``joint`` (synthesis and explanation),
-``coordinator`` (running the joint controller), ``commands`` (``playcall team``). The
+``coordinator`` (running the joint controller), ``contracts`` (contracts mode),
+``commands`` (``playcall team``). The
 names below are loaded on first use, so the fleet model can import the constraint types
 without loading the synthesis stack.
 """
@@ -47,6 +52,15 @@ _LAZY = {
     "TeamSynthesis": "joint",
     "explain_team": "joint",
     "synthesize_team": "joint",
+    "ContractDecomposition": "contracts",
+    "ContractError": "contracts",
+    "ContractSynthesis": "contracts",
+    "Discharge": "contracts",
+    "choose_mode": "contracts",
+    "decompose": "contracts",
+    "discharge": "contracts",
+    "simulate_contracts": "contracts",
+    "synthesize_contracts": "contracts",
     "compile_constraint": "compile",
     "parse_team_formula": "names",
 }
@@ -63,8 +77,12 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "AtMost",
+    "ContractDecomposition",
+    "ContractError",
+    "ContractSynthesis",
     "Coordinator",
     "Coverage",
+    "Discharge",
     "RandomEnvironment",
     "Separation",
     "TeamConstraint",
@@ -77,12 +95,17 @@ __all__ = [
     "TeamStep",
     "TeamSynthesis",
     "build_product",
+    "choose_mode",
     "compile_constraint",
+    "decompose",
+    "discharge",
     "explain_team",
     "parse_team_formula",
     "product_of_fleet",
     "qualify",
+    "simulate_contracts",
     "simulate_team",
     "split_qualified",
+    "synthesize_contracts",
     "synthesize_team",
 ]

@@ -1,4 +1,4 @@
-"""``playcall team``: team constraints in joint mode (docs/team.md).
+"""``playcall team``: team constraints in joint and contracts modes (docs/team.md).
 
 * ``playcall team check FLEET [--team NAME]``: the team's product specification,
   synthesized as one controller and verified; the one-screen summary;
@@ -8,6 +8,11 @@
   joint controller against a random environment; every team constraint is checked on
   the run;
 * ``playcall team spec FLEET``: the product specification (text or JSON).
+
+``--mode contracts`` (the default above :data:`~playcall.team.contracts.JOINT_MAX_STATE_BITS`
+joint state bits) checks, simulates and prints the contracts of
+:mod:`playcall.team.contracts` instead: every vehicle synthesized alone and verified, the
+contracts discharged.
 
 Exit codes as everywhere: 0 realizable (ok), 1 unrealizable, 2 invalid input or usage,
 3 internal error (a synthesized controller that breaks a team constraint is a bug).
@@ -105,11 +110,12 @@ TEAM_OPTION = click.option(
 )
 MODE_OPTION = click.option(
     "--mode",
-    type=click.Choice(["joint"]),
-    default="joint",
-    show_default=True,
+    type=click.Choice(["joint", "contracts"]),
+    default=None,
     help="joint: one controller for the whole team, from the product of its playbooks "
-    "and the team constraints.",
+    "and the team constraints; contracts: one controller per vehicle, with token "
+    "contracts for shared regions, discharged soundly (docs/team.md). Default: joint up "
+    "to 120 joint state bits (8 ISR UAVs), contracts above.",
 )
 SEMANTICS_OPTION = click.option(
     "--semantics",
@@ -122,12 +128,15 @@ SEMANTICS_OPTION = click.option(
 
 @click.group("team", context_settings={"help_option_names": ["-h", "--help"]})
 def team_command() -> None:
-    """Team constraints across vehicles: joint synthesis (docs/team.md).
+    """Team constraints across vehicles: joint synthesis and contracts (docs/team.md).
 
     A fleet file's `constraints:` (at_most, coverage, separation, formulas over
     uav-1.R_CS-style names) are guarantees of the whole team. In joint mode the team's
     playbooks and its constraints become one GR(1) specification, synthesized and
-    verified as one controller that a coordinator runs for the team.
+    verified as one controller that a coordinator runs for the team. In contracts mode
+    (`--mode contracts`, the default above 120 joint state bits) every vehicle is
+    synthesized alone against token contracts about its neighbours, and the contracts
+    are discharged.
     """
 
 
@@ -160,6 +169,12 @@ def check_command(
     from playcall.errors import plural
 
     _fleet, product, load_seconds = _load(fleet_file, team)
+    mode, why = _mode(product, mode)
+    if mode == "contracts":
+        _check_contracts(
+            fleet_file, product, why, semantics, not no_verify, realizability_only, load_seconds
+        )
+        return
     spec = product.spec
     if realizability_only:
         from playcall.synthesis import SolverOptions, solve
@@ -233,6 +248,276 @@ def check_command(
         sys.exit(EXIT_UNREALIZABLE)
 
 
+def _mode(product: Any, requested: str | None) -> tuple[str, str]:
+    from playcall.team.contracts import choose_mode
+
+    return choose_mode(product, requested)
+
+
+def _decompose(fleet_file: str, product: Any, why: str) -> Any:
+    """The contracts of ``product``; when contracts mode was the default (a large team)
+    and cannot be used, the error says so and how to force joint mode."""
+    from playcall.team.contracts import ContractError, decompose
+
+    try:
+        return decompose(product)
+    except ContractError as error:
+        if why == "asked":
+            raise ContractError(f"{fleet_file}: {error}") from None
+        raise ContractError(
+            f"{fleet_file}: contracts mode is the default for team {product.name} ({why}), "
+            f"but {error}. `--mode joint` forces joint synthesis (it may be slow)"
+        ) from None
+
+
+def _ring_line(ring: Any, bound: int) -> str:
+    order = " -> ".join((*ring.vehicles, ring.vehicles[0]))
+    return (
+        f"    - token {ring.key} for {ring.region} ({ring.constraint.name}): {order}, first "
+        f"with {ring.holder}, held at most {bound} steps"
+    )
+
+
+def _contract_headline(product: Any, fleet_file: str, verdict: str, why: str) -> str:
+    return (
+        f"{product.name} ({fleet_file}): {verdict}, contracts of {', '.join(product.vehicles)} "
+        f"(mode contracts{'' if why == 'asked' else ', ' + why})"
+    )
+
+
+def _print_discharge(proof: Any, *, verbose: bool) -> None:
+    state = "every obligation holds" if proof.ok else f"{len(proof.failures)} FAIL"
+    click.echo(
+        f"  discharge ({proof.rule}): {len(proof.obligations)} obligations, {state}; "
+        f"composed guarantees {proof.bits} state bits, "
+        f"{proof.reachable:,} reachable states, "
+        f"{_ms(proof.seconds)}"
+    )
+    for obligation in proof.obligations:
+        if verbose or not obligation.held:
+            mark = "ok  " if obligation.held else "FAIL"
+            click.echo(f"    {mark} {obligation.message()}")
+
+
+def _check_contracts(
+    fleet_file: str,
+    product: Any,
+    why: str,
+    semantics: str,
+    verify: bool,
+    realizability_only: bool,
+    load_seconds: float,
+) -> None:
+    from playcall.errors import plural
+
+    decomposition = _decompose(fleet_file, product, why)
+    rows: list[tuple[str, ...]] = []
+    unrealizable: list[Any] = []
+    if realizability_only:
+        from playcall.synthesis import SolverOptions, solve
+        from playcall.team.contracts import discharge
+
+        proof = discharge(decomposition)
+        for contract in decomposition.contracts:
+            t0 = time.perf_counter()
+            solution = solve(
+                contract.spec,
+                semantics=semantics,  # type: ignore[arg-type]
+                options=SolverOptions(realizability_only=True),
+            )
+            seconds = time.perf_counter() - t0
+            if not solution.realizable:
+                unrealizable.append(contract)
+            rows.append(
+                (
+                    contract.vehicle,
+                    _bits_of(contract.spec),
+                    "yes" if solution.realizable else "NO",
+                    _ms(seconds),
+                    "",
+                    "",
+                    "",
+                    "",
+                )
+            )
+    else:
+        from playcall.team.contracts import synthesize_contracts
+
+        result = synthesize_contracts(decomposition, semantics=semantics, verify=verify)
+        proof = result.discharge
+        for contract in decomposition.contracts:
+            synthesis = result.results[contract.vehicle]
+            timings = dict(synthesis.timings)  # type: ignore[attr-defined]
+            controller = synthesis.controller  # type: ignore[attr-defined]
+            verification = synthesis.verification  # type: ignore[attr-defined]
+            if not synthesis.realizable:  # type: ignore[attr-defined]
+                unrealizable.append(contract)
+            rows.append(
+                (
+                    contract.vehicle,
+                    _bits_of(contract.spec),
+                    "yes" if synthesis.realizable else "NO",  # type: ignore[attr-defined]
+                    _ms(timings.get("realizability", 0.0)),
+                    _ms(timings.get("strategy", 0.0)) if controller is not None else "",
+                    _ms(timings.get("verify", 0.0)) if verification is not None else "",
+                    f"{controller.node_count:,}" if controller is not None else "",
+                    ("yes" if verification.ok else "NO") if verification is not None else "-",
+                )
+            )
+    ok = not unrealizable and proof.ok
+    if unrealizable:
+        verdict = "UNREALIZABLE (" + ", ".join(c.vehicle for c in unrealizable) + ")"
+    elif not proof.ok:
+        verdict = "NOT DISCHARGED"
+    else:
+        verdict = "REALIZABLE and discharged"
+    click.echo(_contract_headline(product, fleet_file, verdict, why))
+    for line in _constraint_lines(product):
+        click.echo(line)
+    rings = decomposition.rings
+    click.echo(
+        f"  contracts: {plural(len(rings), 'token ring')}, each vehicle's inputs from its "
+        "neighbours one step late"
+    )
+    for ring in rings:
+        click.echo(_ring_line(ring, decomposition.hold_bound))
+    for contract in decomposition.contracts:
+        if contract.local:
+            click.echo(f"    - {contract.vehicle} gets its part of {', '.join(contract.local)}")
+    click.echo("  each vehicle synthesized alone (its own BDD manager) and verified:")
+    header = (
+        "vehicle",
+        "in/out bits",
+        "realizable",
+        "realizability",
+        "strategy",
+        "verify",
+        "controller nodes",
+        "verified",
+    )
+    for line in _table(header, rows):
+        click.echo("    " + line)
+    click.echo(f"  time: load+compile {_ms(load_seconds)}")
+    _print_discharge(proof, verbose=False)
+    if unrealizable:
+        from playcall.verify.explain import minimal_core
+
+        for contract in unrealizable:
+            core, minimal, _checks = minimal_core(contract.spec, semantics, budget_seconds=3.0)
+            label = "unrealizable core" if minimal else "unrealizable subset (not minimized)"
+            click.echo(f"  {contract.vehicle}'s contract: {label}:")
+            for element in core:
+                click.echo(f"    - {element.render()}")
+        click.echo(
+            "  A vehicle cannot keep its contract alone; `--mode joint` synthesizes the team "
+            "as one controller."
+        )
+    if not ok:
+        sys.exit(EXIT_UNREALIZABLE)
+
+
+def _bits_of(spec: Any) -> str:
+    def bits(v: Any) -> int:
+        return 1 if v.kind == "bool" else max(1, (v.domain_size - 1).bit_length())
+
+    return f"{sum(bits(v) for v in spec.inputs)}/{sum(bits(v) for v in spec.outputs)}"
+
+
+def _simulate_contracts(
+    fleet_file: str, product: Any, why: str, steps: int, seed: int, fmt: str
+) -> None:
+    from playcall.errors import UnrealizableError
+    from playcall.pipeline import synthesized_controller
+    from playcall.team.contracts import discharge, simulate_contracts
+    from playcall.team.coordinator import check_run
+
+    decomposition = _decompose(fleet_file, product, why)
+    proof = discharge(decomposition)
+    if not proof.ok:
+        click.echo(_contract_headline(product, fleet_file, "NOT DISCHARGED", why), err=True)
+        for obligation in proof.failures:
+            click.echo(f"  {obligation.message()}", err=True)
+        sys.exit(EXIT_UNREALIZABLE)
+    controllers = {}
+    for contract in decomposition.contracts:
+        try:
+            controllers[contract.vehicle] = synthesized_controller(
+                contract.spec, vehicles=(contract.vehicle,)
+            )
+        except UnrealizableError:
+            click.echo(
+                _contract_headline(product, fleet_file, f"UNREALIZABLE ({contract.vehicle})", why)
+                + f"; run `playcall team check {fleet_file} --mode contracts`",
+                err=True,
+            )
+            sys.exit(EXIT_UNREALIZABLE)
+    result = simulate_contracts(decomposition, controllers, steps=steps, seed=seed)
+    run = result.run
+    checks = check_run(run)  # type: ignore[arg-type]
+    if fmt == "json":
+        data = {
+            "team": product.name,
+            "mode": "contracts",
+            "vehicles": list(product.vehicles),
+            "seed": seed,
+            "steps": [
+                {
+                    "step": s.step,
+                    "vehicles": {
+                        v: {
+                            "play": s.views[v].play,
+                            "region": s.views[v].region,
+                            "behaviors": list(s.views[v].behaviors),
+                            "sensors": dict(s.views[v].sensors),
+                        }
+                        for v in product.vehicles
+                    },
+                    "tokens": {k: list(h) for k, h in tokens.items()},
+                }
+                for s, tokens in zip(run.steps, result.tokens, strict=True)  # type: ignore[attr-defined]
+            ],
+            "checks": [
+                {"constraint": c.constraint.name, "held": c.held, "violations": list(c.violations)}
+                for c in checks
+            ],
+            "fallbacks": [list(f) for f in result.fallbacks],
+            "passes": dict(result.passes),
+        }
+        click.echo(json.dumps(data, indent=1))
+    else:
+        health = _health(product)
+        rows = [
+            (
+                str(s.step),
+                *(_cell(s.views[v], health) for v in product.vehicles),
+                " ".join(f"{k}:{','.join(h) or '-'}" for k, h in tokens.items()),
+            )
+            for s, tokens in zip(run.steps, result.tokens, strict=True)  # type: ignore[attr-defined]
+        ]
+        click.echo(
+            f"{product.name}: every vehicle runs its own contract controller, inputs from its "
+            f"neighbours one step late, for {steps} steps (seed {seed})"
+        )
+        click.echo("  (each vehicle: play region behaviors [sensors off nominal]; token holders)")
+        for line in _table(("step", *product.vehicles, "tokens"), rows):
+            click.echo("  " + line)
+        for c in checks:
+            state = "held at every step" if c.held else f"BROKEN at steps {list(c.violations)}"
+            click.echo(f"  {c.constraint.name}: {state} ({c.constraint.summary()})")
+        passes = ", ".join(f"{k} passed {n} times" for k, n in result.passes.items())
+        if passes:
+            click.echo(f"  tokens: {passes}")
+        for step, vehicle, why_fell in result.fallbacks:
+            click.echo(f"  step {step}: {vehicle} fell back: {why_fell}")
+    if any(not c.held for c in checks) or result.fallbacks:
+        click.echo(
+            "internal error: the discharged contracts broke a team constraint or an "
+            "assumption on the run (a bug in playcall; please report it)",
+            err=True,
+        )
+        sys.exit(EXIT_INTERNAL)
+
+
 def _cell(view: Any, health: set[str]) -> str:
     sensors = [n for n, v in view.sensors if v and n not in health]
     sensors += [f"!{n}" for n, v in view.sensors if not v and n in health]
@@ -272,6 +557,14 @@ def explain_command(fleet_file: str, team: str | None, mode: str, semantics: str
     from playcall.team.joint import explain_team
 
     _fleet, product, _seconds = _load(fleet_file, team)
+    if _mode(product, mode)[0] == "contracts":
+        from playcall.team.contracts import ContractError
+
+        raise ContractError(
+            f"{fleet_file}: `team explain` explains the joint product; run it with --mode "
+            f"joint, or `playcall team check {fleet_file} --mode contracts`, which names the "
+            "vehicle whose contract cannot be met with its unrealizable core"
+        )
     result = explain_team(product, semantics=semantics)
     explanation = result.explanation
     if fmt == "json":
@@ -395,6 +688,10 @@ def simulate_command(
     from playcall.team.coordinator import check_run, simulate_team
 
     _fleet, product, _seconds = _load(fleet_file, team)
+    mode, why = _mode(product, mode)
+    if mode == "contracts":
+        _simulate_contracts(fleet_file, product, why, steps, seed, fmt)
+        return
     try:
         controller = synthesized_controller(product.spec, vehicles=product.vehicles)
     except UnrealizableError:
@@ -482,6 +779,20 @@ def spec_command(fleet_file: str, team: str | None, mode: str, fmt: str) -> None
     from playcall.spec.render import render_json, render_text
 
     _fleet, product, _seconds = _load(fleet_file, team)
+    mode, why = _mode(product, mode)
+    if mode == "contracts":
+        from playcall.spec.render import spec_to_json
+
+        decomposition = _decompose(fleet_file, product, why)
+        if fmt == "json":
+            data = {c.vehicle: spec_to_json(c.spec) for c in decomposition.contracts}
+            click.echo(json.dumps({"team": product.name, "mode": "contracts", "vehicles": data}))
+            return
+        for contract in decomposition.contracts:
+            click.echo(f"# {contract.vehicle}: its playbook's spec and its contracts")
+            click.echo(render_text(contract.spec).rstrip("\n"))
+            click.echo("")
+        return
     text = render_json(product.spec) if fmt == "json" else render_text(product.spec)
     click.echo(text, nl=not text.endswith("\n"))
 
