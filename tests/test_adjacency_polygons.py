@@ -62,6 +62,8 @@ def test_listed_neighbours_whose_polygons_do_not_touch() -> None:
     assert "do not touch (1 apart)" in warning.message
     assert "remove D from adjacency.B and B from adjacency.D" in warning.fix
     assert ": warning [adjacency.B[3]]" in render_warning(warning)
+    assert warning.severity == "warning"  # a warning by itself, not only when rendered
+    assert warning.render() == render_warning(warning)
 
 
 def test_polygons_sharing_a_border_that_adjacency_does_not_list() -> None:

@@ -135,7 +135,7 @@ def test_without_priorities_the_vehicle_shuttles(kind: str) -> None:
 def test_overlapping_contingencies_are_reported_with_both_names_sensors_and_demands() -> None:
     playbook, ctrl = controller(harbor())
     (warning,) = warnings_of(playbook, ctrl)
-    assert warning.code == "overlapping-contingencies"
+    assert warning.code == "overlapping-contingencies" and warning.severity == "warning"
     assert warning.location.file == "harbor-two.yaml"
     assert warning.location.line == 22  # the second contingency
     assert warning.location.field == "contingencies[1]"

@@ -124,6 +124,7 @@ def test_two_calls_at_one_step_warn_and_the_later_one_wins() -> None:
     scenario = parse_scenario(text, "s.yaml", vocabulary=vocabulary())
     [warning] = scenario.warnings
     assert warning.code == "scenario-two-calls" and warning.location.line == 4
+    assert warning.severity == "warning" and ": warning" in warning.render()
     assert "lines 3, 4" in warning.message and "call: SearchForest" in warning.message
     trace, _ = simulate(isr(), scenario)
     assert [s.play for s in trace.steps] == [None, "SearchForest", "SearchForest"]

@@ -7,8 +7,10 @@ carries where it happened (file, line, column, field) and how to fix it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import Any, Literal, TypeAlias
+
+Severity: TypeAlias = Literal["error", "warning"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,10 +39,15 @@ class Diagnostic:
     message: str
     fix: str = ""
     code: str = ""  # a stable identifier of the error class, e.g. "unknown-region"
+    severity: Severity = "error"  # a warning does not stop the command
+
+    def as_warning(self) -> Diagnostic:
+        """The same diagnostic as a warning."""
+        return replace(self, severity="warning")
 
     def render(self) -> str:
         field = f" [{self.location.field}]" if self.location.field else ""
-        text = f"{self.location}: error{field}: {self.message}"
+        text = f"{self.location}: {self.severity}{field}: {self.message}"
         if self.fix:
             text += f"\n    fix: {self.fix}"
         return text

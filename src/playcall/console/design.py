@@ -66,6 +66,7 @@ def diagnostic_json(diagnostic: Diagnostic) -> dict[str, Any]:
         "code": diagnostic.code,
         "message": diagnostic.message,
         "fix": diagnostic.fix,
+        "severity": diagnostic.severity,
         "location": _location(diagnostic.location),
         "text": diagnostic.render(),
     }
@@ -263,7 +264,8 @@ def _diagnostic(data: dict[str, Any]) -> Diagnostic:
         int(where.get("column", 0)),
         str(where.get("field", "")),
     )
-    return Diagnostic(location, str(data["message"]), str(data["fix"]), str(data["code"]))
+    diagnostic = Diagnostic(location, str(data["message"]), str(data["fix"]), str(data["code"]))
+    return diagnostic.as_warning() if data.get("severity") == "warning" else diagnostic
 
 
 @dataclass(frozen=True, slots=True)

@@ -299,7 +299,9 @@ class _Loader(NodeReader):
     def warn(
         self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str = ""
     ) -> None:
-        self.warnings.append(Diagnostic(self.location(where, path), message, fix, code))
+        self.warnings.append(
+            Diagnostic(self.location(where, path), message, fix, code, severity="warning")
+        )
 
     def wrong_type(
         self, node: Node, path: str, what: str, expected: Expected, example: str
@@ -2045,9 +2047,8 @@ def load_playbook(path: str | Path) -> Playbook:
 
 
 def render_warning(diagnostic: Diagnostic) -> str:
-    """A warning rendered like :meth:`Diagnostic.render` renders an error."""
-    text = diagnostic.render()
-    return text.replace(": error", ": warning", 1)
+    """``diagnostic`` rendered as a warning (whatever its severity)."""
+    return diagnostic.as_warning().render()
 
 
 __all__ = ["KNOWN_TASK_TYPES", "RESERVED", "load_playbook", "parse_playbook", "render_warning"]

@@ -323,7 +323,7 @@ def parse_scenario(
         playbook,
         source,
         expect,
-        tuple(reader.warnings),
+        tuple(w.as_warning() for w in reader.warnings),
         description,
         playbook_ref,
         playbook_location,

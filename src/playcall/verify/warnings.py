@@ -44,6 +44,10 @@ if TYPE_CHECKING:
     from playcall.symbolic.backend import Node
 
 
+def _warning(location: SourceLocation, message: str, fix: str, code: str) -> Diagnostic:
+    return Diagnostic(location, message, fix, code, severity="warning")
+
+
 def warnings_for(controller: AnyController, playbook: Playbook | None) -> tuple[Diagnostic, ...]:
     """The warnings of a controller of either kind (its explicit machine when it has one)."""
     from playcall.controller.symbolic import SymbolicController
@@ -76,7 +80,7 @@ def suspicious_symbolic(
     where = SourceLocation(controller.spec.source or controller.name)
     if controller.initial == ctx.false:
         out.append(
-            Diagnostic(
+            _warning(
                 where,
                 "the environment has no admissible initial input: the assumptions are "
                 "unsatisfiable, so every guarantee holds trivially",
@@ -104,7 +108,7 @@ def suspicious_symbolic(
             names = [v.name for v in controller.spec.variables]
             count = ctx.count(stuck, names)
             out.append(
-                Diagnostic(
+                _warning(
                     where,
                     f"in {plural(count, 'state')} the controller's moves can reach, the "
                     "environment has no admissible next input: the assumptions stop the world, "
@@ -128,7 +132,7 @@ def suspicious_symbolic(
             else:
                 continue
             out.append(
-                Diagnostic(
+                _warning(
                     play.where(""),
                     message,
                     "check the play's regions, health sensors and the assumptions that "
@@ -196,7 +200,7 @@ def _overlaps(
             else:  # (with exclusive behaviors such a playbook is unrealizable)
                 effect = f"the vehicle runs {first.behavior} and {second.behavior} at once"
             out.append(
-                Diagnostic(
+                _warning(
                     second.where(""),
                     f"{first.title} ({first.trigger_text} → {first.demand_text}) and "
                     f"{second.title} ({second.trigger_text} → {second.demand_text}) can fire "
@@ -214,7 +218,7 @@ def suspicious(controller: Controller, playbook: Playbook | None) -> tuple[Diagn
     where = SourceLocation(controller.spec.source or controller.name)
     if not controller.initial:
         out.append(
-            Diagnostic(
+            _warning(
                 where,
                 "the environment has no admissible initial input: the assumptions are "
                 "unsatisfiable, so every guarantee holds trivially",
@@ -225,7 +229,7 @@ def suspicious(controller: Controller, playbook: Playbook | None) -> tuple[Diagn
     dead = [s.id for s in controller.states if not controller.successors[s.id]]
     if dead:
         out.append(
-            Diagnostic(
+            _warning(
                 where,
                 f"in {plural(len(dead), 'reachable state')} (e.g. state {dead[0]}) the "
                 "environment has no admissible next input: the assumptions stop the world, so "
@@ -250,7 +254,7 @@ def suspicious(controller: Controller, playbook: Playbook | None) -> tuple[Diagn
         else:
             continue
         out.append(
-            Diagnostic(
+            _warning(
                 play.where(""),
                 message,
                 "check the play's regions, health sensors and the assumptions that mention it",
