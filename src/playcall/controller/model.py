@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 
-from playcall.spec.model import GR1Spec, Variable
+from playcall.spec.model import GR1Spec
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,5 +123,3 @@ def view_valuation(spec: GR1Spec, values: dict[str, int]) -> StateView:
     return StateView(play, tuple(sensors), region, tuple(behaviors), tuple(other))
 
 
-def variable_domain(var: Variable) -> range:
-    return range(var.low, var.high + 1)

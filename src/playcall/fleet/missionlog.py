@@ -38,7 +38,7 @@ import sqlite3
 import threading
 import time
 import weakref
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -413,10 +413,6 @@ def read_controllers(paths: Sequence[str | Path]) -> dict[str, str]:
         finally:
             conn.close()
     return out
-
-
-def iter_kind(records: Sequence[Record], kind: str) -> Iterator[Record]:
-    return (r for r in records if r.kind == kind)
 
 
 # --- replay ---------------------------------------------------------------------------
