@@ -185,28 +185,64 @@ COMMAND_SECTIONS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
 )
 
 
+# Commands that live beside their packages, imported only when they run (or when --help
+# or completion asks for their options): a command that needs none of them, which is every
+# command of a play designer's loop, starts that much sooner.
+LAZY_COMMANDS: dict[str, str] = {
+    "vehicle": "playcall.fleet.commands:vehicle_command",
+    "call": "playcall.fleet.commands:call_command",
+    "status": "playcall.fleet.commands:status_command",
+    "fleet": "playcall.fleet.commands:fleet_command",
+    "replay": "playcall.fleet.commands:replay_command",
+    "console": "playcall.console.commands:console_command",
+    "team": "playcall.team.commands:team_command",
+    "derive": "playcall.derive.commands:derive_command",
+    "evaluate": "playcall.evaluate.commands:evaluate_command",
+}
+
+
 class WorkflowGroup(click.Group):
     """A command group that lists its commands in workflow sections (COMMAND_SECTIONS);
-    commands not named there are listed last, with their own short help."""
+    commands not named there are listed last, with their own short help. The commands of
+    LAZY_COMMANDS are imported on first use (click's lazy-group pattern); the command
+    list itself needs only COMMAND_SECTIONS."""
+
+    def _names(self) -> set[str]:
+        return set(self.commands) | set(LAZY_COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        command = super().get_command(ctx, cmd_name)
+        if command is None and cmd_name in LAZY_COMMANDS:
+            import importlib
+
+            module, _, attribute = LAZY_COMMANDS[cmd_name].partition(":")
+            command = getattr(importlib.import_module(module), attribute)
+            assert isinstance(command, click.Command) and command.name == cmd_name
+            self.add_command(command)
+        return command
 
     def list_commands(self, ctx: click.Context) -> list[str]:
+        names = self._names()
         ordered = [name for _, rows in COMMAND_SECTIONS for name, _ in rows]
-        known = [name for name in ordered if name in self.commands]
-        return known + sorted(name for name in self.commands if name not in ordered)
+        known = [name for name in ordered if name in names]
+        return known + sorted(name for name in names if name not in ordered)
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         listed: set[str] = set()
-        width = max((len(name) for name in self.commands), default=0)
+        names = self._names()
+        width = max((len(name) for name in names), default=0)
         for title, rows in COMMAND_SECTIONS:
-            present = [(name.ljust(width), text) for name, text in rows if name in self.commands]
+            present = [(name.ljust(width), text) for name, text in rows if name in names]
             if present:
                 with formatter.section(title):
                     formatter.write_dl(present)
                 listed.update(name.strip() for name, _ in present)
         others = []
         for name in self.list_commands(ctx):
+            if name in listed:
+                continue
             command = self.get_command(ctx, name)
-            if name in listed or command is None or command.hidden:
+            if command is None or command.hidden:
                 continue
             others.append((name.ljust(width), command.get_short_help_str(limit=60)))
         if others:
@@ -1609,27 +1645,6 @@ class _progress:
             self._stop.set()
             self._thread.join()
 
-
-def _register_fleet_commands() -> None:
-    from playcall.fleet.commands import FLEET_COMMANDS
-
-    for command in FLEET_COMMANDS:  # vehicle, call, status, fleet, replay
-        main.add_command(command)
-    from playcall.console.commands import console_command
-
-    main.add_command(console_command)
-    from playcall.team.commands import team_command
-
-    main.add_command(team_command)
-    from playcall.derive.commands import derive_command
-
-    main.add_command(derive_command)
-    from playcall.evaluate.commands import evaluate_command
-
-    main.add_command(evaluate_command)
-
-
-_register_fleet_commands()
 
 if __name__ == "__main__":  # pragma: no cover
     main()
