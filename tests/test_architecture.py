@@ -8,6 +8,7 @@ from .conftest import ROOT
 
 ORDER = [
     "errors",
+    "files",
     "limits",
     "ltl",
     "playbook",

@@ -85,13 +85,11 @@ def write_atomic(path: Path, text: str) -> None:
     """Write a file so that readers never see half of it: a temporary file beside it,
     renamed over it. On failure the temporary file is removed and the error is an
     InputError naming the path (exit code 2)."""
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    from playcall.files import write_atomic as write_file
+
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
+        write_file(path, text)
     except OSError as error:
-        tmp.unlink(missing_ok=True)
         raise _output_error(str(path), f"cannot write {path}: {error.strerror or error}") from None
 
 

@@ -8,13 +8,13 @@ did; the CLI prints the summary.
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from playcall.controller.dot import render_dot, to_dot
 from playcall.controller.jsonio import save_controller
+from playcall.files import write_atomic
 from playcall.pipeline import Synthesis, load_spec, synthesize
 from playcall.sim.discrete import simulate
 from playcall.sim.scenario import load_scenario
@@ -55,11 +55,7 @@ class DemoResult:
 
 
 def _write(path: Path, text: str) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_atomic(path, text)
 
 
 def run_demo(output: Path, playbook: Path | None = None, *, pictures: bool = True) -> DemoResult:

@@ -22,7 +22,6 @@ SymbolicExecutor` for the symbolic mode of a symbolic controller (which has no s
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
@@ -31,6 +30,7 @@ from playcall.codegen.exprs import CodegenError
 from playcall.codegen.names import prefix_for
 from playcall.codegen.plan import Layout, Mode, Plan, make_plan
 from playcall.controller.symbolic import AnyController
+from playcall.files import write_atomic
 
 if TYPE_CHECKING:
     from playcall.codegen.bdd import BddTable
@@ -111,13 +111,5 @@ def generate(
     directory.mkdir(parents=True, exist_ok=True)
     written = []
     for name, text in files.items():
-        path = directory / name
-        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-        try:  # atomically: a reader (or a failure) never sees half a file
-            tmp.write_text(text, encoding="utf-8")
-            os.replace(tmp, path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
-        written.append(path)
+        written.append(write_atomic(directory / name, text))  # never half a file
     return tuple(written)

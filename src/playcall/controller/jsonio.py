@@ -147,19 +147,10 @@ def dumps(controller: AnyController) -> str:
 
 
 def save_controller(controller: AnyController, path: str | Path) -> Path:
-    """Write atomically (never a half-written file)."""
-    import os
+    """Write atomically (never a half-written file, see :mod:`playcall.files`)."""
+    from playcall.files import write_atomic
 
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp{os.getpid()}")
-    try:
-        tmp.write_text(dumps(controller), encoding="utf-8")
-        os.replace(tmp, target)
-    except BaseException:  # a full disk, an interrupt: no half-written file is left behind
-        tmp.unlink(missing_ok=True)
-        raise
-    return target
+    return write_atomic(path, dumps(controller))
 
 
 def _bad(source: str, message: str, fix: str = "regenerate it with `playcall synth`") -> InputError:

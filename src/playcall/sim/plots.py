@@ -17,11 +17,8 @@ half-written picture.
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import math
-import os
-import tempfile
 import textwrap
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -40,6 +37,7 @@ from shapely.geometry import box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
+from playcall.files import atomic_file
 from playcall.playbook.model import Playbook, Region
 from playcall.sim.trace import Trace, TraceStep
 
@@ -114,21 +112,12 @@ def _save(fig: Figure, path: str | Path, formats: Formats) -> tuple[Path, ...]:
     FigureCanvasAgg(fig)
     written: list[Path] = []
     for fmt, target in targets:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                metadata: dict[str, Any] | None = None
-                if fmt in ("svg", "pdf"):
-                    metadata = {"Date": None}
-                with matplotlib.rc_context(_RC):
-                    fig.savefig(fh, format=fmt, dpi=150, metadata=metadata)
-            os.chmod(tmp, 0o644)  # mkstemp makes it private; a picture is for sharing
-            os.replace(tmp, target)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
+        with atomic_file(target) as fh:
+            metadata: dict[str, Any] | None = None
+            if fmt in ("svg", "pdf"):
+                metadata = {"Date": None}
+            with matplotlib.rc_context(_RC):
+                fig.savefig(fh, format=fmt, dpi=150, metadata=metadata)
         written.append(target)
     return tuple(written)
 
