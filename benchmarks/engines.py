@@ -5,6 +5,9 @@
 (GR1Spec to a runnable strategy: playcall's symbolic strategy, omega's transducer; None
 when unrealizable), plus engine details. Both engines run in the same kind of fresh
 worker process, so their times and peak memory compare.
+
+slugs, the yardstick of the engine table's ``--slugs`` column, is timed as a whole process
+(``run_slugs``) on a ``.slugsin`` of the same spec (``write_slugsin``).
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from __future__ import annotations
 import importlib
 import signal
 import time
+from pathlib import Path
 from typing import Any
 
 from playcall.spec.model import GR1Spec
@@ -155,3 +159,40 @@ def run_engine(
     if name == "omega":
         return run_omega(spec)
     raise ValueError(f"unknown engine {name!r}; known: {', '.join(ENGINES)}")
+
+
+# --- slugs, the yardstick: a whole process on the row's .slugsin ------------------------------
+
+SLUGS_WARM_UP = "[INPUT]\nr\n\n[OUTPUT]\ng\n\n[SYS_TRANS]\n| ! r' g'\n\n[SYS_LIVENESS]\ng\n"
+
+
+def write_slugsin(
+    spec: GR1Spec | None, target: Path, *, structured: Path | None, compiler: Path | None
+) -> str:
+    """Write the row's ``.slugsin`` for slugs (untimed) and say how it was made: slugs' own
+    compiler on the row's ``.structuredslugs`` file when both exist, otherwise playcall's
+    exporter (``to_slugsin``) on the GR1Spec that playcall solves."""
+    if structured is not None and compiler is not None:
+        from benchmarks.commands import compile_structuredslugs
+
+        error = compile_structuredslugs(compiler, structured, target)
+        if error is None:
+            return "slugs' compiler"
+    if spec is None:
+        raise ValueError("no spec to export and no structuredslugs file to compile")
+    from playcall.export.slugsin import to_slugsin
+
+    target.write_text(to_slugsin(spec), encoding="utf-8")
+    return "playcall's exporter"
+
+
+def run_slugs(binary: Path, slugsin: Path, timeout: float) -> dict[str, Any]:
+    """One slugs cell: ``slugs FILE.slugsin`` as a whole process (start to exit, wall
+    clock), its verdict from the ``RESULT:`` line; ``realizability_s`` is the wall clock."""
+    from benchmarks.commands import interpret, time_process
+
+    raw = time_process([str(binary), str(slugsin)], timeout)
+    cell = interpret("slugs", raw)
+    if cell["status"] == "ok":
+        cell["realizability_s"] = cell["wall_s"]
+    return cell

@@ -10,9 +10,10 @@ as whole processes, side by side with slugs when ``--slugs`` is given (see
 The engine table.
 
 For every row (arbiter n = 4, 8, 16, 32; GenBuf n = 4, 8, 12, 16; AMBA n = 2, 3, 4; the
-ISR demo playbook; scaled grid playbooks) and every engine (playcall and omega, on the
-same GR1Spec in the same run), one fresh worker process builds the spec, solves it, builds
-the strategy and reports its times and its peak resident memory
+ISR demo playbook; scaled grid playbooks; team n = 2, 3, 4: the joint product of n ISR
+UAVs under the team constraints, ``benchmarks/team.py``) and every engine (playcall and
+omega, on the same GR1Spec in the same run), one fresh worker process builds the spec,
+solves it, builds the strategy and reports its times and its peak resident memory
 (``resource.getrusage(RUSAGE_SELF).ru_maxrss``: CUDD allocates outside Python, so
 tracemalloc would not see it; one process per cell makes the peak that cell's; for
 playcall it is taken before the explicit controller is enumerated). A cell
@@ -30,7 +31,11 @@ Columns (both engines start from the same GR1Spec; BDD construction is included)
   to ``--explicit-states`` states and ``--explicit-budget`` seconds ("> N" / "> T s" when
   larger; not part of the strategy time); omega has no counterpart.
 * ratios are playcall / omega (below 1: playcall is faster). With ``--repeat N`` times are
-  medians of N runs and memory is the largest peak.
+  medians of N runs and memory is the largest peak; a row's cells run in turn N times.
+* with ``--slugs PATH|auto``: "playcall load" (the row's file to a GR1Spec, timed after
+  one untimed load), "slugs" (``slugs FILE.slugsin``, a whole process, on the same spec:
+  slugs' compiler on the row's ``.structuredslugs`` file, playcall's exporter for
+  playbooks) and (load + realizability) / slugs with its ≤ 0.5 mark.
 
 Rows whose ingredients are missing (the playbook compiler, the playcall engine) are
 reported as skipped with the reason, not as failures.
@@ -42,10 +47,13 @@ import argparse
 import json
 import os
 import platform
+import re
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -55,7 +63,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 RESULT_MARK = "@@bench-result "
-FAMILIES = ("arbiter", "genbuf", "amba", "isr", "grid")
+FAMILIES = ("arbiter", "genbuf", "amba", "isr", "harbor", "grid", "team")
 ENGINE_NAMES = ("playcall", "omega")
 REFERENCE_DIRS = (ROOT / "benchmarks" / "reference", Path("/work/shared/benchmarks"))
 TABLES = ("both", "engine", "commands")
@@ -76,10 +84,13 @@ FULL_ROWS: tuple[Row, ...] = (
     *(Row("genbuf", str(n), {"n": n}) for n in (4, 8, 12, 16)),
     *(Row("amba", str(n), {"n": n}) for n in (2, 3, 4)),
     Row("isr", "demo", {"path": "examples/isr/playbook.yaml"}),
+    Row("harbor", "demo", {"path": "examples/harbor/playbook.yaml"}),
     _grid(4, 4, 4),
     _grid(8, 8, 8),
+    _grid(10, 10, 32),
     _grid(12, 12, 16),
     _grid(16, 16, 32),
+    *(Row("team", str(n), {"n": n}) for n in (2, 3, 4)),
 )
 QUICK_ROWS: tuple[Row, ...] = (
     *(Row("arbiter", str(n), {"n": n}) for n in (4, 8)),
@@ -97,38 +108,63 @@ class Skip(Exception):
 # --- the worker: one (row, engine) cell in a fresh process ---------------------------------
 
 
-def build_spec(row: Row, source: str) -> Any:
-    """The row's GR1Spec."""
-    if row.family in ("arbiter", "genbuf", "amba"):
+GENERATED = ("arbiter", "genbuf", "amba")
+PLAYBOOKS = ("isr", "harbor")
+
+
+def reference_file(row: Row) -> Path:
+    """The reference ``.structuredslugs`` file of an arbiter / genbuf / amba row."""
+    name = f"{row.family}_{int(row.params['n'])}.structuredslugs"
+    for folder in REFERENCE_DIRS:
+        if (folder / name).exists():
+            return folder / name
+    raise Skip(f"no reference file {name}")
+
+
+def spec_loader(row: Row, source: str) -> Callable[[], Any]:
+    """What a user of the library calls to get the row's GR1Spec from its file (the
+    untimed part, writing the file's text, is done here): ``load_slugs`` of the
+    reference file, ``parse_structuredslugs`` of the generated spec's
+    ``.structuredslugs`` text, or loading and compiling the playbook."""
+    if row.family in GENERATED:
+        from playcall.export.slugs_import import load_slugs, parse_structuredslugs
+
         n = int(row.params["n"])
         if source == "reference":
-            from playcall.export.slugs_import import load_slugs
-
-            for folder in REFERENCE_DIRS:
-                path = folder / f"{row.family}_{n}.structuredslugs"
-                if path.exists():
-                    return load_slugs(path)
-            raise Skip(f"no reference file {row.family}_{n}.structuredslugs")
+            path = reference_file(row)
+            return lambda: load_slugs(path)
         from benchmarks.generators import generate
+        from benchmarks.slugs_text import to_structuredslugs
 
-        return generate(row.family, n)
+        text = to_structuredslugs(generate(row.family, n))
+        return lambda: parse_structuredslugs(text, f"{row.family}_{n}.structuredslugs")
     try:
         from playcall.playbook import load_playbook, parse_playbook
         from playcall.spec.compiler import compile_playbook
     except ImportError as exc:
         raise Skip(f"the playbook compiler is not available yet ({exc})") from None
-    if row.family == "isr":
+    if row.family in PLAYBOOKS:
         path = ROOT / str(row.params["path"])
         if not path.exists():
             raise Skip(f"{row.params['path']} does not exist")
-        return compile_playbook(load_playbook(path))
+        return lambda: compile_playbook(load_playbook(path))
+    if row.family == "team":  # n ISR UAVs under examples/isr/team.yaml's constraints
+        from benchmarks.team import isr_team_spec
+
+        size = int(row.params["n"])
+        return lambda: isr_team_spec(size)
     if row.family == "grid":
         from benchmarks.generators import grid_playbook_yaml
 
         p = row.params
         text = grid_playbook_yaml(int(p["width"]), int(p["height"]), int(p["plays"]), p["seed"])
-        return compile_playbook(parse_playbook(text, f"<grid {row.size}>"))
+        return lambda: compile_playbook(parse_playbook(text, f"<grid {row.size}>"))
     raise ValueError(f"unknown family {row.family!r}")
+
+
+def build_spec(row: Row, source: str) -> Any:
+    """The row's GR1Spec."""
+    return spec_loader(row, source)()
 
 
 def _peak_mb() -> float:
@@ -141,12 +177,24 @@ def worker(request: dict[str, Any]) -> dict[str, Any]:
     """Measure one cell. Never raises: problems are reported in ``status``."""
     row = Row(request["family"], request["size"], request["params"])
     engine = request["engine"]
+    if engine == "slugsin":  # write the row's .slugsin (a worker, so that the parent stays
+        # small: a child's ru_maxrss starts from its parent's resident size at fork)
+        compiler = request.get("compiler")
+        made = prepare_slugsin(
+            row,
+            str(request.get("source", "generated")),
+            Path(request["work"]),
+            Path(compiler) if compiler else None,
+        )
+        return {k: str(v) if isinstance(v, Path) else v for k, v in made.items()}
     out: dict[str, Any] = {"row": row.label, "engine": engine}
     try:
         from benchmarks import engines
 
+        load = spec_loader(row, request.get("source", "generated"))
+        load()  # untimed: imports, parser tables, schemas (first-use costs of the process)
         t0 = time.perf_counter()
-        spec = build_spec(row, request.get("source", "generated"))
+        spec = load()
         out["spec_s"] = time.perf_counter() - t0
         out["inputs"] = len(spec.inputs)
         out["outputs"] = len(spec.outputs)
@@ -266,15 +314,48 @@ def _realizable(cells: dict[str, dict[str, Any]]) -> str:
     return "yes" if values.pop() else "no"
 
 
+SLUGS_TARGET = 0.5
+
+
+def slugs_ratio(p: dict[str, Any], s: dict[str, Any]) -> tuple[float, str] | None:
+    """(playcall load + realizability) / slugs, as ``(value, kind)``: ``"="`` exact,
+    ``"<"`` an upper bound (slugs timed out), ``">"`` a lower bound (playcall did)."""
+    if p.get("status") == "ok" and s.get("status") == "timeout":
+        mine = float(p.get("spec_s") or 0.0) + float(p["realizability_s"])
+        return (mine / float(s["wall_s"]), "<")
+    if p.get("status") != "ok" or s.get("status") != "ok":
+        return None
+    mine = float(p.get("spec_s") or 0.0) + float(p["realizability_s"])
+    theirs = float(s["realizability_s"])
+    return (mine / theirs, "=") if theirs > 0 else None
+
+
+def _slugs_ratio_text(r: tuple[float, str] | None) -> str:
+    if r is None:
+        return "–"
+    value, kind = r
+    text = f"{value:.2f}" if kind == "=" else f"{kind} {value:.2f}"
+    return text + (" ✓" if value <= SLUGS_TARGET and kind != ">" else " ✗")
+
+
 def markdown(table: list[dict[str, Any]]) -> str:
+    with_slugs = any("slugs" in entry["cells"] for entry in table)
     head = (
         "| family | size | in/out | realizable | playcall realizability (s) "
         "| playcall strategy (s) | playcall explicit states | playcall peak (MB) "
         "| omega realizability (s) | omega strategy (s) | omega peak (MB) "
         "| realizability ratio | strategy ratio |"
     )
-    lines = [head, "|" + "---|" * 13]
+    columns = 13
+    if with_slugs:
+        head += (
+            f" playcall load (s) | slugs (s) | (load + realizability) / slugs "
+            f"(≤ {SLUGS_TARGET:g}) |"
+        )
+        columns += 3
+    lines = [head, "|" + "---|" * columns]
     notes: dict[tuple[str, str], list[str]] = {}
+    measured = met = 0
     for entry in table:
         row: Row = entry["row"]
         p, o = entry["cells"]["playcall"], entry["cells"]["omega"]
@@ -283,30 +364,37 @@ def markdown(table: list[dict[str, Any]]) -> str:
             "–",
         )
         states = p.get("explicit_states", "–") if p.get("status") == "ok" else _cell(p, "")
-        lines.append(
-            "| "
-            + " | ".join(
-                [
-                    row.family,
-                    row.size,
-                    sizes,
-                    _realizable(entry["cells"]),
-                    _cell(p, "realizability_s"),
-                    _cell(p, "strategy_s"),
-                    str(states),
-                    _cell(p, "peak_mb"),
-                    _cell(o, "realizability_s"),
-                    _cell(o, "strategy_s"),
-                    _cell(o, "peak_mb"),
-                    _ratio(p, o, "realizability_s"),
-                    _ratio(p, o, "strategy_s"),
-                ]
-            )
-            + " |"
-        )
+        fields = [
+            row.family,
+            row.size,
+            sizes,
+            _realizable(entry["cells"]),
+            _cell(p, "realizability_s"),
+            _cell(p, "strategy_s"),
+            str(states),
+            _cell(p, "peak_mb"),
+            _cell(o, "realizability_s"),
+            _cell(o, "strategy_s"),
+            _cell(o, "peak_mb"),
+            _ratio(p, o, "realizability_s"),
+            _ratio(p, o, "strategy_s"),
+        ]
+        if with_slugs:
+            s = entry["cells"].get("slugs", {"status": "skipped"})
+            r = slugs_ratio(p, s)
+            if r is not None:
+                measured += 1
+                met += r[0] <= SLUGS_TARGET and r[1] != ">"
+            fields += [_cell(p, "spec_s"), _cell(s, "realizability_s"), _slugs_ratio_text(r)]
+        lines.append("| " + " | ".join(fields) + " |")
         for name, cell in entry["cells"].items():
             if cell.get("note"):
                 notes.setdefault((name, cell["note"]), []).append(row.label)
+    if with_slugs:
+        lines += [
+            "",
+            f"(load + realizability) / slugs ≤ {SLUGS_TARGET:g} on {met} of {measured} rows.",
+        ]
     if notes:
         lines += ["", "Notes:"]
         for (name, note), labels in notes.items():
@@ -399,8 +487,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--slugs",
         metavar="PATH",
-        help="commands table: also time slugs (the binary at PATH; 'auto': build it into "
-        ".slugs/ with build-slugs.sh if missing)",
+        help="both tables: also time slugs, a whole process on the same spec (the binary "
+        "at PATH; 'auto': build it into .slugs/ with build-slugs.sh if missing)",
     )
     parser.add_argument(
         "--explicit",
@@ -422,9 +510,43 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
+def prepare_slugsin(row: Row, source: str, work: Path, compiler: Path | None) -> dict[str, Any]:
+    """The row's ``.slugsin`` for the slugs column (untimed): ``{"path": ..., "made_by":
+    ...}`` or ``{"skip": reason}``. arbiter / genbuf / amba: the row's ``.structuredslugs``
+    file (the reference file, or the generated spec's text) through slugs' compiler;
+    playbooks: playcall's exporter on the compiled spec (``playcall spec --format
+    slugsin``)."""
+    from benchmarks.engines import write_slugsin
+
+    target = work / (re.sub(r"[^\w.-]+", "_", row.label) + ".slugsin")
+    try:
+        structured: Path | None = None
+        spec: Any = None
+        if row.family in GENERATED:
+            if source == "reference":
+                structured = reference_file(row)
+            else:
+                from benchmarks.generators import generate
+                from benchmarks.slugs_text import to_structuredslugs
+
+                spec = generate(row.family, int(row.params["n"]))
+                structured = target.with_suffix(".structuredslugs")
+                structured.write_text(to_structuredslugs(spec), encoding="utf-8")
+        if spec is None and (structured is None or compiler is None):
+            spec = build_spec(row, source)
+        made_by = write_slugsin(spec, target, structured=structured, compiler=compiler)
+    except Skip as skip:
+        return {"skip": str(skip)}
+    except Exception as exc:  # reported in the row, the run goes on
+        return {"skip": f"writing the .slugsin failed: {type(exc).__name__}: {exc}"}
+    return {"path": target, "made_by": made_by}
+
+
 def run_engine_table(
     args: argparse.Namespace, rows: list[Row], timeout: float, progress: bool
 ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Every row's cells, side by side: with ``--repeat N`` the row's cells (playcall,
+    omega, slugs) run in turn N times, so that the tools share the machine's state."""
     engines_wanted = [e.strip() for e in args.engines.split(",") if e.strip()]
     for name in engines_wanted:
         if name not in ENGINE_NAMES:
@@ -435,34 +557,110 @@ def run_engine_table(
     budget = args.explicit_budget
     if budget is None:
         budget = 2.0 if args.quick else 10.0
+    slugs: Path | None = None
+    compiler: Path | None = None
+    if args.slugs is not None:
+        from benchmarks import commands
+
+        slugs = commands.resolve_slugs(args.slugs)
+        tree = commands.slugs_tree_of(slugs)
+        compiler = commands.Tools([], tree=tree).compiler
     table: list[dict[str, Any]] = []
-    for row in rows:
-        cells: dict[str, dict[str, Any]] = {}
-        for engine in ENGINE_NAMES:
-            if engine not in engines_wanted:
-                cells[engine] = {"status": "skipped", "note": "not requested (--engines)"}
-                continue
+    with tempfile.TemporaryDirectory(prefix="playcall-bench-engine-") as name:
+        work = Path(name)
+        if slugs is not None:
+            from benchmarks.engines import SLUGS_WARM_UP, run_slugs
+
+            tiny = work / "warm-up.slugsin"
+            tiny.write_text(SLUGS_WARM_UP, encoding="utf-8")
+            run_slugs(slugs, tiny, timeout)  # untimed: the binary into the file cache
+        for row in rows:
             request = {
                 "family": row.family,
                 "size": row.size,
                 "params": row.params,
-                "engine": engine,
                 "source": args.source,
                 "explicit_states": explicit,
                 "explicit_budget_s": budget,
             }
-            runs = []
-            for _ in range(args.repeat):
-                result = run_cell(request, timeout)
-                runs.append(result)
-                if result.get("status") != "ok":
-                    break  # a timeout or a skip will not improve on repetition
-            cells[engine] = aggregate(runs)
-        table.append({"row": row, "cells": cells})
-        if progress:
-            print(f"  done: {row.label}", file=sys.stderr, flush=True)
+            cells = _engine_row(
+                row, request, engines_wanted, args.repeat, timeout, work, slugs, compiler
+            )
+            table.append({"row": row, "cells": cells})
+            if progress:
+                print(f"  done: {row.label}", file=sys.stderr, flush=True)
     options = {"explicit_states": explicit, "explicit_budget_s": budget}
     return table, options
+
+
+def _slugsin_in_worker(
+    request: dict[str, Any], work: Path, compiler: Path | None, timeout: float
+) -> dict[str, Any]:
+    """:func:`prepare_slugsin` in a worker process (see :func:`worker`)."""
+    asked = {
+        **request,
+        "engine": "slugsin",
+        "work": str(work),
+        "compiler": str(compiler) if compiler else None,
+    }
+    command = [sys.executable, str(Path(__file__).resolve()), "--worker", json.dumps(asked)]
+    try:
+        done = subprocess.run(
+            command, capture_output=True, text=True, timeout=timeout, cwd=ROOT, check=False
+        )
+    except subprocess.TimeoutExpired:
+        return {"skip": f"writing the .slugsin took more than {timeout:g} s"}
+    for line in reversed(done.stdout.splitlines()):
+        if line.startswith(RESULT_MARK):
+            made: dict[str, Any] = json.loads(line[len(RESULT_MARK) :])
+            if "path" in made:
+                made["path"] = Path(made["path"])
+            return made
+    tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
+    return {"skip": f"writing the .slugsin failed: {tail}"}
+
+
+def _engine_row(
+    row: Row,
+    request: dict[str, Any],
+    wanted: list[str],
+    repeat: int,
+    timeout: float,
+    work: Path,
+    slugs: Path | None,
+    compiler: Path | None,
+) -> dict[str, dict[str, Any]]:
+    """A row's cells (playcall, omega and, with ``slugs``, slugs), run in turn ``repeat``
+    times; each cell is the aggregate of its runs."""
+    from benchmarks.engines import run_slugs
+
+    names = [*ENGINE_NAMES, *(["slugs"] if slugs is not None else [])]
+    runs: dict[str, list[dict[str, Any]]] = {name: [] for name in names}
+    cells: dict[str, dict[str, Any]] = {}
+    for name in ENGINE_NAMES:
+        if name not in wanted:
+            cells[name] = {"status": "skipped", "note": "not requested (--engines)"}
+    slugs_file: dict[str, Any] = {}
+    if slugs is not None:
+        slugs_file = _slugsin_in_worker(request, work, compiler, timeout)
+        if "skip" in slugs_file:
+            cells["slugs"] = {"status": "skipped", "note": slugs_file["skip"]}
+    for _ in range(repeat):
+        for name in names:
+            if name in cells or (runs[name] and runs[name][-1].get("status") != "ok"):
+                continue  # not asked for, or a timeout / skip that will not improve
+            if name == "slugs":
+                assert slugs is not None
+                runs[name].append(run_slugs(slugs, slugs_file["path"], timeout))
+            else:
+                runs[name].append(run_cell({**request, "engine": name}, timeout))
+    for name in names:
+        if name not in cells:
+            cells[name] = aggregate(runs[name])
+    if "slugs" in cells and "made_by" in slugs_file:
+        cells["slugs"]["slugsin"] = slugs_file["made_by"]
+        cells["slugs"].setdefault("note", f"the .slugsin was written by {slugs_file['made_by']}")
+    return cells
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -302,7 +302,9 @@ def test_runner_timeout_and_options() -> None:
     assert [r.label for r in picked] == ["arbiter 4", "isr demo", "arbiter 32"]
     with pytest.raises(SystemExit):
         run.select_rows(True, "arbiter:5")
-    assert len(run.select_rows(False, None)) == 16
+    full = [r.label for r in run.select_rows(False, None)]
+    assert len(full) == len(run.FULL_ROWS)
+    assert {"isr demo", "harbor demo", "grid 10x10/32"} <= set(full)  # the rows
     with pytest.raises(SystemExit):
         run.select_rows(True, "nope")
     request = {
