@@ -460,7 +460,13 @@ def time_process(
 ) -> dict[str, Any]:
     """Run ``argv`` as a process; its wall clock from start to exit. On timeout the whole
     process group is killed. Returns ``status`` ``"done"`` (with ``rc``, ``stdout``,
-    ``stderr``) or ``"timeout"``, and ``wall_s``."""
+    ``stderr``) or ``"timeout"``, and ``wall_s``.
+
+    The process runs as on a user's install, with Python's bytecode cache: a
+    ``PYTHONDONTWRITEBYTECODE`` of the benchmark's own environment is dropped (with it,
+    every playcall process would compile its modules again, about 0.1 s; the untimed
+    warm-up run writes the cache)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     sink: Any = stdout_path.open("wb") if stdout_path is not None else subprocess.PIPE
     try:
         started = time.perf_counter()
@@ -470,6 +476,7 @@ def time_process(
             stderr=subprocess.PIPE,
             stdin=subprocess.DEVNULL,
             cwd=cwd,
+            env=env,
             start_new_session=True,
         )
         try:
