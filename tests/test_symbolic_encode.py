@@ -290,3 +290,22 @@ def test_missing_cudd_raises_backend_error(monkeypatch: pytest.MonkeyPatch) -> N
     monkeypatch.setitem(sys.modules, "dd.cudd", None)
     with pytest.raises(BackendError, match="DD_CUDD=1"):
         backend.load_cudd()
+
+
+def test_one_bit_width_for_the_encoder_the_exporters_and_the_summary() -> None:
+    """Variable.bit_width is the width the BDD context encodes and slugs' exporters write,
+    a variable with a single value included (a constant: no bit)."""
+    from playcall.export._lower import bit_width
+
+    variables = [
+        Variable("flag", "env"),
+        Variable("mode", "sys", kind="enum", high=2, values=("a", "b", "c")),
+        Variable("only", "sys", kind="enum", high=0, values=("x",)),
+        Variable("level", "env", kind="int", low=3, high=3),
+        Variable("count", "sys", kind="int", low=-4, high=11),
+    ]
+    ctx = SymbolicContext(variables)
+    widths = {v.name: v.bit_width for v in variables}
+    assert widths == {"flag": 1, "mode": 2, "only": 0, "level": 0, "count": 4}
+    for v in variables:
+        assert len(ctx.encoding(v.name).bits) == v.bit_width == bit_width(v)

@@ -1571,10 +1571,8 @@ def demo_command(output: str, playbook: str | None) -> None:
 
 
 def _variables_line(spec: Any) -> str:
-    import math
-
     def bits(v: Any) -> int:
-        return max(1, math.ceil(math.log2(v.domain_size))) if v.domain_size > 1 else 1
+        return int(v.bit_width)
 
     ins = [v for v in spec.variables if v.owner == "env"]
     outs = [v for v in spec.variables if v.owner == "sys"]

@@ -479,8 +479,9 @@ def bits_literal(bits: Sequence[str], offset: int, primed: bool) -> Formula:
 
 
 def bit_width(var: Variable) -> int:
-    """slugs' number of bits for an integer range: ``ceil(log2(high - low + 1))``."""
-    return (var.domain_size - 1).bit_length()
+    """slugs' number of bits for an integer range: ``ceil(log2(high - low + 1))``
+    (:attr:`Variable.bit_width <playcall.spec.model.Variable.bit_width>`)."""
+    return var.bit_width
 
 
 def lower_enum_values(spec: GR1Spec, f: Formula) -> Formula:

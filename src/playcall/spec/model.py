@@ -78,6 +78,13 @@ class Variable:
     def domain_size(self) -> int:
         return self.high - self.low + 1
 
+    @property
+    def bit_width(self) -> int:
+        """The bits that encode the variable, the one width every encoder, exporter and
+        summary uses: 1 for a boolean, ``ceil(log2(domain_size))`` otherwise (as slugs'
+        bit vectors; 0 for a variable with a single value, which is a constant)."""
+        return 1 if self.kind == "bool" else (self.domain_size - 1).bit_length()
+
 
 @dataclass(frozen=True, slots=True)
 class Provenance:

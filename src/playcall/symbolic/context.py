@@ -150,9 +150,7 @@ class VarEncoding:
 
 
 def _width(var: Variable) -> int:
-    if var.kind == "bool":
-        return 1
-    return (var.domain_size - 1).bit_length()
+    return var.bit_width
 
 
 SMALL_BITS = 64

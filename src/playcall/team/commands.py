@@ -93,7 +93,7 @@ def _variables_line(spec: Any) -> str:
     from playcall.errors import plural
 
     def bits(v: Any) -> int:
-        return 1 if v.kind == "bool" else max(1, (v.domain_size - 1).bit_length())
+        return int(v.bit_width)
 
     ins, outs = spec.inputs, spec.outputs
     return (
@@ -418,7 +418,7 @@ def _check_contracts(
 
 def _bits_of(spec: Any) -> str:
     def bits(v: Any) -> int:
-        return 1 if v.kind == "bool" else max(1, (v.domain_size - 1).bit_length())
+        return int(v.bit_width)
 
     return f"{sum(bits(v) for v in spec.inputs)}/{sum(bits(v) for v in spec.outputs)}"
 

@@ -270,10 +270,7 @@ class ContractDecomposition:
 
 def joint_state_bits(product: TeamProduct) -> int:
     """The product's state bits (inputs and outputs)."""
-    return sum(
-        1 if v.kind == "bool" else max(1, (v.domain_size - 1).bit_length())
-        for v in product.spec.variables
-    )
+    return sum(v.bit_width for v in product.spec.variables)
 
 
 def choose_mode(product: TeamProduct, requested: str | None) -> tuple[str, str]:
