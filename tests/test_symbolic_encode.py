@@ -309,3 +309,5 @@ def test_one_bit_width_for_the_encoder_the_exporters_and_the_summary() -> None:
     assert widths == {"flag": 1, "mode": 2, "only": 0, "level": 0, "count": 4}
     for v in variables:
         assert len(ctx.encoding(v.name).bits) == v.bit_width == bit_width(v)
+        assert ctx.encoding(v.name).bits == tuple(reversed(v.bit_names))  # MSB first
+    assert variables[4].bit_names == ("count@0", "count@1", "count@2", "count@3")

@@ -62,8 +62,8 @@ def _columns(controller: Controller, encoding: RegionEncoding) -> list[tuple[str
             for index, value in enumerate(var.values):
                 cols.append((value, i, "value", index))
         else:
-            for k in range((var.domain_size - 1).bit_length()):
-                cols.append((f"{var.name}@{k}", i, "bit", k))
+            for k, name in enumerate(var.bit_names):
+                cols.append((name, i, "bit", k))
     return cols
 
 

@@ -26,7 +26,6 @@ import re
 
 from playcall.export._lower import (
     Item,
-    bit_width,
     bits_literal,
     check_slugs_rules,
     classify,
@@ -71,10 +70,8 @@ _INIT_PARTS: tuple[Part, ...] = ("env_init", "sys_init")
 def bit_names(var: Variable) -> tuple[str, ...]:
     """slugs' names of the bits of an integer or enum variable, least significant first
     (``x@0.low.high``, ``x@1``, ...); empty for a single-value range."""
-    width = bit_width(var)
-    return tuple(
-        f"{var.name}@0.{var.low}.{var.high}" if k == 0 else f"{var.name}@{k}" for k in range(width)
-    )
+    names = var.bit_names
+    return tuple(f"{n}.{var.low}.{var.high}" if k == 0 else n for k, n in enumerate(names))
 
 
 class _Bits:

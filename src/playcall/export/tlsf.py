@@ -46,7 +46,6 @@ import re
 
 from playcall.export._lower import (
     Item,
-    bit_width,
     bits_literal,
     check_slugs_rules,
     classify,
@@ -97,7 +96,7 @@ TLSF_STYLE = Style(
 
 def int_bit_names(var: Variable) -> tuple[str, ...]:
     """The (unescaped) bit names of an integer variable, least significant first."""
-    return tuple(f"{var.name}@{k}" for k in range(bit_width(var)))
+    return var.bit_names
 
 
 class _Signals:

@@ -85,6 +85,15 @@ class Variable:
         bit vectors; 0 for a variable with a single value, which is a constant)."""
         return 1 if self.kind == "bool" else (self.domain_size - 1).bit_length()
 
+    @property
+    def bit_names(self) -> tuple[str, ...]:
+        """The names of its bits, least significant first: the variable's own name for a
+        boolean, ``name@0``, ``name@1``, ... otherwise (slugs' names, without the range
+        slugsin gives its first bit)."""
+        if self.kind == "bool":
+            return (self.name,)
+        return tuple(f"{self.name}@{k}" for k in range(self.bit_width))
+
 
 @dataclass(frozen=True, slots=True)
 class Provenance:

@@ -203,11 +203,7 @@ class SymbolicContext:
             raise ValueError("duplicate variable names")
         self._enc: dict[str, VarEncoding] = {}
         for position, var in enumerate(self.variables):
-            w = _width(var)
-            if var.kind == "bool":
-                bits: tuple[str, ...] = (var.name,)
-            else:
-                bits = tuple(f"{var.name}@{k}" for k in reversed(range(w)))
+            bits = tuple(reversed(var.bit_names))  # most significant first
             self._enc[var.name] = VarEncoding(var, position, bits, tuple(b + "'" for b in bits))
         if levels is None:
             for bit, nbit in self._declaration_order():
