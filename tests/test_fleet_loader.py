@@ -268,3 +268,24 @@ def test_single_operator_errors(block: str, code: str) -> None:
         parse_fleet(_with_operators(block), "f.yaml")
     codes = [d.code for d in info.value.diagnostics]
     assert code in codes, info.value.render()
+
+
+def test_the_fleet_key_is_read_as_every_operator_key_is(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One reader (KeySource.read) for the fleet key and the operators' keys: the same
+    messages, naming the key, the variable or file, and the fix."""
+    monkeypatch.delenv("PLAYCALL_TEST_NO_SUCH_KEY", raising=False)
+    fleet = parse_fleet(
+        f"fleet: t\nkey_env: PLAYCALL_TEST_NO_SUCH_KEY\nvehicles:\n"
+        f"  uav-1: {{playbook: {ISR_PLAYBOOK}, start: [5, 6]}}\n",
+        str(tmp_path / "f.yaml"),
+    )
+    with pytest.raises(FleetError, match="cannot read the operator key: the environment "
+                       "variable PLAYCALL_TEST_NO_SUCH_KEY is not set"):
+        fleet.key()
+    monkeypatch.setenv("PLAYCALL_TEST_NO_SUCH_KEY", "short")
+    with pytest.raises(FleetError, match=r"the operator key of fleet .* is 5 bytes; use at least"):
+        fleet.key()
+    monkeypatch.setenv("PLAYCALL_TEST_NO_SUCH_KEY", "k" * 32)
+    assert fleet.key() == b"k" * 32

@@ -6,29 +6,15 @@ Register with ``main.add_command(console_command)``. Exit codes as everywhere: 0
 
 from __future__ import annotations
 
-import functools
 import sys
-from collections.abc import Callable
-from typing import Any, TypeVar
 
 import click
 
-F = TypeVar("F", bound=Callable[..., Any])
+from playcall.cli import handle_errors as _handled
 
 DEFAULT_PORT = 7480
 
 
-def _handled(func: F) -> F:
-    """:func:`playcall.cli.handle_errors`, looked up when the command runs (so that
-    ``playcall.cli`` may import this module at any point)."""
-
-    @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from playcall.cli import handle_errors
-
-        return handle_errors(func)(*args, **kwargs)
-
-    return wrapper  # type: ignore[return-value]
 
 
 @click.command("console")

@@ -12,7 +12,6 @@ this module prints.
 
 from __future__ import annotations
 
-import functools
 import json
 import os
 import sys
@@ -24,22 +23,14 @@ from typing import Any, TypeVar
 
 import click
 
+from playcall.cli import handle_errors as _handled
+
 F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_PROBLEMS = 1
 WIDTH = 92
 
 
-def _handled(func: F) -> F:
-    """:func:`playcall.cli.handle_errors`, looked up when the command runs."""
-
-    @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from playcall.cli import handle_errors
-
-        return handle_errors(func)(*args, **kwargs)
-
-    return wrapper  # type: ignore[return-value]
 
 
 def _table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]], right: set[int]) -> list[str]:

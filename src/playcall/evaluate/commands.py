@@ -9,30 +9,19 @@ classifier file names file, line and field), 3 internal error. Only this module 
 
 from __future__ import annotations
 
-import functools
 import json
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import click
 
-F = TypeVar("F", bound=Callable[..., Any])
+from playcall.cli import handle_errors as _handled
 
 DEFAULT_RATES = "0,0.02,0.05,0.1,0.2"
 MAX_RUNS = 10_000
 
 
-def _handled(func: F) -> F:
-    """:func:`playcall.cli.handle_errors`, looked up when the command runs."""
-
-    @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from playcall.cli import handle_errors
-
-        return handle_errors(func)(*args, **kwargs)
-
-    return wrapper  # type: ignore[return-value]
 
 
 def _rates(text: str) -> tuple[float, ...]:

@@ -13,34 +13,18 @@ acknowledged, a vehicle not up, a replay that diverges), 2 invalid input or usag
 
 from __future__ import annotations
 
-import functools
 import json
 import os
 import signal
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import click
 
-F = TypeVar("F", bound=Callable[..., Any])
-
-
-def _handled(func: F) -> F:
-    """:func:`playcall.cli.handle_errors`, looked up when the command runs (so that
-    ``playcall.cli`` may import this module at any point)."""
-
-    @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from playcall.cli import handle_errors
-
-        return handle_errors(func)(*args, **kwargs)
-
-    return wrapper  # type: ignore[return-value]
-
+from playcall.cli import handle_errors as _handled
 
 EXIT_GRACE_S = 3.0
 """After a stop request, the agent leaves cleanly within this many seconds or exits

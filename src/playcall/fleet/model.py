@@ -119,7 +119,7 @@ class KeySource:
             value = os.environ.get(self.value)
             if not value:
                 raise FleetError(
-                    f"no {what}: the environment variable {self.value} is not set "
+                    f"cannot read {what}: the environment variable {self.value} is not set "
                     f"(fleet {fleet_source}); set it, or give `key_file:` in the fleet file"
                 )
             data = value.encode("utf-8")
@@ -199,31 +199,7 @@ class Fleet:
 
     def key(self) -> bytes:
         """The operator key (HMAC-SHA256 key of every authenticated message)."""
-        source = self.key_source
-        if source.kind == "inline":
-            data = source.value.encode("utf-8")
-        elif source.kind == "file":
-            try:
-                data = Path(source.value).read_bytes().strip()
-            except OSError as error:
-                raise FleetError(
-                    f"cannot read the key file {source.value}: {error.strerror}"
-                ) from None
-        else:
-            value = os.environ.get(source.value)
-            if not value:
-                raise FleetError(
-                    f"no operator key: the environment variable {source.value} is not set "
-                    f"(fleet {self.source}); set it, or give `key_file:` in the fleet file"
-                )
-            data = value.encode("utf-8")
-        if len(data) < MIN_KEY_BYTES:
-            raise FleetError(
-                f"the operator key of fleet {self.name!r} is {len(data)} bytes; use at least "
-                f"{MIN_KEY_BYTES} (for example `python -c 'import secrets; "
-                "print(secrets.token_hex(32))'`)"
-            )
-        return data
+        return self.key_source.read("the operator key", self.source)
 
     # --- operators ----------------------------------------------------------------
 

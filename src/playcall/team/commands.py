@@ -21,31 +21,20 @@ Only these commands print.
 
 from __future__ import annotations
 
-import functools
 import json
 import sys
 import time
-from collections.abc import Callable, Sequence
-from typing import Any, TypeVar
+from collections.abc import Sequence
+from typing import Any
 
 import click
 
-F = TypeVar("F", bound=Callable[..., Any])
+from playcall.cli import handle_errors as _handled
 
 EXIT_UNREALIZABLE = 1
 EXIT_INTERNAL = 3
 
 
-def _handled(func: F) -> F:
-    """:func:`playcall.cli.handle_errors`, looked up when the command runs."""
-
-    @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from playcall.cli import handle_errors
-
-        return handle_errors(func)(*args, **kwargs)
-
-    return wrapper  # type: ignore[return-value]
 
 
 def _ms(seconds: float) -> str:
