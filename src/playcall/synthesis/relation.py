@@ -10,7 +10,7 @@ Y^1 ⊆ Y^2 ⊆ … ⊆ Y^R = W and, per ring r and environment goal i, the laye
 The moves the strategy may take in state s ∈ W for next inputs x' are the relation
 
     M_j(s, x', y') = ρs ∧ adm ∧ W ∧ ( J_j(s) ∧ W'                               [goal reached]
-                   ∨ ¬J_j(s) ∧ ( ⋁_r ¬Y^r(s) ∧ Y^r'                              [a lower ring]
+                   ∨ ¬J_j(s) ∧ ( ⋁_{r>1} (Y^r ∖ Y^{r-1})(s) ∧ Y^{r-1}'            [a lower ring]
                                ∨ ⋁_{r,i} P_{r,i}(s) ∧ ¬J_i^e(s) ∧ X_{r,i}' ))   [stay]
 
 (adm = ∃y'. ρe, the admissible inputs). For a goal over next values (a *step* goal) the
@@ -26,12 +26,12 @@ The goal counter moves by rule 1 of :mod:`playcall.synthesis.strategy`: after a 
 counter passes every goal (over current values) the new state satisfies, at most once
 around; a step goal is passed by a step that satisfies it.
 
-Construction cost. Each term is built with ρs first (a relation over current and next
-values is small when it is conjoined with ρs early: the products Y^r(s) ∧ Y^r' alone are
-not), and CUDD's dynamic reordering is paused while the relations are built: the order
-found by the fixpoint suits them, and sifting these intermediate relations cost more than
-building them (measured: AMBA 3, 5.97 s with reordering against 0.49 s without). It
-stays paused afterwards, for the controller's steps.
+Construction cost. The terms are built by :class:`_TermBuilder`, with ρs first or with
+the state sets first, whichever keeps the products small. CUDD's dynamic reordering is
+paused while the relations are built: the order found by the fixpoint suits them, and
+sifting these intermediate relations cost more than building them (measured: AMBA 3,
+5.97 s with reordering against 0.49 s without). It stays paused afterwards, for the
+controller's steps.
 """
 
 from __future__ import annotations
@@ -92,6 +92,59 @@ def _union(ctx: SymbolicContext, terms: list[Node]) -> Node:
     return layer[0]
 
 
+PRODUCT_LIMIT = 2
+"""A term's state part may grow to this many times ρs ∧ adm ∧ W (in nodes) before it is
+conjoined with ρs (see :class:`_TermBuilder`)."""
+
+
+class _TermBuilder:
+    """The terms of one goal's moves, pursue ∧ now(s) ∧ next(s)'.
+
+    Two ways to build them, both giving the same relation. *Relation first*: each term is
+    conjoined with ``pursue`` (ρs ∧ adm ∧ ¬J_j) as it is made; this keeps every product
+    small when the state sets are complex (AMBA: now ∧ next' alone is tens of thousands
+    of nodes). *States first*: the products now ∧ next' are united first and conjoined
+    with ``pursue`` once per ``limit`` nodes; on playbooks, whose state sets are a
+    region and a few sensors, this is several times faster (grid 10×10 with 32 plays:
+    0.19 s against 0.03 s). The builder starts states first and switches to relation first,
+    for the rest of the strategy, on the first product larger than ``limit``."""
+
+    def __init__(self, ctx: SymbolicContext, *, limit: int) -> None:
+        self.ctx = ctx
+        self.limit = limit
+        self.states_first = True
+        self.pursue = ctx.false
+        self.pending = ctx.false
+        self.terms: list[Node] = []
+
+    def start(self, pursue: Node) -> None:
+        self.pursue = pursue
+        self.pending = self.ctx.false
+        self.terms = []
+
+    def add(self, now: Node, target: Node) -> None:
+        """Add the moves from the states ``now`` into ``target``."""
+        ctx = self.ctx
+        if not self.states_first:
+            self.terms.append(self.pursue & now & ctx.prime(target))
+            return
+        product = now & ctx.prime(target)
+        if len(product) > self.limit:
+            self.states_first = False
+            self.terms.append(self.pursue & product)
+            return
+        self.pending = self.pending | product
+        if len(self.pending) > self.limit:
+            self.terms.append(self.pursue & self.pending)
+            self.pending = ctx.false
+
+    def finish(self) -> list[Node]:
+        if self.pending != self.ctx.false:
+            self.terms.append(self.pursue & self.pending)
+            self.pending = self.ctx.false
+        return self.terms
+
+
 def build_strategy_relation(
     solution: Solution, *, progress: Progress | None = None
 ) -> StrategyRelation:
@@ -111,36 +164,35 @@ def build_strategy_relation(
         admissible = ctx.exist(ctx.sys_next_bits, rho_e) if ctx.support(rho_e) & ybits else rho_e
         winning = solution.winning
         winning_next = ctx.prime(winning)
-        base = rho_s & admissible & winning
+        step = rho_s & admissible
+        base = step & winning
         not_assumptions = tuple(~g for g in game.env_goals)
         goals = game.sys_goals
         has_next = tuple(c.has_next for c in game.sys_liveness)
+        builder = _TermBuilder(ctx, limit=PRODUCT_LIMIT * len(base))
         moves: list[Node] = []
         for j, goal_rings in enumerate(solution.rings):
             if progress is not None:
                 progress(f"strategy: goal {j + 1} of {len(goals)}")
             goal = goals[j]
-            terms = [base & goal & winning_next]
+            # the moves toward the goal: their current states are ranked, so inside W
             pursue = base if has_next[j] else base & ~goal
-            outside = pursue  # the moves from states outside ring r (shrinks with r)
+            builder.start(pursue)
+            builder.terms.append(base & goal & winning_next)
             below = ctx.false
-            last = len(goal_rings.rings) - 1
             for r, ring in enumerate(goal_rings.rings):
                 exact = ring & ~below
+                if r > 0:
+                    builder.add(exact, below)  # a lower ring
                 taken = ctx.false
                 for i, layer in enumerate(goal_rings.layers[r]):
                     rank = exact & layer & ~taken
                     taken = taken | layer
                     if rank == ctx.false or not_assumptions[i] == ctx.false:
                         continue
-                    terms.append(pursue & (rank & not_assumptions[i]) & ctx.prime(layer))
-                if r < last:
-                    outside = outside & ~ring
-                    if outside == ctx.false:
-                        break
-                    terms.append(outside & ctx.prime(ring))
+                    builder.add(rank & not_assumptions[i], layer)  # stay
                 below = ring
-            moves.append(_union(ctx, terms))
+            moves.append(_union(ctx, builder.finish()))
         theta = game.env_init_node & game.sys_init_node
         initial = theta if solution.semantics == "robotics" else theta & winning
     except BaseException:
