@@ -26,6 +26,7 @@ all states and inputs at once, never one BDD call per transition:
 
 from __future__ import annotations
 
+import sys
 from collections import deque
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
@@ -237,8 +238,9 @@ def _table_minterms(table: NodeTable, nodes: np.ndarray, root: int, bits: list[s
         base = np.zeros((1 if root == 0 else 0, width), dtype=np.uint8)
         return _expand_free(base, list(range(width)))
     node_level = np.concatenate(([len(table.bits)], nodes[:, 0]))  # node 0: the terminal
-    packed = width <= 62  # rows as bit masks in one int64 each: 1-D arrays, cheap copies
-    rows = np.zeros(1, dtype=np.int64) if packed else np.zeros((1, width), dtype=np.uint8)
+    if width <= 62:
+        return _packed_minterms(table, nodes, node_level, root, column, width)
+    rows = np.zeros((1, width), dtype=np.uint8)
     refs = np.array([root], dtype=np.int64)
     for level, bit in enumerate(table.bits):
         keep = refs != 1
@@ -254,24 +256,75 @@ def _table_minterms(table: NodeTable, nodes: np.ndarray, root: int, bits: list[s
         k = (refs[here] >> 1) - 1
         flip = refs[here] & 1
         at, free = rows[here], rows[~here]
-        if packed:
-            mask = np.int64(1 << col)
-            low_rows, high_rows, free_high = at, at | mask, free | mask
-        else:
-            low_rows = at.copy()
-            low_rows[:, col] = 0
-            high_rows = at.copy()
-            high_rows[:, col] = 1
-            free_high = free.copy()
-            free_high[:, col] = 1
+        low_rows = at.copy()
+        low_rows[:, col] = 0
+        high_rows = at.copy()
+        high_rows[:, col] = 1
+        free_high = free.copy()
+        free_high[:, col] = 1
         free_refs = refs[~here]
         rows = np.concatenate((low_rows, high_rows, free, free_high))
         refs = np.concatenate((nodes[k, 1] ^ flip, nodes[k, 2] ^ flip, free_refs, free_refs))
-    rows = rows[refs == 0]
-    if packed:
-        shifts = np.arange(width, dtype=np.int64)
-        return ((rows[:, None] >> shifts) & 1).astype(np.uint8)
-    return rows
+    return rows[refs == 0]
+
+
+def _packed_minterms(
+    table: NodeTable,
+    nodes: np.ndarray,
+    node_level: np.ndarray,
+    root: int,
+    column: dict[str, int],
+    width: int,
+) -> Any:
+    """:func:`_table_minterms` for at most 62 bits: each row is a bit mask in one int64.
+    The walk follows the BDD's paths (a skipped level marks its bit as free instead of
+    doubling the rows); the free bits are expanded once at the end, bit by bit, only on
+    the rows where that bit is free."""
+    import numpy as np
+
+    rows = np.zeros(1, dtype=np.int64)
+    free = np.zeros(1, dtype=np.int64)  # per row, the bits that its path skipped
+    refs = np.array([root], dtype=np.int64)
+    for level, bit in enumerate(table.bits):
+        keep = refs != 1
+        if not keep.all():
+            rows, free, refs = rows[keep], free[keep], refs[keep]
+        if len(refs) == 0:
+            break
+        col = column.get(bit)
+        here = node_level[refs >> 1] == level
+        if col is None:
+            if here.any():
+                raise ValueError(f"the function depends on {bit!r}, which is not listed")
+            continue
+        mask = np.int64(1 << col)
+        if here.all():
+            k = (refs >> 1) - 1
+            flip = refs & 1
+            rows = np.concatenate((rows, rows | mask))
+            free = np.concatenate((free, free))
+            refs = np.concatenate((nodes[k, 1] ^ flip, nodes[k, 2] ^ flip))
+            continue
+        at = refs[here]
+        k = (at >> 1) - 1
+        flip = at & 1
+        at_rows, at_free = rows[here], free[here]
+        away = ~here
+        rows = np.concatenate((at_rows, at_rows | mask, rows[away]))
+        free = np.concatenate((at_free, at_free, free[away] | mask))
+        refs = np.concatenate((nodes[k, 1] ^ flip, nodes[k, 2] ^ flip, refs[away]))
+    done = refs == 0
+    rows, free = rows[done], free[done]
+    for col in range(width):
+        mask = np.int64(1 << col)
+        chosen = (free & mask) != 0
+        if chosen.any():
+            rows = np.concatenate((rows, rows[chosen] | mask))
+            free = np.concatenate((free, free[chosen]))
+    if sys.byteorder != "little":  # pragma: no cover - every supported machine is
+        rows = rows.byteswap()
+    bits = np.unpackbits(rows.view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
+    return np.asfortranarray(bits[:, :width])  # the readers take whole columns
 
 
 def _expand_free(rows: np.ndarray, columns: list[int]) -> np.ndarray:
