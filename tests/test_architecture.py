@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import re
 
 from .conftest import ROOT
@@ -10,6 +11,7 @@ ORDER = [
     "errors",
     "files",
     "limits",
+    "nodereader",
     "ltl",
     "playbook",
     "spec",
@@ -30,18 +32,8 @@ ORDER = [
     "ros2",
     "demo",
     "cli",
+    "__main__",
 ]
-# the click commands that live beside their packages are the CLI layer: they reuse the
-# CLI's error handling and drive packages further down the list (the fleet command starts
-# the ROS 2 views, the team command reads fleet files)
-COMMAND_MODULES = {
-    "fleet/commands.py",
-    "console/commands.py",
-    "team/commands.py",
-    "derive/commands.py",
-    "evaluate/commands.py",
-}
-
 
 def test_imports_flow_down_the_pipeline() -> None:
     package = ROOT / "src" / "playcall"
@@ -55,7 +47,7 @@ def test_imports_flow_down_the_pipeline() -> None:
         for match in re.finditer(r"^\s*(?:from|import) playcall\.(\w+)", path.read_text(), re.M):
             dep = match.group(1)
             upward = dep in ORDER and ORDER.index(dep) > ORDER.index(owner)
-            if upward and rel.as_posix() not in COMMAND_MODULES:
+            if upward:
                 bad.append(f"{rel} imports playcall.{dep}")
     assert bad == []
 
@@ -68,3 +60,47 @@ def test_the_game_solver_never_parses_text_and_playbooks_know_no_bdds() -> None:
             assert "ltl.parser" not in text and "import lark" not in text, path
     for path in (package / "playbook").rglob("*.py"):
         assert "dd.cudd" not in path.read_text() and "symbolic" not in path.read_text(), path
+
+
+def _prints(tree: ast.AST) -> list[int]:
+    """Lines of ``tree`` that print or use click: print(), click.echo/secho,
+    sys.stdout/sys.stderr.write, import click."""
+    lines = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if "click" in names or (isinstance(node, ast.ImportFrom) and node.module == "click"):
+                lines.append(node.lineno)
+        if not isinstance(node, ast.Call):
+            continue
+        func = node.func
+        if isinstance(func, ast.Name) and func.id == "print":
+            lines.append(node.lineno)
+        elif isinstance(func, ast.Attribute):
+            owner = ast.unparse(func.value)
+            if (owner, func.attr) in {
+                ("click", "echo"),
+                ("click", "secho"),
+                ("sys.stdout", "write"),
+                ("sys.stderr", "write"),
+            }:
+                lines.append(node.lineno)
+    return lines
+
+
+def test_only_the_command_line_prints() -> None:
+    """Library code returns values and raises typed exceptions; only playcall.cli parses
+    arguments and prints."""
+    package = ROOT / "src" / "playcall"
+    printing = []
+    for path in package.rglob("*.py"):
+        rel = path.relative_to(package)
+        if rel.parts[0] == "cli":
+            continue
+        printing += [f"{rel}:{line}" for line in _prints(ast.parse(path.read_text()))]
+    assert printing == []
+
+
+def test_the_print_check_sees_prints() -> None:
+    code = "import click\nprint(1)\nclick.echo(2)\nsys.stderr.write('x')\nx = 'print(3)'\n"
+    assert _prints(ast.parse(code)) == [1, 2, 3, 4]

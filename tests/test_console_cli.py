@@ -18,7 +18,7 @@ import pytest
 from click.testing import CliRunner
 from websockets.sync.client import connect
 
-from playcall.console.commands import console_command
+from playcall.cli import main
 from playcall.fleet.missionlog import read_records
 from tests.test_console_helpers import KEY, console_fleet
 
@@ -26,7 +26,7 @@ START_TIMEOUT = 60.0
 
 
 def test_help() -> None:
-    result = CliRunner().invoke(console_command, ["--help"])
+    result = CliRunner().invoke(main, ["console", "--help"])
     assert result.exit_code == 0
     for option in (
         "--port",
@@ -44,16 +44,16 @@ def test_help() -> None:
 def test_usage_errors(tmp_path: Path) -> None:
     fleet = console_fleet(tmp_path)
     runner = CliRunner()
-    result = runner.invoke(console_command, [str(fleet), "--zenoh", "--time-scale", "2"])
+    result = runner.invoke(main, ["console", str(fleet), "--zenoh", "--time-scale", "2"])
     assert result.exit_code == 2 and "--time-scale goes with --embedded" in result.output
-    result = runner.invoke(console_command, [str(fleet), "--connect", "tcp/127.0.0.1:1"])
+    result = runner.invoke(main, ["console", str(fleet), "--connect", "tcp/127.0.0.1:1"])
     assert result.exit_code == 2 and "--zenoh" in result.output
-    result = runner.invoke(console_command, [str(fleet), "--time-scale", "500"])
+    result = runner.invoke(main, ["console", str(fleet), "--time-scale", "500"])
     assert result.exit_code == 2
-    missing = runner.invoke(console_command, [str(tmp_path / "nope.yaml")])
+    missing = runner.invoke(main, ["console", str(tmp_path / "nope.yaml")])
     assert missing.exit_code == 2
     for bad in ("proxy.example", "127.0.0.1,10.0.0.0/33", "*"):
-        result = runner.invoke(console_command, [str(fleet), "--trust-proxy", bad])
+        result = runner.invoke(main, ["console", str(fleet), "--trust-proxy", bad])
         assert result.exit_code == 2, result.output
         assert "is not an IP address or network" in result.output
         assert "Traceback" not in result.output
@@ -65,7 +65,7 @@ def test_a_port_in_use_is_a_clear_error(tmp_path: Path) -> None:
         taken.bind(("127.0.0.1", 0))
         taken.listen(1)
         port = taken.getsockname()[1]
-        result = CliRunner().invoke(console_command, [str(fleet), "--port", str(port)])
+        result = CliRunner().invoke(main, ["console", str(fleet), "--port", str(port)])
     assert result.exit_code == 2
     assert f"cannot listen on 127.0.0.1:{port}" in result.output
     assert "--port" in result.output
@@ -73,7 +73,7 @@ def test_a_port_in_use_is_a_clear_error(tmp_path: Path) -> None:
 
 def _start(args: list[str], cwd: Path) -> tuple[subprocess.Popen[str], str]:
     process = subprocess.Popen(
-        [sys.executable, "-m", "playcall.console.commands", *args],
+        [sys.executable, "-m", "playcall.cli", "console", *args],
         cwd=cwd,
         stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE,

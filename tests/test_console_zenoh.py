@@ -105,7 +105,7 @@ def test_console_as_the_operator(tmp_path: Path) -> None:
         [
             sys.executable,
             "-m",
-            "playcall.fleet.agent",
+            "playcall.cli.vehicle",
             "--id",
             "uav-1",
             "--fleet",

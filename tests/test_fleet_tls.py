@@ -386,7 +386,7 @@ def test_a_node_without_a_certificate_of_the_fleet_ca_cannot_join_or_deliver_a_c
 
 def test_playcall_call_and_status_run_over_tls(field: ProcessFleet) -> None:
     fleet_file = str(field.fleet.source)
-    command = [sys.executable, "-m", "playcall.fleet.commands"]
+    command = [sys.executable, "-m", "playcall.cli"]
     call = subprocess.run(
         [
             *command,

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+from playcall.cli import main
 from playcall.console.live import fleet_kits, kit_from_controller
 from playcall.errors import plural
-from playcall.fleet.commands import fleet_command, replay_command
 from playcall.fleet.loader import load_fleet
 from playcall.fleet.operator import VehicleStatus, render_table
 from playcall.sim.continuous import Roles, energy_sensor
@@ -87,12 +87,12 @@ def test_counts_of_one_are_singular(tmp_path: Path) -> None:
     log = tmp_path / "solo.db"
     runner = CliRunner()
     ran = runner.invoke(
-        fleet_command, [str(_one_vehicle_fleet(tmp_path)), "--duration", "1", "--log", str(log)]
+        main, ["fleet", str(_one_vehicle_fleet(tmp_path)), "--duration", "1", "--log", str(log)]
     )
     assert ran.exit_code == 0, ran.output
     assert "fleet solo: 1 vehicle (embedded)" in ran.output
     assert "Fuel " in _row(ran.output.split("final\n", 1)[1], "uav-1")
-    replayed = runner.invoke(replay_command, [str(log)])
+    replayed = runner.invoke(main, ["replay", str(log)])
     assert replayed.exit_code == 0, replayed.output
     assert " of 1 vehicle in 1 run reproduced exactly" in replayed.output
     assert "(s)" not in replayed.output

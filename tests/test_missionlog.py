@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from playcall.fleet.commands import replay_command
+from playcall.cli import main
 from playcall.fleet.missionlog import MissionLog, Record, read_records, replay
 from playcall.runtime.symbolic import make_executor
 from playcall.sim.continuous import Stepper
@@ -122,10 +122,10 @@ def test_replay_command(tmp_path: Path) -> None:
     result = replay([path])
     assert result.ok and result.transitions == 3 and result.boots == 1
     runner = CliRunner()
-    ok = runner.invoke(replay_command, [str(path)])
+    ok = runner.invoke(main, ["replay", str(path)])
     assert ok.exit_code == 0, ok.output
     assert "replay OK: 3 transitions of 1 vehicle in 1 run reproduced exactly" in ok.output
-    as_json = runner.invoke(replay_command, [str(path), "--format", "json"])
+    as_json = runner.invoke(main, ["replay", str(path), "--format", "json"])
     assert as_json.exit_code == 0 and '"ok": true' in as_json.output
     # a log whose inputs the executor would answer differently
     with closing(sqlite3.connect(path)) as conn, conn:
@@ -136,7 +136,7 @@ def test_replay_command(tmp_path: Path) -> None:
             "UPDATE events SET data = ? WHERE id = ?",
             (row[1].replace('"region":2', '"region":3'), row[0]),
         )
-    bad = runner.invoke(replay_command, [str(path)])
+    bad = runner.invoke(main, ["replay", str(path)])
     assert bad.exit_code == 1
     assert "replay DIVERGES at uav-1 (boot b) step 1" in bad.output
     assert "values" in bad.output
@@ -144,12 +144,12 @@ def test_replay_command(tmp_path: Path) -> None:
 
 def test_replay_of_missing_or_foreign_files(tmp_path: Path) -> None:
     runner = CliRunner()
-    missing = runner.invoke(replay_command, [str(tmp_path / "none.db")])
+    missing = runner.invoke(main, ["replay", str(tmp_path / "none.db")])
     assert missing.exit_code == 2 and "mission log not found" in missing.output
     other = tmp_path / "other.db"
     with closing(sqlite3.connect(other)) as conn:
         conn.execute("CREATE TABLE t (x)")
-    foreign = runner.invoke(replay_command, [str(other)])
+    foreign = runner.invoke(main, ["replay", str(other)])
     assert foreign.exit_code == 2 and "not a playcall mission log" in foreign.output
 
 
@@ -200,7 +200,7 @@ def test_a_closed_log_is_one_file_and_reading_it_leaves_nothing(tmp_path: Path) 
     assert _beside(path) == ["run.db"]
     assert _journal_mode(path) == "delete"
     assert replay([path]).ok and len(read_records([path])) == 5
-    assert CliRunner().invoke(replay_command, [str(path)]).exit_code == 0
+    assert CliRunner().invoke(main, ["replay", str(path)]).exit_code == 0
     assert _beside(path) == ["run.db"]
     with MissionLog(path) as log:  # a new writer: WAL again while it writes
         assert log._connection().execute("PRAGMA journal_mode").fetchone()[0] == "wal"
@@ -240,15 +240,15 @@ def test_a_wal_log_without_its_wal_is_read_without_leaving_files(tmp_path: Path)
 
 
 def test_fleet_and_replay_leave_only_the_log(tmp_path: Path) -> None:
-    from playcall.fleet.commands import fleet_command
+    from playcall.cli import main
     from tests.test_fleet_helpers import write_fleet
 
     fleet = write_fleet(tmp_path, extra="script:\n  - {at: 0.2, call: SearchForest, team: all}\n")
     log = tmp_path / "logs" / "mission.db"
     runner = CliRunner()
-    ran = runner.invoke(fleet_command, [str(fleet), "--duration", "1.5", "--log", str(log)])
+    ran = runner.invoke(main, ["fleet", str(fleet), "--duration", "1.5", "--log", str(log)])
     assert ran.exit_code == 0, ran.output
     assert _beside(log) == ["mission.db"]
-    replayed = runner.invoke(replay_command, [str(log)])
+    replayed = runner.invoke(main, ["replay", str(log)])
     assert replayed.exit_code == 0, replayed.output
     assert _beside(log) == ["mission.db"]

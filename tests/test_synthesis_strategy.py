@@ -10,8 +10,8 @@ import pytest
 
 from playcall.symbolic import ContextOptions
 from playcall.synthesis import (
-    AssumptionViolation,
     ExplicitMachine,
+    InadmissibleInputs,
     SolverOptions,
     StateLimitExceeded,
     StrategyError,
@@ -147,7 +147,7 @@ def test_step_api_validates_inputs() -> None:
     every = list(ctx.iter_valuations(ctx.true, strategy.inputs))
     forbidden = [d for d in every if tuple(sorted(d.items())) not in allowed]
     for inputs in forbidden:
-        with pytest.raises(AssumptionViolation):
+        with pytest.raises(InadmissibleInputs):
             strategy.step(state, inputs)
     for inputs in strategy.admissible_inputs(state):
         nxt = strategy.step(state, inputs)

@@ -93,7 +93,7 @@ def test_a_second_agent_of_a_live_vehicle_refuses_to_start(field: ProcessFleet) 
     command = [
         sys.executable,
         "-m",
-        "playcall.fleet.agent",
+        "playcall.cli.vehicle",
         "--id",
         "uav-2",
         "--fleet",
@@ -195,7 +195,7 @@ def test_a_tool_process_reaches_the_vehicles_through_the_operator(field: Process
         [
             sys.executable,
             "-m",
-            "playcall.fleet.commands",
+            "playcall.cli",
             "call",
             "SearchForest",
             "--vehicle",
@@ -215,7 +215,7 @@ def test_a_tool_process_reaches_the_vehicles_through_the_operator(field: Process
     assert "uav-2: accepted; play SearchForest" in call.stdout
     assert field.monitor.wait_for("uav-2", lambda s: s.play == "SearchForest", WAIT)
     status = subprocess.run(
-        [sys.executable, "-m", "playcall.fleet.commands", "status", "--fleet", fleet_file],
+        [sys.executable, "-m", "playcall.cli", "status", "--fleet", fleet_file],
         capture_output=True,
         text=True,
         timeout=30,
@@ -331,7 +331,7 @@ def test_standalone_vehicle_with_status_serving_as_the_hub(tmp_path: Path) -> No
     `playcall vehicle` process connects to it, and `playcall call` reaches it."""
     port = free_port()
     fleet_file = str(write_fleet(tmp_path, port=port))
-    command = [sys.executable, "-m", "playcall.fleet.commands"]
+    command = [sys.executable, "-m", "playcall.cli"]
     hub = subprocess.Popen(
         [
             *command,
@@ -365,7 +365,7 @@ def test_standalone_vehicle_with_status_serving_as_the_hub(tmp_path: Path) -> No
             [
                 sys.executable,
                 "-m",
-                "playcall.fleet.agent",
+                "playcall.cli.vehicle",
                 "--id",
                 "uav-2",
                 "--fleet",
@@ -423,7 +423,7 @@ def test_agents_die_with_the_fleet_process(tmp_path: Path, how: signal.Signals) 
         [
             sys.executable,
             "-m",
-            "playcall.fleet.commands",
+            "playcall.cli",
             "fleet",
             str(fleet_file),
             "--zenoh",
@@ -441,7 +441,7 @@ def test_agents_die_with_the_fleet_process(tmp_path: Path, how: signal.Signals) 
                 return [
                     p
                     for p in parent.children(recursive=True)
-                    if "playcall.fleet.agent" in " ".join(p.cmdline())
+                    if "playcall.cli.vehicle" in " ".join(p.cmdline())
                 ]
             except psutil.Error:
                 return []
@@ -491,7 +491,7 @@ def test_operators_sign_with_their_own_keys_across_processes(
     )
     fleet_file = write_fleet(tmp_path, port=port, extra=extra)
     fleet = load_fleet(fleet_file)
-    command = [sys.executable, "-m", "playcall.fleet.commands", "call", "SearchForest"]
+    command = [sys.executable, "-m", "playcall.cli", "call", "SearchForest"]
     target = ["--vehicle", "uav-2", "--fleet", str(fleet_file)]
     ambiguous = subprocess.run(
         [*command, *target], capture_output=True, text=True, timeout=30, check=False

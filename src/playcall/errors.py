@@ -8,7 +8,7 @@ carries where it happened (file, line, column, field) and how to fix it.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any, Literal, TypeAlias
+from typing import Any, ClassVar, Literal, TypeAlias
 
 Severity: TypeAlias = Literal["error", "warning"]
 
@@ -54,12 +54,18 @@ class Diagnostic:
 
 
 class PlaycallError(Exception):
-    """Base class of every error playcall raises on purpose."""
+    """Base class of every error playcall raises on purpose. ``exit_code`` is the
+    command's exit status when the error ends it (as click's exceptions carry theirs):
+    2, invalid input or usage, unless a subclass says otherwise."""
+
+    exit_code: ClassVar[int] = 2
 
 
 class VerificationFailed(PlaycallError):
     """The independent verifier rejected a synthesized controller (a bug: exit code 3).
     ``result`` is the verifier's result, with the violations."""
+
+    exit_code: ClassVar[int] = 3
 
     def __init__(self, result: Any) -> None:
         self.result = result
@@ -82,14 +88,18 @@ class BackendError(PlaycallError):
 
 
 class UnrealizableError(PlaycallError):
-    """Raised where a realizable specification was required but it is not."""
+    """Raised where a realizable specification was required but it is not (exit code 1)."""
+
+    exit_code: ClassVar[int] = 1
 
 
 class VacuousSpecification(PlaycallError):
     """The specification is realizable only vacuously: the vehicle wins without its goals,
     because the assumptions can never hold (:mod:`playcall.verify.vacuity`). ``vacuity``
     (a :class:`~playcall.verify.vacuity.Vacuity`) says why, with a minimal core of the
-    playbook's parts. ``playcall check`` and ``synth`` exit with code 1."""
+    playbook's parts. Exit code 1, as for an unrealizable one."""
+
+    exit_code: ClassVar[int] = 1
 
     def __init__(self, vacuity: Any) -> None:
         self.vacuity = vacuity

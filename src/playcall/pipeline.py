@@ -14,19 +14,24 @@ from typing import Any
 
 from playcall.controller.model import Controller
 from playcall.controller.symbolic import SymbolicController
-from playcall.errors import VacuousSpecification, VerificationFailed
+from playcall.errors import PlaycallError, VacuousSpecification, VerificationFailed
+from playcall.playbook.model import Playbook
+from playcall.spec.model import GR1Spec
 
 __all__ = [
+    "ControllerMismatch",
+    "LoadedController",
     "LoadedSpec",
     "Synthesis",
     "VacuousSpecification",
     "VerificationFailed",
+    "check_vehicle",
+    "controller_for",
+    "is_controller_path",
     "load_spec",
     "synthesize",
     "synthesized_controller",
 ]
-from playcall.playbook.model import Playbook
-from playcall.spec.model import GR1Spec
 
 SLUGS_SUFFIXES = (".structuredslugs", ".slugsin")
 
@@ -219,3 +224,97 @@ def synthesized_controller(
     if cache and not result.vacuous:
         controller_cache.store(key, result.controller)
     return result.controller
+
+
+class ControllerMismatch(PlaycallError):
+    """A controller was given for a vehicle that it does not list (exit code 2)."""
+
+
+@dataclass(frozen=True, slots=True)
+class LoadedController:
+    """What :func:`controller_for` found: the controller, and the playbook it was
+    synthesized from (``None`` for a controller file or a slugs file)."""
+
+    controller: SymbolicController | Controller
+    playbook: Playbook | None
+    source: str
+
+
+def is_controller_path(path: str | Path) -> bool:
+    """A controller file (JSON) rather than a playbook or slugs file: by its name, or, for
+    other names, by its first non-blank character."""
+    name = str(path)
+    if name.endswith(".json"):
+        return True
+    if name.endswith((".yaml", ".yml", *SLUGS_SUFFIXES)):
+        return False
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(256).lstrip()
+    except OSError:
+        return False
+    return head.startswith(b"{")
+
+
+def check_vehicle(controller: SymbolicController | Controller, vehicle: str, source: str) -> None:
+    """Refuse (:class:`ControllerMismatch`) a controller that does not list ``vehicle``."""
+    if vehicle not in controller.vehicles:
+        listed = ", ".join(controller.vehicles) or "no vehicle at all"
+        raise ControllerMismatch(
+            f"the controller {source} ({controller.name}) is not for vehicle {vehicle}: it "
+            f"lists {listed}. Synthesize one from a playbook whose `vehicles:` include "
+            f"{vehicle}"
+        )
+
+
+def controller_for(
+    source: str | Path | Playbook,
+    *,
+    vehicle: str | None = None,
+    semantics: str = "slugs",
+    cache: bool = True,
+    progress: Progress | None = None,
+) -> LoadedController:
+    """The controller of ``source``, the one way every command and the fleet get one:
+
+    * a controller file (:func:`is_controller_path`) is loaded (either format version);
+    * a playbook or slugs file is loaded and compiled, and its verified symbolic
+      controller is taken from the controller cache or synthesized (and stored);
+    * a :class:`~playcall.playbook.model.Playbook` already loaded, likewise.
+
+    With ``vehicle``, the controller must list it (:class:`ControllerMismatch`).
+    Raises :class:`~playcall.errors.UnrealizableError` (naming the source and `playcall
+    explain`) when the specification is unrealizable, :class:`VacuousSpecification` when
+    it is vacuous, :class:`~playcall.errors.InputError` for bad input."""
+    from playcall.errors import UnrealizableError
+
+    playbook: Playbook | None
+    if isinstance(source, Playbook):
+        from playcall.spec.compiler import compile_playbook
+
+        shown = str(source.source)
+        spec, playbook = compile_playbook(source), source
+    elif is_controller_path(source):
+        from playcall.controller.jsonio import load_controller
+
+        shown = str(source)
+        found = LoadedController(load_controller(source), None, shown)
+        if vehicle is not None:
+            check_vehicle(found.controller, vehicle, shown)
+        return found
+    else:
+        shown = str(source)
+        loaded = load_spec(source)
+        spec, playbook = loaded.spec, loaded.playbook
+    vehicles = playbook.vehicles if playbook is not None else ()
+    try:
+        controller = synthesized_controller(
+            spec, semantics=semantics, vehicles=vehicles, cache=cache, progress=progress
+        )
+    except UnrealizableError:
+        raise UnrealizableError(
+            f"{spec.name} ({shown}) is unrealizable; run `playcall explain {shown}` to see why"
+        ) from None
+    if vehicle is not None:
+        check_vehicle(controller, vehicle, shown)
+    return LoadedController(controller, playbook, shown)

@@ -8,5 +8,5 @@
 * :mod:`playcall.console.app`: the Starlette application (HTTP API, WebSocket, pages);
 * :mod:`playcall.console.openapi`: its OpenAPI document;
 * :mod:`playcall.console.server`: serving it with uvicorn;
-* :mod:`playcall.console.commands`: ``playcall console``.
+* ``playcall console`` itself is :mod:`playcall.cli.console`.
 """

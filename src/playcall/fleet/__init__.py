@@ -14,5 +14,6 @@ The reference is docs/fleet.md.
 * :mod:`playcall.fleet.operator`: play calls, the fleet monitor, running a fleet;
 * :mod:`playcall.fleet.missionlog`: the mission log and its replay;
 * :mod:`playcall.fleet.bench`: latency and capacity benchmarks;
-* :mod:`playcall.fleet.commands`: the ``playcall`` subcommands.
+
+The ``playcall`` subcommands that run all this are in :mod:`playcall.cli.fleet`.
 """

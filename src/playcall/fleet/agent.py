@@ -69,51 +69,33 @@ FALLBACK_KINDS = ("assumption-violation", "fallback", "unsafe-fallback", "resync
 
 
 def check_controller(controller: AnyController, vehicle: str, source: str) -> None:
-    """Refuse a controller that is not for ``vehicle``."""
-    if vehicle not in controller.vehicles:
-        listed = ", ".join(controller.vehicles) or "no vehicle at all"
-        raise FleetError(
-            f"the controller {source} ({controller.name}) is not for vehicle {vehicle}: it "
-            f"lists {listed}. Synthesize one from a playbook whose `vehicles:` include "
-            f"{vehicle}"
-        )
+    """Refuse (:class:`FleetError`) a controller that is not for ``vehicle``
+    (:func:`playcall.pipeline.check_vehicle`)."""
+    from playcall.pipeline import ControllerMismatch, check_vehicle
+
+    try:
+        check_vehicle(controller, vehicle, source)
+    except ControllerMismatch as error:
+        raise FleetError(str(error)) from None
 
 
 def load_vehicle_controller(
     fleet: Fleet, vehicle: str, override: str | Path | None = None
 ) -> AnyController:
     """The vehicle's controller: ``override``, else the fleet's ``controller:`` file, else
-    synthesized from its playbook. Checked against the vehicle ID."""
-    from playcall.controller.jsonio import load_controller
+    its playbook's (:func:`playcall.pipeline.controller_for`: from the controller cache
+    when the playbook is unchanged, so vehicles of one playbook share one synthesis).
+    Checked against the vehicle ID."""
+    from playcall.pipeline import controller_for
 
     spec = fleet.vehicle(vehicle)
     path = Path(override) if override is not None else spec.controller
-    if path is not None:
-        controller = load_controller(path)
-        check_controller(controller, vehicle, str(path))
-        return controller
-    playbook = fleet.playbook_of(vehicle)
-    if playbook is None:  # pragma: no cover - the loader requires one of the two
+    source: Path | Playbook | None = path if path is not None else fleet.playbook_of(vehicle)
+    if source is None:  # pragma: no cover - the loader requires one of the two
         raise FleetError(f"vehicle {vehicle} has neither a controller nor a playbook")
-    controller = synthesize_playbook(playbook)
-    check_controller(controller, vehicle, str(spec.playbook))
+    controller = controller_for(source).controller
+    check_controller(controller, vehicle, str(path if path is not None else spec.playbook))
     return controller
-
-
-def synthesize_playbook(playbook: Playbook) -> AnyController:
-    """The playbook's verified symbolic controller, from the controller cache when the
-    playbook is unchanged (vehicles of one playbook share one synthesis)."""
-    from playcall.errors import UnrealizableError
-    from playcall.pipeline import synthesized_controller
-    from playcall.spec.compiler import compile_playbook
-
-    try:
-        return synthesized_controller(compile_playbook(playbook), vehicles=playbook.vehicles)
-    except UnrealizableError:
-        raise UnrealizableError(
-            f"playbook {playbook.name} ({playbook.source}) is unrealizable; "
-            f"run `playcall explain {playbook.source}`"
-        ) from None
 
 
 class _SimpleTasks:
@@ -814,20 +796,9 @@ class ScaledAgent(VehicleAgent):
                     next_state = now + period
 
 
-def main() -> None:  # pragma: no cover - exercised through subprocesses
-    from playcall.fleet.commands import vehicle_command
-
-    vehicle_command(prog_name="python -m playcall.fleet.agent")
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()
-
-
 __all__ = [
     "ScaledAgent",
     "VehicleAgent",
     "check_controller",
     "load_vehicle_controller",
-    "synthesize_playbook",
 ]

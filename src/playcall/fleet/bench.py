@@ -51,12 +51,12 @@ def free_port() -> int:
 @lru_cache(maxsize=1)
 def _base() -> tuple[Path, Playbook, AnyController]:
     """The ISR playbook of examples/isr and its controller (synthesized once)."""
-    from playcall.fleet.agent import synthesize_playbook
+    from playcall.pipeline import controller_for
     from playcall.playbook import load_playbook
 
     path = Path(__file__).resolve().parents[3] / "examples" / "isr" / "playbook.yaml"
     playbook = load_playbook(path)
-    return path, playbook, synthesize_playbook(playbook)
+    return path, playbook, controller_for(playbook).controller
 
 
 def _memory_fleet(vehicles: int) -> tuple[Fleet, AnyController]:

@@ -2,7 +2,7 @@
 
 * :class:`EmbeddedFleet`: every vehicle agent in a thread of this process, on an
   :class:`~playcall.fleet.bus.EmbeddedNetwork` (no Zenoh needed);
-* :class:`ProcessFleet`: one process per vehicle (``python -m playcall.fleet.agent``)
+* :class:`ProcessFleet`: one process per vehicle (``python -m playcall.cli.vehicle``)
   connected over Zenoh to this process, the operator, which listens on the fleet's
   ``zenoh.listen`` endpoints.
 
@@ -264,7 +264,7 @@ class ProcessFleet:
         args = [
             self.python,
             "-m",
-            "playcall.fleet.agent",
+            "playcall.cli.vehicle",
             "--id",
             vehicle,
             "--fleet",

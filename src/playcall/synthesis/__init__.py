@@ -29,7 +29,7 @@ from playcall.synthesis.counter import (
     play_counterstrategy,
 )
 from playcall.synthesis.cpre import Cluster, TransitionRelation
-from playcall.synthesis.errors import AssumptionViolation, StateLimitExceeded, StrategyError
+from playcall.synthesis.errors import InadmissibleInputs, StateLimitExceeded, StrategyError
 from playcall.synthesis.explicit import (
     DEFAULT_MAX_STATES,
     ExplicitMachine,
@@ -50,13 +50,13 @@ from playcall.synthesis.strategy import StrategyState, SymbolicStrategy
 
 __all__ = [
     "DEFAULT_MAX_STATES",
-    "AssumptionViolation",
     "Cluster",
     "CounterStrategy",
     "EnvRing",
     "ExplicitMachine",
     "FixpointForm",
     "GoalRings",
+    "InadmissibleInputs",
     "LosingReason",
     "LosingRun",
     "MachineState",

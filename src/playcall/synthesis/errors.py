@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from playcall.errors import PlaycallError
 
-__all__ = ["AssumptionViolation", "StateLimitExceeded", "StrategyError"]
+__all__ = ["InadmissibleInputs", "StateLimitExceeded", "StrategyError"]
 
 
 class StrategyError(PlaycallError):
@@ -12,9 +12,11 @@ class StrategyError(PlaycallError):
     or (never for correct solutions) no move in the rings."""
 
 
-class AssumptionViolation(StrategyError):
+class InadmissibleInputs(StrategyError):
     """The given inputs violate the environment assumptions (initial condition or
-    safety) in the current state: the controller's guarantees no longer apply."""
+    safety) in the current state: the controller's guarantees no longer apply. (The
+    reference strategy raises it; the executors report the same situation as the event
+    :class:`playcall.runtime.executor.AssumptionViolation` and go on with a fallback.)"""
 
 
 class StateLimitExceeded(PlaycallError):

@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING
 
 from playcall.errors import UnrealizableError
 from playcall.symbolic.backend import Node
-from playcall.synthesis.errors import AssumptionViolation, StrategyError
+from playcall.synthesis.errors import InadmissibleInputs, StrategyError
 
 if TYPE_CHECKING:
     from playcall.synthesis.gr1 import Solution
@@ -240,7 +240,7 @@ class SymbolicStrategy:
         x = self._select(inputs, self.inputs, "input")
         x_cube = self._minterm(x)
         if ctx.restrict(self._env_possible, x_cube) == ctx.false:
-            raise AssumptionViolation(f"inputs {x} violate the environment's initial condition")
+            raise InadmissibleInputs(f"inputs {x} violate the environment's initial condition")
         if outputs is None:
             y = ctx.pick(ctx.restrict(self._initial, x_cube), self.outputs)
             if y is None:
@@ -287,7 +287,7 @@ class SymbolicStrategy:
         x_cube = self._minterm(x, next=True)
         env = ctx.restrict(info.env, x_cube)
         if env == ctx.false:
-            raise AssumptionViolation(
+            raise InadmissibleInputs(
                 f"inputs {x} violate the environment's safety assumptions in this state"
             )
         moves = ctx.true

@@ -16,10 +16,9 @@ soundly (:func:`discharge`) and the vehicles' controllers run composed
 Modules: ``model`` (the constraints), ``names`` (formulas over qualified names),
 ``constraints`` (reading and validating them), ``compile`` (constraints → GR(1) formulas),
 ``product`` (the joint specification), ``joint`` (synthesis and explanation),
-``coordinator`` (running the joint controller), ``contracts`` (contracts mode),
-``commands`` (``playcall team``). The
-names below are loaded on first use, so the fleet model can import the constraint types
-without loading the synthesis stack.
+``coordinator`` (running the joint controller), ``contracts`` (contracts mode);
+``playcall team`` is :mod:`playcall.cli.team`. The names below are loaded on first use,
+so the fleet model can import the constraint types without loading the synthesis stack.
 """
 
 from __future__ import annotations

@@ -29,12 +29,8 @@ from typing import Any
 
 import click
 
-from playcall.cli import handle_errors as _handled
-
 EXIT_UNREALIZABLE = 1
 EXIT_INTERNAL = 3
-
-
 
 
 def _ms(seconds: float) -> str:
@@ -140,7 +136,6 @@ def team_command() -> None:
     is_flag=True,
     help="Only decide realizability (no controller, no verification).",
 )
-@_handled
 def check_command(
     fleet_file: str,
     team: str | None,
@@ -535,7 +530,6 @@ def _health(product: Any) -> set[str]:
     show_default=True,
     help="text: the core, the counter-play and suggestions; json: the same.",
 )
-@_handled
 def explain_command(fleet_file: str, team: str | None, mode: str, semantics: str, fmt: str) -> None:
     """Explain why FLEET's team constraints cannot be guaranteed, in team terms.
 
@@ -660,7 +654,6 @@ def _print_explanation(result: Any, fleet_file: str) -> None:
     show_default=True,
     help="table: one row per step, one column per vehicle; json: the steps and checks.",
 )
-@_handled
 def simulate_command(
     fleet_file: str, team: str | None, mode: str, steps: int, seed: int, fmt: str
 ) -> None:
@@ -761,7 +754,6 @@ def simulate_command(
     show_default=True,
     help="text: the parts with provenance; json: docs/spec-json.md.",
 )
-@_handled
 def spec_command(fleet_file: str, team: str | None, mode: str, fmt: str) -> None:
     """Print the product specification of FLEET's team (every vehicle's parts renamed
     VEHICLE.NAME, and the team constraints)."""

@@ -16,12 +16,8 @@ from typing import Any
 
 import click
 
-from playcall.cli import handle_errors as _handled
-
 DEFAULT_RATES = "0,0.02,0.05,0.1,0.2"
 MAX_RUNS = 10_000
-
-
 
 
 def _rates(text: str) -> tuple[float, ...]:
@@ -158,9 +154,7 @@ def render_text(document: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-@click.command(
-    "evaluate", short_help="Simulated missions with erring sensors: metrics, confirm: k"
-)
+@click.command("evaluate", short_help="Simulated missions with erring sensors: metrics, confirm: k")
 @click.argument("playbook_file", metavar="PLAYBOOK", type=click.Path(dir_okay=False))
 @click.option(
     "--runs",
@@ -222,7 +216,6 @@ def render_text(document: dict[str, Any]) -> str:
     help="Sweep the false-positive rate (--rates) and draw the metrics against it, with and "
     "without confirm (PNG).",
 )
-@_handled
 def evaluate_command(
     playbook_file: str,
     runs: int,
@@ -246,7 +239,7 @@ def evaluate_command(
     as written and the same with (or without) confirm: on its plays. docs/evaluate.md
     defines every metric.
     """
-    from playcall.cli import check_output, write_atomic
+    from playcall.cli._common import check_output, write_atomic
     from playcall.evaluate.run import check_plays, default_classifier
     from playcall.playbook import load_playbook, render_warning
     from playcall.sim.classifier import load_classifier

@@ -1,4 +1,4 @@
-"""The fleet's ``playcall`` subcommands (register them with ``main.add_command``).
+"""The fleet's ``playcall`` subcommands.
 
 * ``playcall vehicle --id ID --fleet FLEET [--simulate]``: run one vehicle agent;
 * ``playcall call PLAY (--vehicle ID | --team NAME) --fleet FLEET``: call a play;
@@ -24,8 +24,6 @@ from typing import Any
 
 import click
 
-from playcall.cli import handle_errors as _handled
-
 EXIT_GRACE_S = 3.0
 """After a stop request, the agent leaves cleanly within this many seconds or exits
 anyway (a middleware session that hangs on close must not leave an orphan flying; the
@@ -40,9 +38,7 @@ def _exit_soon() -> None:
     timer.start()
 
 
-def _refuse_a_second_agent(
-    fleet: Any, vehicle: str, connect: tuple[str, ...] | None
-) -> None:
+def _refuse_a_second_agent(fleet: Any, vehicle: str, connect: tuple[str, ...] | None) -> None:
     """Raise :class:`~playcall.fleet.model.FleetError` when an agent of ``vehicle`` is
     already alive. Vehicles are peers that only reach the hub (the operator), so the
     question goes to the hub as a Zenoh client, which the hub routes for (as for
@@ -135,7 +131,6 @@ CONNECT_OPTION = click.option(
     help="Stop when the process that started this agent ends (a fleet runner passes it): "
     "the parent-death signal on Linux, a watchdog on the parent elsewhere.",
 )
-@_handled
 def vehicle_command(
     vehicle_id: str,
     fleet_file: str,
@@ -233,7 +228,6 @@ def vehicle_command(
     "(default: the only one listed; without `operators:`, the fleet key).",
 )
 @CONNECT_OPTION
-@_handled
 def call_command(
     play: str | None,
     fleet_file: str,
@@ -349,7 +343,6 @@ def call_command(
     "connect to and routes for `playcall call` (when no `playcall fleet --zenoh` runs).",
 )
 @CONNECT_OPTION
-@_handled
 def status_command(
     fleet_file: str,
     watch: bool,
@@ -470,7 +463,6 @@ def status_command(
     "and take signed calls on /<vehicle>/playcall/call, over DDS on loopback "
     "(docs/ros2.md; needs playcall[ros2]).",
 )
-@_handled
 def fleet_command(
     fleet_file: str,
     embedded: bool,
@@ -604,7 +596,6 @@ def runner_listen(runner: Any) -> tuple[str, ...]:
     type=click.Path(file_okay=False),
     help="Also write every record to this new rosbag2 directory (needs playcall[ros2]).",
 )
-@_handled
 def replay_command(
     logs: tuple[str, ...], fmt: str, mcap_file: str | None = None, rosbag2_dir: str | None = None
 ) -> None:
@@ -644,26 +635,3 @@ def replay_command(
         click.echo(result.summary())
     if not result.ok:
         sys.exit(1)
-
-
-FLEET_COMMANDS: tuple[click.Command, ...] = (
-    vehicle_command,
-    call_command,
-    status_command,
-    fleet_command,
-    replay_command,
-)
-"""Register with ``for command in FLEET_COMMANDS: main.add_command(command)``."""
-
-
-@click.group()
-def fleet_cli() -> None:
-    """The fleet commands on their own (``python -m playcall.fleet.commands``)."""
-
-
-for _command in FLEET_COMMANDS:
-    fleet_cli.add_command(_command)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    fleet_cli()

@@ -23,14 +23,10 @@ from typing import Any, TypeVar
 
 import click
 
-from playcall.cli import handle_errors as _handled
-
 F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_PROBLEMS = 1
 WIDTH = 92
-
-
 
 
 def _table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]], right: set[int]) -> list[str]:
@@ -103,8 +99,7 @@ def render_text(result: Any, *, arguments: bool = True) -> str:
     else:
         count = len(result.problems)
         lines.append(
-            f"  {count} problem{'s' if count != 1 else ''}: {result.sensor} cannot work as "
-            "designed"
+            f"  {count} problem{'s' if count != 1 else ''}: {result.sensor} cannot work as designed"
         )
         for problem in result.problems:
             where = f"{problem.location}: " if problem.location else ""
@@ -211,7 +206,6 @@ def _in_use(result: Any, playbook: Any) -> Any:
     type=click.Path(dir_okay=False),
     help="Draw the map shaded by threshold, with the worst route from each region (PNG).",
 )
-@_handled
 def derive_command(
     playbook_file: str,
     fleet_file: str | None,
@@ -232,7 +226,7 @@ def derive_command(
     cannot work as designed (the problems say why, with the numbers), 2 for invalid
     input (a bad vehicle model, no charging region, a region without a polygon).
     """
-    from playcall.cli import check_output, write_atomic
+    from playcall.cli._common import check_output, write_atomic
     from playcall.derive.fuel import DEFAULT_DT, derive_fuel
     from playcall.playbook import load_playbook, render_warning
 

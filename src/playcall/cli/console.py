@@ -1,6 +1,6 @@
 """``playcall console FLEET``: the operator console in a browser (docs/console.md).
 
-Register with ``main.add_command(console_command)``. Exit codes as everywhere: 0 ok,
+Exit codes as everywhere: 0 ok,
 2 invalid input or usage (a bad fleet file, a port in use), 3 internal error.
 """
 
@@ -10,11 +10,7 @@ import sys
 
 import click
 
-from playcall.cli import handle_errors as _handled
-
 DEFAULT_PORT = 7480
-
-
 
 
 @click.command("console")
@@ -82,7 +78,6 @@ DEFAULT_PORT = 7480
     is_flag=True,
     help="Give the session cookie the Secure attribute (behind a TLS proxy).",
 )
-@_handled
 def console_command(
     fleet_file: str,
     port: int,
@@ -180,7 +175,3 @@ def console_command(
 
 
 __all__ = ["console_command"]
-
-
-if __name__ == "__main__":  # pragma: no cover - ``python -m playcall.console.commands``
-    console_command()

@@ -1,0 +1,5 @@
+"""``python -m playcall``: the ``playcall`` command."""
+
+from playcall.cli import main
+
+main()
