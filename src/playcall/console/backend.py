@@ -20,10 +20,9 @@ import threading
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
 
 from playcall.controller.symbolic import AnyController
-from playcall.fleet.agent import ScaledAgent, VehicleAgent
+from playcall.fleet.agent import ScaledAgent
 from playcall.fleet.bus import Bus
 from playcall.fleet.messages import new_id
 from playcall.fleet.missionlog import MissionLog
@@ -36,47 +35,6 @@ MIN_STATE_RATE = 5.0
 """State messages per second at least, in the embedded fleet (for smooth motion)."""
 
 MAX_TIME_SCALE = 50.0
-
-
-class ScaledEmbeddedFleet(EmbeddedFleet):
-    """:class:`~playcall.fleet.runner.EmbeddedFleet` with :class:`ScaledAgent` vehicles."""
-
-    def __init__(
-        self,
-        fleet: Fleet,
-        *,
-        time_scale: float = 1.0,
-        operator_keys: Mapping[str, bytes] | None = None,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(fleet, time_scale=time_scale, **kwargs)
-        self.operator_keys = operator_keys
-
-    def start_vehicle(self, vehicle: str) -> VehicleAgent:
-        if vehicle in self._threads and self._threads[vehicle].is_alive():
-            raise FleetError(f"vehicle {vehicle} is already running")
-        bus = self.network.bus()
-        agent = ScaledAgent(
-            self.fleet,
-            vehicle,
-            self.controllers[vehicle],
-            bus,
-            key=self.key,
-            log=self.log,
-            state_rate=self.state_rate,
-            publish_log=False,
-            log_states=self.log_states,
-            close_bus=True,
-            operator_keys=self.operator_keys,
-        )
-        agent.time_scale = self.time_scale
-        agent.start()
-        thread = threading.Thread(target=agent.run, name=f"agent-{vehicle}", daemon=True)
-        self.agents[vehicle] = agent
-        self._buses[vehicle] = bus
-        self._threads[vehicle] = thread
-        thread.start()
-        return agent
 
 
 class ConsoleBackend:
@@ -171,8 +129,9 @@ class EmbeddedBackend(ConsoleBackend):
         super().__init__(fleet, key if key is not None else fleet.key(), operator_keys)
         self.time_scale = time_scale
         rate = state_rate if state_rate is not None else max(fleet.state_rate, MIN_STATE_RATE)
-        self.runner = ScaledEmbeddedFleet(
+        self.runner = EmbeddedFleet(
             fleet,
+            agent_class=ScaledAgent,
             key=self.key,
             log_path=log_path,
             controllers=controllers,
@@ -261,6 +220,5 @@ __all__ = [
     "ConsoleBackend",
     "EmbeddedBackend",
     "ScaledAgent",
-    "ScaledEmbeddedFleet",
     "ZenohBackend",
 ]

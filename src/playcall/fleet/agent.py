@@ -133,7 +133,15 @@ def _task_emitter(playbook: Playbook | None, vehicle: str) -> Any:
 
 class VehicleAgent:
     """One vehicle on the bus. Call :meth:`start`, then :meth:`run` (in a thread of its
-    own if need be), then :meth:`stop`."""
+    own if need be), then :meth:`stop`.
+
+    ``time_scale``: the world runs that many times faster than the wall clock (the
+    period between two ticks is ``world.dt / time_scale``; the simulation itself is the
+    same). ``catch_up_ticks``: after a delay, at most this many ticks are run at once
+    before the late ones are skipped (and counted as an overrun)."""
+
+    time_scale: float = 1.0
+    catch_up_ticks: int = 1
 
     def __init__(
         self,
@@ -317,7 +325,7 @@ class VehicleAgent:
     def run(self, duration: float | None = None, stop: threading.Event | None = None) -> None:
         """Process messages and tick until ``duration`` seconds have passed or ``stop`` (or
         :meth:`request_stop`) is set."""
-        dt = self.world.dt
+        dt = self.world.dt / self.time_scale
         period = 1.0 / self.state_rate
         begin = time.monotonic()
         next_tick = begin + dt
@@ -344,12 +352,18 @@ class VehicleAgent:
                 except queue.Empty:
                     item = None
             now = time.monotonic()
-            if now >= next_tick:
+            ticks = 0
+            while now >= next_tick and ticks < self.catch_up_ticks:
                 self.tick()
+                ticks += 1
                 next_tick += dt
-                if now - next_tick > 5 * dt:  # far behind: skip ticks, count the overrun
-                    self._count("overrun")
-                    next_tick = now + dt
+                if self._dirty and self.directed and ticks < self.catch_up_ticks:
+                    # a directed vehicle's coordinator decides on what it reports: a
+                    # region entered or left is published before the next tick
+                    self._publish_state("change")
+            if now - next_tick > 5 * dt:  # far behind: skip ticks, count the overrun
+                self._count("overrun")
+                next_tick = now + dt
             if self._dirty:
                 self._publish_state("change")
             if now >= next_state:
@@ -734,15 +748,13 @@ def _directive_json(directive: Directive | None) -> dict[str, Any] | None:
 
 
 class ScaledAgent(VehicleAgent):
-    """A vehicle agent whose world runs ``time_scale`` times faster than the wall clock.
+    """A vehicle agent for accelerated worlds (set ``time_scale``): it catches up on up to
+    20 late ticks at once, and a step with executor events (an assumption violation, a
+    fallback) is published at once, since several steps may run between two state
+    messages. State messages keep their wall-clock rate; message freshness is judged on
+    the wall clock. The loop is :meth:`VehicleAgent.run`'s."""
 
-    The simulation itself is unchanged (same fixed step ``world.dt``, same results): only
-    the wall-clock period between two ticks is ``world.dt / time_scale``. State messages
-    keep their wall-clock rate, and a step with executor events (an assumption violation,
-    a fallback) is published at once. Message freshness is judged on the wall clock.
-    """
-
-    time_scale: float = 1.0
+    catch_up_ticks = 20
 
     def _on_step(self, record: StepRecord) -> None:
         super()._on_step(record)
@@ -750,50 +762,6 @@ class ScaledAgent(VehicleAgent):
             # a state message carries the events of the last step only: publish this
             # one before a later step (several may run per loop) hides its events
             self._publish_state("change")
-
-    def run(self, duration: float | None = None, stop: threading.Event | None = None) -> None:
-        dt = self.world.dt / self.time_scale
-        period = 1.0 / self.state_rate
-        begin = time.monotonic()
-        next_tick = begin + dt
-        next_state = begin + period
-        while not self._stop.is_set() and not (stop is not None and stop.is_set()):
-            now = time.monotonic()
-            if duration is not None and now - begin >= duration:
-                break
-            wait = max(0.0, min(next_tick, next_state) - now)
-            if duration is not None:
-                wait = min(wait, max(0.0, begin + duration - now))
-            try:
-                item: tuple[str, str, bytes] | None = self._inbox.get(timeout=min(wait, 0.25))
-            except queue.Empty:
-                item = None
-            while item is not None:
-                self.handle(*item)
-                try:
-                    item = self._inbox.get_nowait()
-                except queue.Empty:
-                    item = None
-            now = time.monotonic()
-            ticks = 0
-            while now >= next_tick and ticks < 20:  # catch up a little, then skip
-                self.tick()
-                ticks += 1
-                next_tick += dt
-                if self._dirty and self.directed:
-                    # a directed vehicle's coordinator decides on what it reports: a
-                    # region entered or left is published before the next tick
-                    self._publish_state("change")
-            if now - next_tick > 5 * dt:
-                self._count("overrun")
-                next_tick = now + dt
-            if self._dirty:
-                self._publish_state("change")
-            if now >= next_state:
-                self._publish_state("periodic")
-                next_state += period
-                if now - next_state > period:
-                    next_state = now + period
 
 
 __all__ = [

@@ -98,7 +98,12 @@ class EmbeddedFleet:
         log_states: bool | None = None,
         time_scale: float = 1.0,
         team_controller: SymbolicController | None = None,
+        agent_class: type[VehicleAgent] | None = None,
+        operator_keys: Mapping[str, bytes] | None = None,
     ) -> None:
+        """``agent_class``: the agents' class (default :class:`VehicleAgent`, or
+        :class:`ScaledAgent` when ``time_scale`` is not 1); ``operator_keys``: the
+        operators' keys the agents accept calls from (default: the fleet file's)."""
         if not 0 < time_scale <= MAX_TIME_SCALE:
             raise FleetError(
                 f"the time scale must be in (0, {MAX_TIME_SCALE:g}]; got {time_scale:g}"
@@ -107,6 +112,8 @@ class EmbeddedFleet:
         self.key = key if key is not None else fleet.key()
         self.controllers = fleet_controllers(fleet, controllers)
         self.time_scale = time_scale
+        self.agent_class = agent_class or (VehicleAgent if time_scale == 1.0 else ScaledAgent)
+        self.operator_keys = operator_keys
         self.network = EmbeddedNetwork()
         self.log = MissionLog(log_path, synchronous=fleet.log.synchronous) if log_path else None
         self.state_rate = state_rate
@@ -137,8 +144,7 @@ class EmbeddedFleet:
         if vehicle in self._threads and self._threads[vehicle].is_alive():
             raise FleetError(f"vehicle {vehicle} is already running")
         bus = self.network.bus()
-        kind = VehicleAgent if self.time_scale == 1.0 else ScaledAgent
-        agent = kind(
+        agent = self.agent_class(
             self.fleet,
             vehicle,
             self.controllers[vehicle],
@@ -149,9 +155,9 @@ class EmbeddedFleet:
             publish_log=False,
             log_states=self.log_states,
             close_bus=True,
+            operator_keys=self.operator_keys,
         )
-        if isinstance(agent, ScaledAgent):
-            agent.time_scale = self.time_scale
+        agent.time_scale = self.time_scale
         agent.start()
         thread = threading.Thread(target=agent.run, name=f"agent-{vehicle}", daemon=True)
         self.agents[vehicle] = agent
