@@ -14,7 +14,14 @@ The translation keeps playcall's (and slugs') game exactly:
   ``win['<>[]']`` the complements of the environment goals (``FALSE`` if none).
 
 Variables are renamed ``v0, v1, ...`` in omega (imported names such as ``x@0.0.7`` or
-``start`` are not all valid or free identifiers there).
+``start`` are not all valid or free identifiers there). A boolean used as a 0/1 integer
+term (``x + b > 1``, which the random specs of tests/support/randspec.py write) is
+``(IF b THEN 1 ELSE 0)``, and an enumeration value named in a term is its index. (omega
+0.4.0's lexer has the token *names* of ``>`` and ``>=`` swapped, but not their meaning:
+both parse as written.)
+
+This is the one bridge to omega: the benchmarks' engine table and the differential tests
+(tests/test_synthesis_differential.py, through tests/support/omega_bridge.py) use it.
 """
 
 from __future__ import annotations
@@ -47,7 +54,13 @@ from playcall.ltl.ast import (
 )
 from playcall.spec.model import GR1Spec
 
-__all__ = ["OmegaResult", "build_automaton", "solve_with_omega", "to_omega_expr"]
+__all__ = [
+    "OmegaResult",
+    "build_automaton",
+    "omega_realizable",
+    "solve_with_omega",
+    "to_omega_expr",
+]
 
 
 class _Renderer:
@@ -131,7 +144,13 @@ class _Renderer:
         if isinstance(t, IntConst):
             return str(t.value) if t.value >= 0 else f"(0 - {-t.value})"
         if isinstance(t, IntVar):
-            return self.ids[t.name] + ("'" if (t.primed or primed) else "")
+            if t.name not in self.ids:
+                found = self.spec.enum_value(t.name)
+                if found is None:
+                    raise ValueError(f"unknown name {t.name!r} in an integer term")
+                return str(found[1])
+            name = self.ids[t.name] + ("'" if (t.primed or primed) else "")
+            return f"(IF {name} THEN 1 ELSE 0)" if self.kinds[t.name] == "bool" else name
         if isinstance(t, Arith):
             return f"({self.term(t.left, primed)} {t.op} {self.term(t.right, primed)})"
         raise ValueError(f"unsupported term {t!r}")
@@ -282,3 +301,8 @@ def solve_with_omega(spec: GR1Spec, *, transducer: bool = True) -> OmegaResult:
         gr1.make_streett_transducer(z, yij, xijk, aut)
         strategy_s = time.perf_counter() - t2
     return OmegaResult(realizable, t1 - t0, t2 - t1, strategy_s, len(aut.bdd))
+
+
+def omega_realizable(spec: GR1Spec) -> bool:
+    """omega's verdict on ``spec`` (realizability only, no transducer)."""
+    return solve_with_omega(spec, transducer=False).realizable

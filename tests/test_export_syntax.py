@@ -564,7 +564,7 @@ def test_ltlmop_writes_ltl_for_names_its_parser_splits() -> None:
     from playcall.ltl.ast import Formula as F
 
     def rename(f: F) -> F:
-        from playcall.export._lower import map_children
+        from playcall.ltl.rewrite import map_children
 
         if isinstance(f, Var) and f.name == "Target":
             return Var("TargetSensed")

@@ -1,41 +1,25 @@
-"""What every exporter shares: classifying the spec's formulas, checking that a target can
-express them, and rewriting formulas into the smaller fragments targets speak.
-
-Classification (:func:`classify`) follows the GR1Spec conventions of
-:mod:`playcall.spec.model` and the game builder (:mod:`playcall.symbolic.game`):
-
-* ``init`` -- a formula of ``env_init`` / ``sys_init``;
-* ``transition`` -- a safety body that mentions a next value;
-* ``invariant`` -- a safety body without next values: it holds at every state, the
-  initial one included, so targets write ◯body as a transition constraint *and* body as
-  an initial condition of the same owner;
-* ``pre_state`` -- a safety body built by
-  :func:`playcall.export.slugs_import.pre_state` (slugs' TRANS line without primes): the
-  body constrains the source state of every transition and is exported without the marker;
-* ``liveness`` -- a body J of □◇J.
-
-A top-level ``G`` around a safety body and ``G F`` around a liveness body are stripped, as
-the game builder does; any other temporal operator cannot be exported.
+"""The rewrites into the smaller fragments export targets speak that need the spec's
+variables (the general rewrites, which do not, are :mod:`playcall.ltl.rewrite`):
+comparisons enumerated into the values that satisfy them, enum values as comparisons or
+indices, the literals of each encoding; and the partial evaluation LTLMoP uses to drop an
+invariant's initial copy. Classification and the shared checks are
+:mod:`playcall.export._classify`.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
-from typing import Literal, TypeAlias
+from collections.abc import Callable, Sequence
+from typing import TypeAlias
 
-from playcall.errors import Diagnostic, InputError, SourceLocation
-from playcall.export.slugs_import import strip_pre_state
+from playcall.export._classify import ExportError
 from playcall.ltl.ast import (
     FALSE,
     TRUE,
-    Always,
     And,
     Arith,
     Compare,
     Const,
-    Eventually,
     ExactlyOne,
     Formula,
     Iff,
@@ -47,238 +31,32 @@ from playcall.ltl.ast import (
     Or,
     Term,
     Var,
-    atoms,
     conj,
     disj,
-    has_next,
-    neg,
     walk,
 )
-from playcall.spec.model import GR1Spec, Part, SpecFormula, Variable
+from playcall.ltl.rewrite import Transformer, expand_exactly_one, push_next
+from playcall.spec.model import GR1Spec, Variable
 
 __all__ = [
-    "ExportError",
-    "Item",
-    "ItemKind",
-    "classify",
+    "MAX_COMPARE_CASES",
+    "bits_literal",
+    "bool_literal",
     "compare_solutions",
+    "enum_value_terms",
+    "evaluate_partial",
+    "expand_compare",
     "expand_compares",
-    "expand_exactly_one",
+    "has_arith",
+    "int_bool_terms",
     "is_enum_tautology",
-    "map_children",
-    "owner_of",
-    "push_next",
+    "literal_assignment",
+    "lower_enum_values",
+    "lowering",
     "value_literal",
 ]
 
-ItemKind: TypeAlias = Literal["init", "transition", "invariant", "pre_state", "liveness"]
 MAX_COMPARE_CASES = 1 << 16
-
-
-class ExportError(Exception):
-    """A formula the target cannot express (turned into a Diagnostic at its provenance)."""
-
-    def __init__(self, message: str, fix: str = "", code: str = "export-unsupported") -> None:
-        super().__init__(message)
-        self.message = message
-        self.fix = fix
-        self.code = code
-
-
-@dataclass(frozen=True, slots=True)
-class Item:
-    """One formula of the spec, classified; ``body`` has no temporal wrapper and no
-    pre-state marker."""
-
-    part: Part
-    kind: ItemKind
-    body: Formula
-    source: SpecFormula
-
-    @property
-    def owner(self) -> Literal["env", "sys"]:
-        return "env" if self.part.startswith("env") else "sys"
-
-    @property
-    def label(self) -> str:
-        return self.source.label
-
-
-def location(spec: GR1Spec, sf: SpecFormula, part: str) -> SourceLocation:
-    for prov in sf.provenance:
-        if prov.location is not None:
-            return prov.location
-    return SourceLocation(spec.source or spec.name, field=sf.label or part)
-
-
-def diagnostic(spec: GR1Spec, item: Item, err: ExportError, target: str) -> Diagnostic:
-    where = item.label or item.part
-    return Diagnostic(
-        location(spec, item.source, item.part),
-        f"{target} cannot express {where}: {err.message}",
-        err.fix,
-        err.code,
-    )
-
-
-def _strip(formula: Formula, part: Part) -> Formula:
-    if part.endswith("safety") and isinstance(formula, Always):
-        return formula.arg
-    if (
-        part.endswith("liveness")
-        and isinstance(formula, Always)
-        and isinstance(formula.arg, Eventually)
-    ):
-        return formula.arg.arg
-    return formula
-
-
-def classify(spec: GR1Spec, target: str) -> list[Item]:
-    """Every formula of ``spec`` as an :class:`Item`, in part order. Raises
-    :class:`InputError` for formulas outside GR(1) (nested temporal operators, next
-    values in initial conditions, nested next operators)."""
-    items: list[Item] = []
-    problems: list[Diagnostic] = []
-    for part, formulas in spec.parts():
-        for sf in formulas:
-            body = _strip(sf.formula, part)
-            kind: ItemKind
-            if part.endswith("init"):
-                kind = "init"
-            elif part.endswith("liveness"):
-                kind = "liveness"
-            else:
-                inner, marked = strip_pre_state(body)
-                if marked:
-                    body, kind = inner, "pre_state"
-                else:
-                    kind = "transition" if has_next(body) else "invariant"
-            item = Item(part, kind, body, sf)
-            try:
-                _check_shape(item)
-            except ExportError as err:
-                problems.append(diagnostic(spec, item, err, target))
-                continue
-            items.append(item)
-    if problems:
-        raise InputError(problems)
-    return items
-
-
-def _check_shape(item: Item) -> None:
-    for node in walk(item.body):
-        if isinstance(node, Always | Eventually):
-            raise ExportError(
-                "a temporal operator inside a GR(1) body",
-                "write safety formulas as G (φ with X) and liveness as G F (φ)",
-                "export-not-gr1",
-            )
-    if item.kind == "init" and has_next(item.body):
-        raise ExportError(
-            "a next value in an initial condition", "drop the X / primes", "export-not-gr1"
-        )
-    _check_nested_next(item.body, False)
-
-
-def _check_nested_next(f: Formula, under: bool) -> None:
-    if isinstance(f, Next):
-        if under:
-            raise ExportError(
-                "a next operator inside a next operator",
-                "GR(1) relates only the current and the next state",
-                "export-not-gr1",
-            )
-        _check_nested_next(f.arg, True)
-        return
-    if isinstance(f, Compare):
-        if under and any(primed for t in (f.left, f.right) for primed in _primes(t)):
-            raise ExportError(
-                "a primed variable inside a next operator",
-                "write either X(x = 1) or x' = 1",
-                "export-not-gr1",
-            )
-        return
-    for child in f.children():
-        _check_nested_next(child, under)
-
-
-def _primes(t: Term) -> Iterator[bool]:
-    if isinstance(t, IntVar):
-        yield t.primed
-    elif isinstance(t, Arith):
-        yield from _primes(t.left)
-        yield from _primes(t.right)
-
-
-def owner_of(spec: GR1Spec, name: str) -> Literal["env", "sys"] | None:
-    """The owner of a variable or of the enum variable a value name belongs to."""
-    for var in spec.variables:
-        if var.name == name:
-            return var.owner
-    found = spec.enum_value(name)
-    return found[0].owner if found is not None else None
-
-
-def check_slugs_rules(
-    spec: GR1Spec,
-    items: Sequence[Item],
-    target: str,
-    *,
-    liveness_next_outputs: bool = False,
-) -> None:
-    """The variable-use rules every target shares with slugs (``[ENV_INIT]`` over inputs
-    only, environment safety never over next outputs, environment invariants over inputs
-    only). Environment liveness over next outputs (a goal on the step, which slugs reads
-    and solves) is accepted with ``liveness_next_outputs`` (the slugs targets) and refused
-    otherwise. Raises :class:`InputError`."""
-    problems: list[Diagnostic] = []
-    for item in items:
-        try:
-            _check_uses(spec, item, liveness_next_outputs)
-        except ExportError as err:
-            problems.append(diagnostic(spec, item, err, target))
-    if problems:
-        raise InputError(problems)
-
-
-def _check_uses(spec: GR1Spec, item: Item, liveness_next_outputs: bool) -> None:
-    if item.owner == "sys" or (item.kind == "liveness" and liveness_next_outputs):
-        return
-    for name, primed in sorted(atoms(item.body)):
-        if owner_of(spec, name) != "sys":
-            continue
-        if item.kind == "init":
-            raise ExportError(
-                f"the environment's initial condition mentions the output {name!r}",
-                "an assumption's initial condition may mention inputs only",
-                "export-env-uses-output",
-            )
-        if item.kind == "invariant":
-            raise ExportError(
-                f"the assumption has no next operator and mentions the output {name!r}: as "
-                "an invariant it would constrain the next output and the initial output",
-                "add X to the input side of the assumption, or move it to the guarantees",
-                "export-env-uses-output",
-            )
-        if primed:
-            raise ExportError(
-                f"the assumption mentions the next value of the output {name!r}",
-                "the environment moves before the system; use the current value",
-                "export-env-uses-output",
-            )
-
-
-# --- rewriting ----------------------------------------------------------------------------
-
-
-def expand_exactly_one(f: Formula) -> Formula:
-    """``one(a1, ..., an)`` as ⋁_i (a_i ∧ ⋀_{j≠i} ¬a_j), everywhere in ``f``."""
-    if isinstance(f, ExactlyOne):
-        args = [expand_exactly_one(a) for a in f.args]
-        return disj(
-            conj([a, *(neg(b) for j, b in enumerate(args) if j != i)]) for i, a in enumerate(args)
-        )
-    return map_children(f, expand_exactly_one)
 
 
 def is_enum_tautology(spec: GR1Spec, f: Formula) -> bool:
@@ -307,58 +85,6 @@ def is_enum_tautology(spec: GR1Spec, f: Formula) -> bool:
         return False
     var = spec.variable(vars_.pop())
     return sorted(names) == sorted(var.values) and len(names) == len(var.values)
-
-
-def map_children(f: Formula, fn: Callable[[Formula], Formula]) -> Formula:
-    if isinstance(f, Not):
-        return Not(fn(f.arg))
-    if isinstance(f, And):
-        return And(tuple(fn(a) for a in f.args))
-    if isinstance(f, Or):
-        return Or(tuple(fn(a) for a in f.args))
-    if isinstance(f, Implies):
-        return Implies(fn(f.left), fn(f.right))
-    if isinstance(f, Iff):
-        return Iff(fn(f.left), fn(f.right))
-    if isinstance(f, ExactlyOne):
-        return ExactlyOne(tuple(fn(a) for a in f.args))
-    if isinstance(f, Next):
-        return Next(fn(f.arg))
-    if isinstance(f, Always):
-        return Always(fn(f.arg))
-    if isinstance(f, Eventually):
-        return Eventually(fn(f.arg))
-    return f
-
-
-def push_next(f: Formula, under: bool = False) -> Formula:
-    """Move every next operator down to the variables: afterwards ``Next`` only wraps a
-    ``Var`` and next values of integers are primed ``IntVar`` terms. ``Next(true)`` is
-    ``true``. (Expand ``one(...)`` first or not: it is pushed into too.)"""
-    if isinstance(f, Next):
-        return push_next(f.arg, True)
-    if isinstance(f, Var):
-        return Next(f) if under else f
-    if isinstance(f, Const):
-        return f
-    if isinstance(f, Compare):
-        if not under:
-            return f
-        return Compare(f.op, _prime_term(f.left), _prime_term(f.right))
-    return map_children(f, lambda c: push_next(c, under))
-
-
-def _prime_term(t: Term) -> Term:
-    if isinstance(t, IntVar):
-        return IntVar(t.name, True)
-    if isinstance(t, Arith):
-        return Arith(t.op, _prime_term(t.left), _prime_term(t.right))
-    return t
-
-
-def make_next(f: Formula) -> Formula:
-    """◯f with the next operator pushed to the variables."""
-    return push_next(f, True)
 
 
 # --- integer comparisons by enumeration -----------------------------------------------------
@@ -440,28 +166,49 @@ def compare_solutions(
     return tuple(slots), solutions
 
 
+class _ExpandCompares(Transformer):
+    def __init__(self, spec: GR1Spec, literal: Callable[[Variable, bool, int], Formula]) -> None:
+        self.spec = spec
+        self.literal = literal
+
+    def compare(self, f: Compare) -> Formula:
+        return expand_compare(self.spec, f, self.literal)
+
+
+def expand_compare(
+    spec: GR1Spec, cmp: Compare, literal: Callable[[Variable, bool, int], Formula]
+) -> Formula:
+    """The disjunction of the value combinations that satisfy ``cmp``, each a conjunction
+    of ``literal(variable, next?, value)``."""
+    slots, solutions = compare_solutions(spec, cmp)
+    if not slots:
+        return TRUE if solutions else FALSE
+    cases: list[Formula] = []
+    for combo in solutions:
+        parts: list[Formula] = []
+        for (name, primed), value in zip(slots, combo, strict=True):
+            var = _term_variable(spec, name)
+            assert var is not None
+            parts.append(literal(var, primed, value))
+        cases.append(conj(parts))
+    return disj(cases)
+
+
 def expand_compares(
     spec: GR1Spec,
     f: Formula,
     literal: Callable[[Variable, bool, int], Formula],
 ) -> Formula:
     """Replace every comparison by the disjunction of the value combinations that satisfy
-    it, each a conjunction of ``literal(variable, next?, value)``. Call after
-    :func:`push_next` (next values are primed terms)."""
-    if isinstance(f, Compare):
-        slots, solutions = compare_solutions(spec, f)
-        if not slots:
-            return TRUE if solutions else FALSE
-        cases: list[Formula] = []
-        for combo in solutions:
-            parts: list[Formula] = []
-            for (name, primed), value in zip(slots, combo, strict=True):
-                var = _term_variable(spec, name)
-                assert var is not None
-                parts.append(literal(var, primed, value))
-            cases.append(conj(parts))
-        return disj(cases)
-    return map_children(f, lambda c: expand_compares(spec, c, literal))
+    it (:func:`expand_compare`). Call after :func:`~playcall.ltl.rewrite.push_next` (next
+    values are primed terms)."""
+    return _ExpandCompares(spec, literal).transform(f)
+
+
+def bool_literal(name: str, primed: bool, value: int) -> Formula:
+    """The boolean ``name`` (its next value if ``primed``) equal to ``value`` (0 or 1)."""
+    atom: Formula = Next(Var(name)) if primed else Var(name)
+    return atom if value else Not(atom)
 
 
 def value_literal(var: Variable, primed: bool, value: int) -> Formula:
@@ -484,26 +231,58 @@ def bit_width(var: Variable) -> int:
     return var.bit_width
 
 
-def lower_enum_values(spec: GR1Spec, f: Formula) -> Formula:
-    """Every enum value used as a proposition (``R_BC``) as the comparison
-    ``region = index`` (a variable name takes precedence over a value name)."""
-    if isinstance(f, Var):
-        if any(v.name == f.name for v in spec.variables):
+class _EnumPropositions(Transformer):
+    def __init__(self, spec: GR1Spec) -> None:
+        self.spec = spec
+
+    def var(self, f: Var) -> Formula:
+        if any(v.name == f.name for v in self.spec.variables):
             return f
-        found = spec.enum_value(f.name)
+        found = self.spec.enum_value(f.name)
         if found is not None:
             var, index = found
             return Compare("=", IntVar(var.name), IntConst(index))
         return f
-    return map_children(f, lambda c: lower_enum_values(spec, c))
+
+
+def lower_enum_values(spec: GR1Spec, f: Formula) -> Formula:
+    """Every enum value used as a proposition (``R_BC``) as the comparison
+    ``region = index`` (a variable name takes precedence over a value name)."""
+    return _EnumPropositions(spec).transform(f)
+
+
+class _EnumTerms(Transformer):
+    def __init__(self, spec: GR1Spec) -> None:
+        self.spec = spec
+
+    def compare(self, f: Compare) -> Formula:
+        return Compare(f.op, _const_values(self.spec, f.left), _const_values(self.spec, f.right))
 
 
 def enum_value_terms(spec: GR1Spec, f: Formula) -> Formula:
     """Enum value names used inside integer terms (``region = R_BC`` written with
     ``IntVar('R_BC')``) as their indices."""
-    if isinstance(f, Compare):
-        return Compare(f.op, _const_values(spec, f.left), _const_values(spec, f.right))
-    return map_children(f, lambda c: enum_value_terms(spec, c))
+    return _EnumTerms(spec).transform(f)
+
+
+def lowering(
+    spec: GR1Spec, compares: Callable[[Formula], Formula], *, enum_propositions: bool
+) -> Callable[[Formula], Formula]:
+    """The rewrites into a target's fragment, in the order every target needs them:
+    ``one(...)`` expanded; with ``enum_propositions``, enum values used as propositions
+    as comparisons (targets with integer variables); enum value names in integer terms as
+    indices; next operators on the variables; then ``compares``, the target's own
+    treatment of comparisons."""
+
+    def lower(f: Formula) -> Formula:
+        f = expand_exactly_one(f)
+        if enum_propositions:
+            f = lower_enum_values(spec, f)
+        f = enum_value_terms(spec, f)
+        f = push_next(f)
+        return compares(f)
+
+    return lower
 
 
 def _const_values(spec: GR1Spec, t: Term) -> Term:

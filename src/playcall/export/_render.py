@@ -15,7 +15,7 @@ differ from playcall's own grammar:
   in brackets (the outermost too), chains nested to the left, ``!(...)`` around every
   negated operand.
 * Next values: the input must have its next operators on variables only (see
-  :func:`playcall.export._lower.push_next`); ``next_var`` prints them (``x'``,
+  :func:`playcall.ltl.rewrite.push_next`); ``next_var`` prints them (``x'``,
   ``next(x)``, ``X x``). Primed integer terms use the same function.
 * ``compare`` may override how a comparison prints (Spectra's enum literals).
 """

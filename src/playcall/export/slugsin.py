@@ -24,47 +24,16 @@ from __future__ import annotations
 
 import re
 
-from playcall.export._lower import (
-    Item,
-    bits_literal,
-    check_slugs_rules,
-    classify,
-    enum_value_terms,
-    expand_compares,
-    expand_exactly_one,
-    lower_enum_values,
-    make_next,
-    push_next,
-)
+from playcall.export._lower import bits_literal, bool_literal, expand_compares, lowering
+from playcall.export._slugs import SlugsLayout
+from playcall.export.contract import Entry, ExportOptions, Job, Lowering, Printer, export_with
 from playcall.export.names import NameScheme, NameTable, header_lines
-from playcall.ltl.ast import (
-    And,
-    Const,
-    Formula,
-    Iff,
-    Implies,
-    Next,
-    Not,
-    Or,
-    Var,
-    conj,
-    neg,
-)
-from playcall.spec.model import GR1Spec, Part, Variable
+from playcall.ltl.ast import And, Const, Formula, Iff, Implies, Next, Not, Or, Var, conj, neg
+from playcall.spec.model import GR1Spec, Variable
 
-__all__ = ["SCHEME", "bit_names", "to_slugsin"]
+__all__ = ["SCHEME", "SLUGSIN", "Slugsin", "bit_names", "to_slugsin"]
 
 SCHEME = NameScheme("slugsin", re.compile(r"[A-Za-z_.][A-Za-z0-9_.@\-]*"))
-_SECTION: dict[Part, str] = {
-    "env_init": "ENV_INIT",
-    "sys_init": "SYS_INIT",
-    "env_safety": "ENV_TRANS",
-    "sys_safety": "SYS_TRANS",
-    "env_liveness": "ENV_LIVENESS",
-    "sys_liveness": "SYS_LIVENESS",
-}
-_ORDER: tuple[Part, ...] = tuple(_SECTION)
-_INIT_PARTS: tuple[Part, ...] = ("env_init", "sys_init")
 
 
 def bit_names(var: Variable) -> tuple[str, ...]:
@@ -81,8 +50,7 @@ class _Bits:
 
     def literal(self, var: Variable, primed: bool, value: int) -> Formula:
         if var.kind == "bool":
-            atom = push_next(Var(var.name), primed)
-            return atom if value else Not(atom)
+            return bool_literal(var.name, primed, value)
         return bits_literal(self.bits[var.name], value - var.low, primed)
 
     def domain(self, var: Variable, primed: bool) -> Formula | None:
@@ -94,13 +62,6 @@ class _Bits:
         return conj(
             neg(bits_literal(bits, offset, primed)) for offset in range(size, 1 << len(bits))
         )
-
-    def lower(self, f: Formula) -> Formula:
-        f = expand_exactly_one(f)
-        f = lower_enum_values(self.spec, f)
-        f = enum_value_terms(self.spec, f)
-        f = push_next(f)
-        return expand_compares(self.spec, f, self.literal)
 
 
 class _Prefix:
@@ -162,73 +123,91 @@ def _atomic(f: Formula) -> bool:
     return isinstance(f, Const | Var) or (isinstance(f, Next) and isinstance(f.arg, Var))
 
 
-def to_slugsin(spec: GR1Spec, *, header: bool = True) -> str:
-    """The spec as ``.slugsin`` text. Raises :class:`~playcall.errors.InputError` for
-    formulas slugs cannot express."""
-    items = classify(spec, "slugsin")
-    check_slugs_rules(spec, items, "slugsin", liveness_next_outputs=True)
-    bits = _Bits(spec)
-    names = NameTable(SCHEME, spec.source or spec.name)
-    for var in spec.variables:
-        if var.kind == "bool":
-            names.add(var.name)
-        else:
-            names.add_all(bits.bits[var.name])
-    printer = _Prefix(names)
-    sections: dict[Part, list[str]] = {part: [] for part in _ORDER}
-    extra_init: dict[Part, list[str]] = {p: [] for p in _INIT_PARTS}
+class Slugsin:
+    """The ``.slugsin`` exporter (:class:`~playcall.export.contract.Exporter`)."""
 
-    def note(target: list[str], item: Item, text: str) -> None:
-        if header and item.label:
-            target.append(f"# {item.label}{text}")
+    name = "slugsin"
+    suffix = ".slugsin"
+    target = "slugsin"
+    liveness_next_outputs = True
+    scheme = SCHEME
 
-    for item in items:
-        body = bits.lower(item.body)
-        if item.kind == "invariant":
-            own: Part = "env_init" if item.owner == "env" else "sys_init"
-            note(sections[item.part], item, " (invariant: next state)")
-            sections[item.part].append(printer.line(bits.lower(make_next(item.body))))
-            note(extra_init[own], item, " (invariant: initial state)")
-            extra_init[own].append(printer.line(body))
-            continue
-        note(sections[item.part], item, " (pre-state)" if item.kind == "pre_state" else "")
-        sections[item.part].append(printer.line(body))
-    for var in spec.variables:
-        own_init: Part = "env_init" if var.owner == "env" else "sys_init"
-        own_trans: Part = "env_safety" if var.owner == "env" else "sys_safety"
-        init_limit = bits.domain(var, False)
-        trans_limit = bits.domain(var, True)
-        if init_limit is None or trans_limit is None:
-            continue
-        if header:
-            extra_init[own_init].append(f"# range of {var.name}: {var.low}...{var.high}")
-            sections[own_trans].append(f"# range of {var.name}: {var.low}...{var.high}")
-        extra_init[own_init].append(printer.line(init_limit))
-        sections[own_trans].append(printer.line(trans_limit))
-    for init_part in _INIT_PARTS:
-        sections[init_part].extend(extra_init[init_part])
+    def lowering(self, spec: GR1Spec) -> Lowering:
+        bits = _Bits(spec)
+        return lowering(
+            spec, lambda f: expand_compares(spec, f, bits.literal), enum_propositions=True
+        )
 
-    out: list[str] = []
-    if header:
-        out.extend(header_lines(spec, "slugsin", "#", names))
-        out.append("")
-    for title, owner in (("INPUT", "env"), ("OUTPUT", "sys")):
-        out.append(f"[{title}]")
-        for var in spec.variables:
-            if var.owner != owner:
-                continue
+    def printer(self, spec: GR1Spec, names: NameTable) -> Printer:
+        return _Prefix(names).line
+
+    def sections(self, job: Job) -> _Sections:
+        return _Sections(job)
+
+
+class _Sections:
+    def __init__(self, job: Job) -> None:
+        self.job = job
+        self.bits = _Bits(job.spec)
+        self.layout = SlugsLayout()
+        for var in job.spec.variables:
             if var.kind == "bool":
-                out.append(names(var.name))
+                job.names.add(var.name)
+            else:
+                job.names.add_all(self.bits.bits[var.name])
+
+    def _note(self, target: list[str], entry: Entry, text: str) -> None:
+        if self.job.options.header and entry.label:
+            target.append(f"# {entry.label}{text}")
+
+    def add(self, entry: Entry) -> None:
+        line, layout = self.job.render, self.layout
+        target = layout.lines[entry.part]
+        if entry.step is not None:  # an invariant
+            late = layout.late_init[layout.init_part(entry.owner)]
+            self._note(target, entry, " (invariant: next state)")
+            target.append(line(entry.step))
+            self._note(late, entry, " (invariant: initial state)")
+            late.append(line(entry.body))
+            return
+        self._note(target, entry, " (pre-state)" if entry.kind == "pre_state" else "")
+        target.append(line(entry.body))
+
+    def variable(self, var: Variable) -> None:
+        init_limit = self.bits.domain(var, False)
+        trans_limit = self.bits.domain(var, True)
+        if init_limit is None or trans_limit is None:
+            return
+        late = self.layout.late_init[self.layout.init_part(var.owner)]
+        trans = self.layout.lines[self.layout.trans_part(var.owner)]
+        if self.job.options.header:
+            late.append(f"# range of {var.name}: {var.low}...{var.high}")
+            trans.append(f"# range of {var.name}: {var.low}...{var.high}")
+        late.append(self.job.render(init_limit))
+        trans.append(self.job.render(trans_limit))
+
+    def text(self) -> str:
+        spec, names, header = self.job.spec, self.job.names, self.job.options.header
+        declarations: dict[str, list[str]] = {"env": [], "sys": []}
+        for var in spec.variables:
+            lines = declarations[var.owner]
+            if var.kind == "bool":
+                lines.append(names(var.name))
                 continue
             if header:
                 what = f"{var.name}:{var.low}...{var.high}"
                 if var.kind == "enum":
                     what += " (" + ", ".join(f"{i} = {v}" for i, v in enumerate(var.values)) + ")"
-                out.append(f"# {what}, bits least significant first, holding the offset")
-            out.extend(names(b) for b in bits.bits[var.name])
-        out.append("")
-    for part in _ORDER:
-        out.append(f"[{_SECTION[part]}]")
-        out.extend(sections[part])
-        out.append("")
-    return "\n".join(out).rstrip("\n") + "\n"
+                lines.append(f"# {what}, bits least significant first, holding the offset")
+            lines.extend(names(b) for b in self.bits.bits[var.name])
+        head = header_lines(spec, "slugsin", "#", names) if header else []
+        return self.layout.text(head, declarations["env"], declarations["sys"])
+
+
+SLUGSIN = Slugsin()
+
+
+def to_slugsin(spec: GR1Spec, *, header: bool = True) -> str:
+    """The spec as ``.slugsin`` text. Raises :class:`~playcall.errors.InputError` for
+    formulas slugs cannot express."""
+    return export_with(SLUGSIN, spec, ExportOptions(header=header))

@@ -27,30 +27,26 @@ Names that are Spectra keywords (``module``, ``env``, ``sys``, ``next``, ``alw``
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from dataclasses import replace
 
 from playcall.errors import Diagnostic, InputError, SourceLocation
 from playcall.export._lower import (
-    Item,
-    check_slugs_rules,
-    classify,
-    enum_value_terms,
-    expand_compares,
-    expand_exactly_one,
+    bool_literal,
+    expand_compare,
     has_arith,
     int_bool_terms,
-    lower_enum_values,
-    map_children,
-    push_next,
+    lowering,
     value_literal,
 )
 from playcall.export._render import Dialect, render
+from playcall.export.contract import Entry, ExportOptions, Job, Lowering, Printer, export_with
 from playcall.export.names import NameScheme, NameTable, header_lines, words
-from playcall.ltl.ast import Compare, Formula, IntConst, IntVar, Not, Var
-from playcall.ltl.printers import Style
+from playcall.ltl.ast import Compare, Formula, IntConst, IntVar
+from playcall.ltl.printers import ASCII
+from playcall.ltl.rewrite import map_compares
 from playcall.spec.model import GR1Spec, Variable
 
-__all__ = ["KEYWORDS", "SCHEME", "to_spectra"]
+__all__ = ["KEYWORDS", "SCHEME", "SPECTRA", "Spectra", "to_spectra"]
 
 KEYWORDS = words(
     """
@@ -63,25 +59,7 @@ KEYWORDS = words(
     """
 )
 SCHEME = NameScheme("Spectra", re.compile(r"[A-Za-z_][A-Za-z0-9_]*"), KEYWORDS)
-SPECTRA_STYLE = Style(
-    true="true",
-    false="false",
-    not_="!",
-    next_="next",
-    always="alw ",
-    eventually="alwEv ",
-    and_=" & ",
-    or_=" | ",
-    implies=" -> ",
-    iff=" <-> ",
-    one="",
-    eq=" = ",
-    ne=" != ",
-    lt=" < ",
-    le=" <= ",
-    gt=" > ",
-    ge=" >= ",
-)
+SPECTRA_STYLE = replace(ASCII, next_="next", always="alw ", eventually="alwEv ", one="")
 
 
 def _variable(spec: GR1Spec, name: str) -> Variable | None:
@@ -90,8 +68,7 @@ def _variable(spec: GR1Spec, name: str) -> Variable | None:
 
 def _literal(var: Variable, primed: bool, value: int) -> Formula:
     if var.kind == "bool":
-        atom = push_next(Var(var.name), primed)
-        return atom if value else Not(atom)
+        return bool_literal(var.name, primed, value)
     return value_literal(var, primed, value)
 
 
@@ -120,18 +97,12 @@ def _printable(spec: GR1Spec, cmp: Compare) -> bool:
     return True
 
 
-def _fix(spec: GR1Spec, f: Formula) -> Formula:
-    if isinstance(f, Compare):
-        return f if _printable(spec, f) else expand_compares(spec, f, _literal)
-    return map_children(f, lambda c: _fix(spec, c))
+def _fix(spec: GR1Spec, cmp: Compare) -> Formula:
+    return cmp if _printable(spec, cmp) else expand_compare(spec, cmp, _literal)
 
 
 def lower(spec: GR1Spec, f: Formula) -> Formula:
-    f = expand_exactly_one(f)
-    f = lower_enum_values(spec, f)
-    f = enum_value_terms(spec, f)
-    f = push_next(f)
-    return _fix(spec, f)
+    return SPECTRA.lowering(spec)(f)
 
 
 def _dialect(spec: GR1Spec, names: NameTable) -> Dialect:
@@ -187,52 +158,84 @@ def _check_ranges(spec: GR1Spec) -> None:
         )
 
 
+_NOTE: dict[str, str] = {
+    "invariant": " (invariant: holds in every state, the initial one too)",
+    "pre_state": " (slugs pre-state constraint, read as an invariant)",
+}
+
+
+class Spectra:
+    """The Spectra exporter (:class:`~playcall.export.contract.Exporter`)."""
+
+    name = "spectra"
+    suffix = ".spectra"
+    target = "Spectra"
+    liveness_next_outputs = False
+    scheme = SCHEME
+
+    def lowering(self, spec: GR1Spec) -> Lowering:
+        return lowering(
+            spec, lambda f: map_compares(f, lambda c: _fix(spec, c)), enum_propositions=True
+        )
+
+    def printer(self, spec: GR1Spec, names: NameTable) -> Printer:
+        d = _dialect(spec, names)
+        return lambda f: render(f, d)
+
+    def sections(self, job: Job) -> _Sections:
+        return _Sections(job)
+
+
+class _Sections:
+    def __init__(self, job: Job) -> None:
+        _check_ranges(job.spec)
+        self.job = job
+        for var in job.spec.variables:
+            job.names.add(var.name)
+            job.names.add_all(var.values)
+        self.module = job.names.add(job.spec.name or "spec")
+        self.lines: dict[str, list[str]] = {"env": [], "sys": []}
+
+    def add(self, entry: Entry) -> None:
+        out = self.lines[entry.owner]
+        if self.job.options.header and entry.label:
+            out.append(f"// {entry.label}{_NOTE.get(entry.kind, '')}")
+        word = "asm" if entry.owner == "env" else "gar"
+        out.append(f"{word} {_KEYWORD[entry.kind]} {self.job.render(entry.body)};")
+
+    def variable(self, var: Variable) -> None:
+        pass
+
+    def text(self) -> str:
+        spec, names, header = self.job.spec, self.job.names, self.job.options.header
+        out: list[str] = []
+        if header:
+            out.extend(header_lines(spec, "Spectra", "//", names))
+            out.append("")
+        out.append(f"module {self.module}")
+        for owner, title in (("env", "inputs"), ("sys", "outputs")):
+            chosen = [v for v in spec.variables if v.owner == owner]
+            if not chosen:
+                continue
+            out.append("")
+            out.append(f"// {title}")
+            for var in chosen:
+                line = _declaration(var, names)
+                if header and var.description:
+                    line += f"  // {' '.join(var.description.split())}"
+                out.append(line)
+        for owner, title in (("env", "assumptions"), ("sys", "guarantees")):
+            if self.lines[owner]:
+                out.append("")
+                out.append(f"// {title}")
+                out.extend(self.lines[owner])
+        return "\n".join(out) + "\n"
+
+
+SPECTRA = Spectra()
+
+
 def to_spectra(spec: GR1Spec, *, header: bool = True) -> str:
     """The spec as Spectra text. Raises :class:`~playcall.errors.InputError` for formulas
     Spectra cannot express."""
-    items = classify(spec, "Spectra")
-    check_slugs_rules(spec, items, "Spectra")
-    _check_ranges(spec)
-    names = NameTable(SCHEME, spec.source or spec.name)
-    for var in spec.variables:
-        names.add(var.name)
-        names.add_all(var.values)
-    module = names.add(spec.name or "spec")
-    d = _dialect(spec, names)
-    out: list[str] = []
-    if header:
-        out.extend(header_lines(spec, "Spectra", "//", names))
-        out.append("")
-    out.append(f"module {module}")
-    for owner, title in (("env", "inputs"), ("sys", "outputs")):
-        chosen = [v for v in spec.variables if v.owner == owner]
-        if not chosen:
-            continue
-        out.append("")
-        out.append(f"// {title}")
-        for var in chosen:
-            line = _declaration(var, names)
-            if header and var.description:
-                line += f"  // {' '.join(var.description.split())}"
-            out.append(line)
-    groups: list[tuple[str, Callable[[Item], bool]]] = [
-        ("assumptions", lambda i: i.owner == "env"),
-        ("guarantees", lambda i: i.owner == "sys"),
-    ]
-    for title, chosen_item in groups:
-        selected = [i for i in items if chosen_item(i)]
-        if not selected:
-            continue
-        out.append("")
-        out.append(f"// {title}")
-        word = "asm" if title == "assumptions" else "gar"
-        for item in selected:
-            if header and item.label:
-                note = {
-                    "invariant": " (invariant: holds in every state, the initial one too)",
-                    "pre_state": " (slugs pre-state constraint, read as an invariant)",
-                }.get(item.kind, "")
-                out.append(f"// {item.label}{note}")
-            text = render(lower(spec, item.body), d)
-            out.append(f"{word} {_KEYWORD[item.kind]} {text};")
-    return "\n".join(out) + "\n"
+    return export_with(SPECTRA, spec, ExportOptions(header=header))

@@ -27,79 +27,33 @@ letters, digits, ``_`` and ``.``) are escaped (:mod:`playcall.export.names`).
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
+from playcall.export._classify import Item
 from playcall.export._lower import (
-    Item,
-    check_slugs_rules,
-    classify,
-    enum_value_terms,
-    expand_compares,
-    expand_exactly_one,
+    bool_literal,
+    expand_compare,
     int_bool_terms,
-    lower_enum_values,
-    make_next,
-    map_children,
-    push_next,
+    lowering,
     value_literal,
 )
 from playcall.export._render import Dialect, render
+from playcall.export._slugs import SlugsLayout
+from playcall.export.contract import Entry, ExportOptions, Job, Lowering, Printer, export_with
 from playcall.export.names import NameScheme, NameTable, header_lines
 from playcall.export.slugs_import import RESERVED_NAMES
-from playcall.ltl.ast import (
-    Arith,
-    Compare,
-    Formula,
-    IntConst,
-    IntVar,
-    Not,
-    Term,
-    Var,
-    walk,
-)
-from playcall.ltl.printers import Style
-from playcall.spec.model import GR1Spec, Part, Variable
+from playcall.ltl.ast import Arith, Compare, Formula, IntConst, IntVar, Term
+from playcall.ltl.printers import ASCII
+from playcall.ltl.rewrite import map_compares
+from playcall.spec.model import GR1Spec, Variable
 
-__all__ = ["SCHEME", "SLUGS_STYLE", "to_structuredslugs"]
+__all__ = ["SCHEME", "SLUGS_STYLE", "STRUCTUREDSLUGS", "StructuredSlugs", "to_structuredslugs"]
 
 SCHEME = NameScheme(
     "structuredslugs", re.compile(r"[A-Za-z_.][A-Za-z0-9_.]*"), frozenset(RESERVED_NAMES)
 )
-SLUGS_STYLE = Style(
-    true="TRUE",
-    false="FALSE",
-    not_="!",
-    next_="X ",
-    always="",
-    eventually="",
-    and_=" & ",
-    or_=" | ",
-    implies=" -> ",
-    iff=" <-> ",
-    one="",
-    eq=" = ",
-    ne=" != ",
-    lt=" < ",
-    le=" <= ",
-    gt=" > ",
-    ge=" >= ",
-)
-_SECTION: dict[Part, str] = {
-    "env_init": "ENV_INIT",
-    "sys_init": "SYS_INIT",
-    "env_safety": "ENV_TRANS",
-    "sys_safety": "SYS_TRANS",
-    "env_liveness": "ENV_LIVENESS",
-    "sys_liveness": "SYS_LIVENESS",
-}
-_INIT_PARTS: tuple[Part, ...] = ("env_init", "sys_init")
-_ORDER: tuple[Part, ...] = (
-    "env_init",
-    "sys_init",
-    "env_safety",
-    "sys_safety",
-    "env_liveness",
-    "sys_liveness",
-)
+# the exporters print ASCII's connectives; slugs spells the constants in capitals
+SLUGS_STYLE = replace(ASCII, true="TRUE", false="FALSE", always="", eventually="", one="")
 
 
 def _linear(t: Term, sign: int, coeffs: dict[tuple[str, bool], int]) -> int:
@@ -153,31 +107,22 @@ def _has_negative(cmp: Compare) -> bool:
 
 def _literal(var: Variable, primed: bool, value: int) -> Formula:
     if var.kind == "bool":
-        atom = push_next(Var(var.name), primed)
-        return atom if value else Not(atom)
+        return bool_literal(var.name, primed, value)
     return value_literal(var, primed, value)
 
 
-def _fix_compares(spec: GR1Spec, f: Formula) -> Formula:
-    if isinstance(f, Compare):
-        if int_bool_terms(spec, f):
-            return _fix_compares(spec, expand_compares(spec, f, _literal))
-        if _has_negative(f):
-            return _nonnegative(f)
-        return f
-    if not any(isinstance(n, Compare) for n in walk(f)):
-        return f
-    return map_children(f, lambda c: _fix_compares(spec, c))
+def _fix_compare(spec: GR1Spec, cmp: Compare) -> Formula:
+    if int_bool_terms(spec, cmp):
+        return map_compares(expand_compare(spec, cmp, _literal), lambda c: _fix_compare(spec, c))
+    if _has_negative(cmp):
+        return _nonnegative(cmp)
+    return cmp
 
 
 def lower(spec: GR1Spec, f: Formula) -> Formula:
     """A body in slugs' fragment: no ``one(...)``, enum values as comparisons, next
     operators on variables, numerals non-negative."""
-    f = expand_exactly_one(f)
-    f = lower_enum_values(spec, f)
-    f = enum_value_terms(spec, f)
-    f = push_next(f)
-    return _fix_compares(spec, f)
+    return STRUCTUREDSLUGS.lowering(spec)(f)
 
 
 def dialect(names: NameTable) -> Dialect:
@@ -197,54 +142,73 @@ def _comment_for(item: Item) -> str:
     return item.label
 
 
+class StructuredSlugs:
+    """The ``.structuredslugs`` exporter (:class:`~playcall.export.contract.Exporter`)."""
+
+    name = "structuredslugs"
+    suffix = ".structuredslugs"
+    target = "structuredslugs"
+    liveness_next_outputs = True
+    scheme = SCHEME
+
+    def lowering(self, spec: GR1Spec) -> Lowering:
+        return lowering(
+            spec, lambda f: map_compares(f, lambda c: _fix_compare(spec, c)), enum_propositions=True
+        )
+
+    def printer(self, spec: GR1Spec, names: NameTable) -> Printer:
+        d = dialect(names)
+        return lambda f: render(f, d)
+
+    def sections(self, job: Job) -> _Sections:
+        return _Sections(job)
+
+
+class _Sections:
+    def __init__(self, job: Job) -> None:
+        self.job = job
+        self.layout = SlugsLayout()
+        job.names.add_all(v.name for v in job.spec.variables)
+
+    def add(self, entry: Entry) -> None:
+        render, layout = self.job.render, self.layout
+        target = layout.lines[entry.part]
+        note = _comment_for(entry.item) if self.job.options.header else ""
+        if entry.step is not None:  # an invariant
+            late = layout.late_init[layout.init_part(entry.owner)]
+            if note:
+                target.append(f"# {note} (invariant: next state here, initial state in INIT)")
+                late.append(f"# {note} (invariant, initial state)")
+            target.append(render(entry.step))
+            late.append(render(entry.body))
+            return
+        if note:
+            suffix = " (pre-state constraint)" if entry.kind == "pre_state" else ""
+            target.append(f"# {note}{suffix}")
+        target.append(render(entry.body))
+
+    def variable(self, var: Variable) -> None:
+        pass
+
+    def text(self) -> str:
+        spec, names, header = self.job.spec, self.job.names, self.job.options.header
+        declarations: dict[str, list[str]] = {"env": [], "sys": []}
+        for var in spec.variables:
+            lines = declarations[var.owner]
+            lines.append(_declaration(var, names))
+            if var.kind == "enum" and header:
+                values = ", ".join(f"{i} = {v}" for i, v in enumerate(var.values))
+                lines.append(f"# {names(var.name)}: {values}")
+        head = header_lines(spec, "structuredslugs", "#", names) if header else []
+        return self.layout.text(head, declarations["env"], declarations["sys"])
+
+
+STRUCTUREDSLUGS = StructuredSlugs()
+
+
 def to_structuredslugs(spec: GR1Spec, *, header: bool = True) -> str:
     """The spec as ``.structuredslugs`` text. ``header``: start with the comment naming
     the playbook and playcall's version, and label formulas with their provenance
     (``header=False`` prints the bare sections, as in the reference benchmark files).
     Raises :class:`~playcall.errors.InputError` for formulas slugs cannot express."""
-    items = classify(spec, "structuredslugs")
-    check_slugs_rules(spec, items, "structuredslugs", liveness_next_outputs=True)
-    names = NameTable(SCHEME, spec.source or spec.name)
-    names.add_all(v.name for v in spec.variables)
-    d = dialect(names)
-    sections: dict[Part, list[str]] = {part: [] for part in _ORDER}
-    extra_init: dict[Part, list[str]] = {p: [] for p in _INIT_PARTS}
-    for item in items:
-        body = lower(spec, item.body)
-        target = sections[item.part]
-        note = _comment_for(item) if header else ""
-        if item.kind == "invariant":
-            own: Part = "env_init" if item.owner == "env" else "sys_init"
-            nxt = lower(spec, make_next(item.body))
-            if note:
-                target.append(f"# {note} (invariant: next state here, initial state in INIT)")
-                extra_init[own].append(f"# {note} (invariant, initial state)")
-            target.append(render(nxt, d))
-            extra_init[own].append(render(body, d))
-            continue
-        if note:
-            suffix = " (pre-state constraint)" if item.kind == "pre_state" else ""
-            target.append(f"# {note}{suffix}")
-        target.append(render(body, d))
-    for init_part in _INIT_PARTS:
-        sections[init_part].extend(extra_init[init_part])
-
-    out: list[str] = []
-    if header:
-        out.extend(header_lines(spec, "structuredslugs", "#", names))
-        out.append("")
-    for title, owner in (("INPUT", "env"), ("OUTPUT", "sys")):
-        out.append(f"[{title}]")
-        for var in spec.variables:
-            if var.owner != owner:
-                continue
-            out.append(_declaration(var, names))
-            if var.kind == "enum" and header:
-                values = ", ".join(f"{i} = {v}" for i, v in enumerate(var.values))
-                out.append(f"# {names(var.name)}: {values}")
-        out.append("")
-    for part in _ORDER:
-        out.append(f"[{_SECTION[part]}]")
-        out.extend(sections[part])
-        out.append("")
-    return "\n".join(out).rstrip("\n") + "\n"
+    return export_with(STRUCTUREDSLUGS, spec, ExportOptions(header=header))

@@ -43,25 +43,18 @@ values.
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
-from playcall.export._lower import (
-    Item,
-    bits_literal,
-    check_slugs_rules,
-    classify,
-    enum_value_terms,
-    expand_compares,
-    expand_exactly_one,
-    make_next,
-    push_next,
-)
+from playcall.export._lower import bits_literal, bool_literal, expand_compares, lowering
 from playcall.export._render import Dialect, render
+from playcall.export.contract import Entry, ExportOptions, Job, Lowering, Printer, export_with
 from playcall.export.names import NameScheme, NameTable, header_lines, words
 from playcall.ltl.ast import Const, ExactlyOne, Formula, Next, Not, Var, conj, neg
-from playcall.ltl.printers import Style
+from playcall.ltl.printers import ASCII
+from playcall.ltl.rewrite import expand_exactly_one, push_next
 from playcall.spec.model import GR1Spec, Variable
 
-__all__ = ["KEYWORDS", "SCHEME", "int_bit_names", "to_tlsf"]
+__all__ = ["KEYWORDS", "SCHEME", "TLSF", "Tlsf", "int_bit_names", "to_tlsf"]
 
 KEYWORDS = words(
     """
@@ -73,25 +66,7 @@ KEYWORDS = words(
     """
 )
 SCHEME = NameScheme("TLSF", re.compile(r"[A-Za-z_][A-Za-z0-9_]*"), KEYWORDS)
-TLSF_STYLE = Style(
-    true="true",
-    false="false",
-    not_="!",
-    next_="X ",
-    always="G ",
-    eventually="F ",
-    and_=" && ",
-    or_=" || ",
-    implies=" -> ",
-    iff=" <-> ",
-    one="",
-    eq=" == ",
-    ne=" != ",
-    lt=" < ",
-    le=" <= ",
-    gt=" > ",
-    ge=" >= ",
-)
+TLSF_STYLE = replace(ASCII, and_=" && ", or_=" || ", eq=" == ", one="")
 
 
 def int_bit_names(var: Variable) -> tuple[str, ...]:
@@ -114,8 +89,7 @@ class _Signals:
 
     def literal(self, var: Variable, primed: bool, value: int) -> Formula:
         if var.kind == "bool":
-            atom = push_next(Var(var.name), primed)
-            return atom if value else Not(atom)
+            return bool_literal(var.name, primed, value)
         if var.kind == "enum":
             return push_next(Var(var.values[value]), primed)
         return bits_literal(int_bit_names(var), value - var.low, primed)
@@ -133,106 +107,130 @@ class _Signals:
             return conj(neg(bits_literal(bits, o, False)) for o in range(size, 1 << len(bits)))
         return None
 
-    def lower(self, f: Formula) -> Formula:
-        f = expand_exactly_one(f)
-        f = enum_value_terms(self.spec, f)
-        f = push_next(f)
-        return expand_compares(self.spec, f, self.literal)
-
 
 def _quote(text: str) -> str:
     return '"' + " ".join(text.split()).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+class Tlsf:
+    """The TLSF exporter (:class:`~playcall.export.contract.Exporter`)."""
+
+    name = "tlsf"
+    suffix = ".tlsf"
+    target = "TLSF"
+    liveness_next_outputs = False
+    scheme = SCHEME
+
+    def lowering(self, spec: GR1Spec) -> Lowering:
+        sig = _Signals(spec)
+        return lowering(
+            spec, lambda f: expand_compares(spec, f, sig.literal), enum_propositions=False
+        )
+
+    def printer(self, spec: GR1Spec, names: NameTable) -> Printer:
+        d = Dialect(TLSF_STYLE, names, lambda n: f"X {n}")
+        return lambda f: render(f, d)
+
+    def sections(self, job: Job) -> _Sections:
+        return _Sections(job)
+
+
+class _Sections:
+    def __init__(self, job: Job) -> None:
+        self.job = job
+        self.strict = job.options.strict
+        self.signals = _Signals(job.spec)
+        for var in job.spec.variables:
+            job.names.add_all(self.signals.signals(var))
+        self.lines: dict[str, list[str]] = {
+            k: [] for k in ("INITIALLY", "PRESET", "REQUIRE", "ASSERT", "ASSUME", "GUARANTEE")
+        }
+
+    def _put(self, section: str, label: str, text: str, note: str = "") -> None:
+        header = self.job.options.header
+        if header and label:
+            self.lines[section].append(f"// {label}{note}")
+        elif header and note:
+            self.lines[section].append(f"// {note.strip()}")
+        self.lines[section].append(text + ";")
+
+    def _safety(self, owner: str, label: str, body: Formula, note: str = "") -> None:
+        text = self.job.render(body)
+        if self.strict:
+            self._put("REQUIRE" if owner == "env" else "ASSERT", label, text, note)
+        else:
+            section = "ASSUME" if owner == "env" else "GUARANTEE"
+            self._put(section, label, "G " + _wrap(body, text), note)
+
+    def add(self, entry: Entry) -> None:
+        render, label, body = self.job.render, entry.label, entry.body
+        init_section = "INITIALLY" if entry.owner == "env" else "PRESET"
+        if entry.kind == "init":
+            self._put(init_section, label, render(body))
+        elif entry.kind == "liveness":
+            section = "ASSUME" if entry.owner == "env" else "GUARANTEE"
+            self._put(section, label, "G F " + _wrap(body, render(body)))
+        elif entry.step is not None:  # an invariant
+            self._put(init_section, label, render(body), " (invariant, initial state)")
+            self._safety(entry.owner, label, entry.step if self.strict else body, " (invariant)")
+        elif entry.kind == "pre_state":
+            self._safety(entry.owner, label, body, " (pre-state constraint)")
+        else:
+            self._safety(entry.owner, label, body)
+
+    def variable(self, var: Variable) -> None:
+        dom = self.signals.domain(var)
+        if dom is None:
+            return
+        note = f" range of {var.name}"
+        init_section = "INITIALLY" if var.owner == "env" else "PRESET"
+        self._put(init_section, "", self.job.render(dom), note)
+        self._safety(var.owner, "", push_next(Next(dom)) if self.strict else dom, note)
+
+    def text(self) -> str:
+        spec, names, header = self.job.spec, self.job.names, self.job.options.header
+        out: list[str] = []
+        if header:
+            out.extend(header_lines(spec, "TLSF", "//", names))
+            out.append("")
+        source = spec.source or "-"
+        semantics = "Mealy,Strict" if self.strict else "Mealy"
+        out.append("INFO {")
+        out.append(f"  TITLE:       {_quote(spec.name or 'playcall spec')}")
+        description = f"GR(1) specification of {spec.name} ({source}), exported by playcall"
+        out.append(f"  DESCRIPTION: {_quote(description)}")
+        out.append(f"  SEMANTICS:   {semantics}")
+        out.append("  TARGET:      Mealy")
+        out.append("}")
+        out.append("")
+        out.append("MAIN {")
+        for title, owner in (("INPUTS", "env"), ("OUTPUTS", "sys")):
+            out.append(f"  {title} {{")
+            for var in spec.variables:
+                if var.owner != owner:
+                    continue
+                if header and var.kind != "bool":
+                    what = "one-hot" if var.kind == "enum" else "binary, least significant first"
+                    out.append(f"    // {var.name} ({what})")
+                out.extend(f"    {names(s)};" for s in self.signals.signals(var))
+            out.append("  }")
+        for title, lines in self.lines.items():
+            if not lines:
+                continue
+            out.append(f"  {title} {{")
+            out.extend(f"    {line}" for line in lines)
+            out.append("  }")
+        out.append("}")
+        return "\n".join(out) + "\n"
+
+
+TLSF = Tlsf()
+
+
 def to_tlsf(spec: GR1Spec, *, strict: bool = False, header: bool = True) -> str:
     """The spec as TLSF text (see the module docstring for ``strict``). Raises
     :class:`~playcall.errors.InputError` for formulas TLSF's GR(1) shape cannot express."""
-    items = classify(spec, "TLSF")
-    check_slugs_rules(spec, items, "TLSF")
-    sig = _Signals(spec)
-    names = NameTable(SCHEME, spec.source or spec.name)
-    for var in spec.variables:
-        names.add_all(sig.signals(var))
-    d = Dialect(TLSF_STYLE, names, lambda n: f"X {n}")
-
-    sections: dict[str, list[str]] = {
-        k: [] for k in ("INITIALLY", "PRESET", "REQUIRE", "ASSERT", "ASSUME", "GUARANTEE")
-    }
-
-    def put(section: str, item: Item | None, text: str, note: str = "") -> None:
-        if header and item is not None and item.label:
-            sections[section].append(f"// {item.label}{note}")
-        elif header and note:
-            sections[section].append(f"// {note.strip()}")
-        sections[section].append(text + ";")
-
-    def safety(owner: str, item: Item | None, body: Formula, note: str = "") -> None:
-        text = render(body, d)
-        if strict:
-            put("REQUIRE" if owner == "env" else "ASSERT", item, text, note)
-        else:
-            put("ASSUME" if owner == "env" else "GUARANTEE", item, "G " + _wrap(body, text), note)
-
-    for item in items:
-        init_section = "INITIALLY" if item.owner == "env" else "PRESET"
-        body = sig.lower(item.body)
-        if item.kind == "init":
-            put(init_section, item, render(body, d))
-        elif item.kind == "liveness":
-            section = "ASSUME" if item.owner == "env" else "GUARANTEE"
-            put(section, item, "G F " + _wrap(body, render(body, d)))
-        elif item.kind == "invariant":
-            put(init_section, item, render(body, d), " (invariant, initial state)")
-            if strict:
-                safety(item.owner, item, sig.lower(make_next(item.body)), " (invariant)")
-            else:
-                safety(item.owner, item, body, " (invariant)")
-        elif item.kind == "pre_state":
-            safety(item.owner, item, body, " (pre-state constraint)")
-        else:
-            safety(item.owner, item, body)
-    for var in spec.variables:
-        dom = sig.domain(var)
-        if dom is None:
-            continue
-        note = f" range of {var.name}"
-        init_section = "INITIALLY" if var.owner == "env" else "PRESET"
-        put(init_section, None, render(dom, d), note)
-        safety(var.owner, None, push_next(Next(dom)) if strict else dom, note)
-
-    out: list[str] = []
-    if header:
-        out.extend(header_lines(spec, "TLSF", "//", names))
-        out.append("")
-    source = spec.source or "-"
-    semantics = "Mealy,Strict" if strict else "Mealy"
-    out.append("INFO {")
-    out.append(f"  TITLE:       {_quote(spec.name or 'playcall spec')}")
-    description = f"GR(1) specification of {spec.name} ({source}), exported by playcall"
-    out.append(f"  DESCRIPTION: {_quote(description)}")
-    out.append(f"  SEMANTICS:   {semantics}")
-    out.append("  TARGET:      Mealy")
-    out.append("}")
-    out.append("")
-    out.append("MAIN {")
-    for title, owner in (("INPUTS", "env"), ("OUTPUTS", "sys")):
-        out.append(f"  {title} {{")
-        for var in spec.variables:
-            if var.owner != owner:
-                continue
-            if header and var.kind != "bool":
-                what = "one-hot" if var.kind == "enum" else "binary, least significant first"
-                out.append(f"    // {var.name} ({what})")
-            out.extend(f"    {names(s)};" for s in sig.signals(var))
-        out.append("  }")
-    for title, lines in sections.items():
-        if not lines:
-            continue
-        out.append(f"  {title} {{")
-        out.extend(f"    {line}" for line in lines)
-        out.append("  }")
-    out.append("}")
-    return "\n".join(out) + "\n"
+    return export_with(TLSF, spec, ExportOptions(header=header, strict=strict))
 
 
 def _wrap(f: Formula, text: str) -> str:
