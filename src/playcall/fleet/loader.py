@@ -11,7 +11,6 @@ playbook, faulted sensors and scripted plays exist in it.
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Iterable
 from pathlib import Path
@@ -32,25 +31,19 @@ from playcall.fleet.model import (
     VehicleSpec,
     ZenohSettings,
 )
-from playcall.playbook.model import Playbook
-from playcall.playbook.yamlsrc import (
-    FLOAT_TAG,
+from playcall.nodereader import (
     INT_TAG,
-    MERGE_TAG,
     STR_TAG,
     Entry,
-    Expected,
     NodeReader,
-    compose,
-    describe,
     is_null,
     join_path,
     node_location,
-    read_source,
     scalar_text,
-    scalar_value,
     suggest,
 )
+from playcall.playbook.model import Playbook
+from playcall.playbook.yamlsrc import compose, read_source
 from playcall.sim.continuous import (
     FaultSpec,
     RandomFaults,
@@ -115,49 +108,11 @@ ENDPOINT = re.compile(
 
 
 class _Reader(NodeReader):
-    null_is_empty = True
+    """The fleet file's reader: :class:`~playcall.nodereader.NodeReader` and the fleet's
+    names (parts of Zenoh key expressions) and points."""
 
-    # --- reporting ----------------------------------------------------------------
-
-    def wrong_type(
-        self, node: Node, path: str, what: str, expected: Expected, example: str
-    ) -> None:
-        article = {
-            "mapping": "a mapping",
-            "list": "a list",
-            "string": "a string",
-            "number": "a number",
-            "integer": "a whole number",
-            "boolean": "true or false",
-            "name": "a name",
-        }[expected]
-        leaf = path.rsplit(".", 1)[-1]
-        message = f"{what} must be {article}, not {describe(node)}"
-        if expected in ("string", "name") and isinstance(node, ScalarNode) and not is_null(node):
-            fix = f'quote it: {leaf}: "{node.value}"'
-        else:
-            fix = f"for example {leaf}: {example}"
-        self.error(node, path, "wrong-type", message, fix)
-
-    def reject_key(self, key_node: Node, path: str, what: str) -> bool:
-        if isinstance(key_node, ScalarNode) and key_node.tag != MERGE_TAG:
-            return False
-        self.error(
-            key_node,
-            path,
-            "wrong-type",
-            f"a key of {what} must be a plain name",
-            "write the key as a plain name (YAML merge keys << are not supported)",
-        )
-        return True
-
-    # --- node readers -------------------------------------------------------------
-
-    def string(self, node: Node, path: str, what: str, example: str) -> str | None:
-        if isinstance(node, ScalarNode) and node.tag == STR_TAG:
-            return scalar_text(node)
-        self.wrong_type(node, path, what, "string", example)
-        return None
+    def __init__(self, source: str) -> None:
+        super().__init__(source, "a fleet file")
 
     def name(self, node: Node, path: str, what: str, example: str) -> str | None:
         if isinstance(node, ScalarNode) and node.tag in (STR_TAG, INT_TAG):
@@ -178,71 +133,6 @@ class _Reader(NodeReader):
             return None
         return text
 
-    def number(
-        self,
-        node: Node,
-        path: str,
-        what: str,
-        example: str,
-        *,
-        low: float | None = None,
-        high: float | None = None,
-        strict_low: bool = False,
-    ) -> float | None:
-        value: object = None
-        if isinstance(node, ScalarNode) and node.tag in (INT_TAG, FLOAT_TAG):
-            value = scalar_value(node)
-        if not isinstance(value, int | float) or isinstance(value, bool):
-            self.wrong_type(node, path, what, "number", example)
-            return None
-        number = float(value)
-        if not math.isfinite(number):
-            self.error(
-                node,
-                path,
-                "out-of-range",
-                f"{what} must be a finite number",
-                f"for example {example}",
-            )
-            return None
-        too_low = low is not None and (number <= low if strict_low else number < low)
-        too_high = high is not None and number > high
-        if too_low or too_high:
-            bounds = []
-            if low is not None:
-                bounds.append(f"{'above' if strict_low else 'at least'} {low:g}")
-            if high is not None:
-                bounds.append(f"at most {high:g}")
-            self.error(
-                node,
-                path,
-                "out-of-range",
-                f"{what} is {number:g}; it must be {' and '.join(bounds)}",
-                f"for example {path.rsplit('.', 1)[-1]}: {example}",
-            )
-            return None
-        return number
-
-    def integer(
-        self, node: Node, path: str, what: str, example: str, *, low: int = 0
-    ) -> int | None:
-        value: object = (
-            scalar_value(node) if isinstance(node, ScalarNode) and node.tag == INT_TAG else None
-        )
-        if not isinstance(value, int) or isinstance(value, bool):
-            self.wrong_type(node, path, what, "integer", example)
-            return None
-        if value < low:
-            self.error(
-                node,
-                path,
-                "out-of-range",
-                f"{what} is {value}; it must be at least {low}",
-                f"for example {example}",
-            )
-            return None
-        return value
-
     def point(self, node: Node, path: str, what: str) -> tuple[float, float] | None:
         items = self.seq(node, path, what, "[5, 6]")
         if items is None:
@@ -256,8 +146,8 @@ class _Reader(NodeReader):
                 "write [x, y], e.g. [5, 6]",
             )
             return None
-        x = self.number(items[0], f"{path}[0]", f"the x of {what}", "5")
-        y = self.number(items[1], f"{path}[1]", f"the y of {what}", "6")
+        x = self.number(items[0], f"{path}[0]", f"the x of {what}", "5", finite=True)
+        y = self.number(items[1], f"{path}[1]", f"the y of {what}", "6", finite=True)
         if x is None or y is None:
             return None
         return (x, y)
@@ -290,6 +180,8 @@ class _FleetLoader:
             return None
         root = composed.root
         r = self.r
+        if root is not None and not r.scan(root):
+            return None
         if root is None or not isinstance(root, MappingNode):
             r.error(
                 root if root is not None else SourceLocation(self.source, 1, 1),
@@ -316,7 +208,14 @@ class _FleetLoader:
         description = ""
         if "description" in top:
             description = (
-                r.string(top["description"].value, "description", "the description", '"..."') or ""
+                r.string(
+                    top["description"].value,
+                    "description",
+                    "the description",
+                    '"..."',
+                    null_ok=True,
+                )
+                or ""
             )
         key_source = self.key(top)
         operators = self.operators(top)
@@ -439,7 +338,7 @@ class _FleetLoader:
             return []
         example = "[{name: alice, key_env: ALICE_KEY}]"
         node = top["operators"].value
-        items = r.seq(node, "operators", "operators", example)
+        items = r.seq(node, "operators", "operators", example, null_ok=True)
         if items is None:
             return []
         if not items:
@@ -529,6 +428,7 @@ class _FleetLoader:
             "vehicles",
             "vehicles",
             "{uav-1: {playbook: playbook.yaml, start: [5, 6]}}",
+            null_ok=True,
         )
         if entries is None:
             return []
@@ -711,7 +611,9 @@ class _FleetLoader:
         r = self.r
         if "teams" not in top:
             return []
-        entries = r.mapping(top["teams"].value, "teams", "teams", "{bc-team: [uav-1, uav-2]}")
+        entries = r.mapping(
+            top["teams"].value, "teams", "teams", "{bc-team: [uav-1, uav-2]}", null_ok=True
+        )
         out: list[tuple[str, list[str]]] = []
         for key, entry in (entries or {}).items():
             path = join_path("teams", key)
@@ -755,7 +657,7 @@ class _FleetLoader:
         r = self.r
         if "world" not in top:
             return WorldSettings()
-        fields = r.mapping(top["world"].value, "world", "world", "{speed: 2.0}")
+        fields = r.mapping(top["world"].value, "world", "world", "{speed: 2.0}", null_ok=True)
         if fields is None:
             return WorldSettings()
         r.check_keys(fields, WORLD_KEYS, "world", "world")
@@ -829,7 +731,14 @@ class _FleetLoader:
             return []
         out: list[TargetSpec] = []
         for index, item in enumerate(
-            r.seq(fields["targets"].value, "world.targets", "world.targets", "[{at: [8, 2]}]") or []
+            r.seq(
+                fields["targets"].value,
+                "world.targets",
+                "world.targets",
+                "[{at: [8, 2]}]",
+                null_ok=True,
+            )
+            or []
         ):
             path = f"world.targets[{index}]"
             entries = r.mapping(item, path, "a target", "{name: truck, at: [8, 2]}")
@@ -864,7 +773,9 @@ class _FleetLoader:
         r = self.r
         if "roles" not in fields:
             return Roles()
-        entries = r.mapping(fields["roles"].value, "world.roles", "world.roles", "{fuel: [Fuel]}")
+        entries = r.mapping(
+            fields["roles"].value, "world.roles", "world.roles", "{fuel: [Fuel]}", null_ok=True
+        )
         if entries is None:
             return Roles()
         r.check_keys(entries, ROLE_KEYS, "world.roles", "world.roles")
@@ -896,6 +807,7 @@ class _FleetLoader:
             "world.faults",
             "world.faults",
             "[{at: 30, vehicle: uav-2, fail: Fuel}]",
+            null_ok=True,
         )
         for index, item in enumerate(items or []):
             path = f"world.faults[{index}]"
@@ -1089,7 +1001,9 @@ class _FleetLoader:
         default = ZenohSettings()
         if "zenoh" not in top:
             return default
-        entries = r.mapping(top["zenoh"].value, "zenoh", "zenoh", "{listen: [tcp/127.0.0.1:7447]}")
+        entries = r.mapping(
+            top["zenoh"].value, "zenoh", "zenoh", "{listen: [tcp/127.0.0.1:7447]}", null_ok=True
+        )
         if entries is None:
             return default
         r.check_keys(entries, ZENOH_KEYS, "zenoh", "zenoh")
@@ -1221,7 +1135,9 @@ class _FleetLoader:
         default = SecuritySettings()
         if "security" not in top:
             return default
-        entries = r.mapping(top["security"].value, "security", "security", "{window_s: 30}")
+        entries = r.mapping(
+            top["security"].value, "security", "security", "{window_s: 30}", null_ok=True
+        )
         if entries is None:
             return default
         r.check_keys(entries, SECURITY_KEYS, "security", "security")
@@ -1256,7 +1172,9 @@ class _FleetLoader:
         default = LogSettings()
         if "log" not in top:
             return default
-        entries = r.mapping(top["log"].value, "log", "log", "{synchronous: NORMAL}")
+        entries = r.mapping(
+            top["log"].value, "log", "log", "{synchronous: NORMAL}", null_ok=True
+        )
         if entries is None:
             return default
         r.check_keys(entries, LOG_KEYS, "log", "log")
@@ -1300,7 +1218,11 @@ class _FleetLoader:
         ids = [v.id for v in vehicles]
         out: list[ScriptCall] = []
         items = r.seq(
-            top["script"].value, "script", "script", "[{at: 1, call: PLAY, team: TEAM}]"
+            top["script"].value,
+            "script",
+            "script",
+            "[{at: 1, call: PLAY, team: TEAM}]",
+            null_ok=True,
         )
         for index, item in enumerate(items or []):
             path = f"script[{index}]"
@@ -1422,6 +1344,8 @@ class _FleetLoader:
         playbooks = {v.id: playbook_of(v) for v in vehicles}
         unloaded = {v.id for v in vehicles if v.playbook is not None and playbooks[v.id] is None}
         node = top["constraints"].value if "constraints" in top else None
+        if node is not None and is_null(node):
+            node = None  # an empty section, as every optional section of the file
         return read_constraints(self.r, node, self.text, self.source, playbooks, unloaded, teams)
 
 

@@ -4,35 +4,70 @@ PyYAML's ``compose`` (with the safe resolver) gives a node tree whose every node
 start mark (0-based line and column, character index). We keep the nodes instead of
 constructing Python objects so that every value keeps its place in the file, and so that
 duplicate mapping keys (which the constructor silently overwrites) can be reported.
+Reading validated values out of the nodes is :class:`playcall.nodereader.NodeReader`'s
+job (its names are re-exported here for the modules that import them from here).
 """
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import yaml
-from yaml.constructor import ConstructorError, SafeConstructor
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from playcall.errors import Diagnostic, SourceLocation
 from playcall.limits import CODE as LIMIT_CODE
 from playcall.limits import LIMITS_DOC, MAX_INT_DIGITS, MAX_YAML_BYTES, long_digits, read_text
+from playcall.nodereader import (
+    BOOL_TAG,
+    FLOAT_TAG,
+    INT_TAG,
+    MERGE_TAG,
+    NULL_TAG,
+    STANDARD_TAG_PREFIX,
+    STR_TAG,
+    Entry,
+    Expected,
+    NodeReader,
+    Scalar,
+    describe,
+    is_custom_tag,
+    is_null,
+    join_path,
+    node_location,
+    scalar_text,
+    scalar_value,
+    suggest,
+)
 
-STANDARD_TAG_PREFIX = "tag:yaml.org,2002:"
-STR_TAG = STANDARD_TAG_PREFIX + "str"
-INT_TAG = STANDARD_TAG_PREFIX + "int"
-FLOAT_TAG = STANDARD_TAG_PREFIX + "float"
-BOOL_TAG = STANDARD_TAG_PREFIX + "bool"
-NULL_TAG = STANDARD_TAG_PREFIX + "null"
-MERGE_TAG = STANDARD_TAG_PREFIX + "merge"
-
-Scalar = str | int | float | bool | None
-Expected = Literal["mapping", "list", "string", "number", "integer", "boolean", "name"]
-"""What a value should have been, for :meth:`NodeReader.wrong_type`."""
+__all__ = [
+    "BOOL_TAG",
+    "FLOAT_TAG",
+    "INT_TAG",
+    "MERGE_TAG",
+    "NULL_TAG",
+    "STANDARD_TAG_PREFIX",
+    "STR_TAG",
+    "Composed",
+    "Entry",
+    "Expected",
+    "NodeReader",
+    "Scalar",
+    "ScalarPositions",
+    "compose",
+    "describe",
+    "is_custom_tag",
+    "is_null",
+    "join_path",
+    "node_location",
+    "position_of_index",
+    "read_source",
+    "scalar_text",
+    "scalar_value",
+    "suggest",
+]
 
 _LINE_BREAKS = "\n\r\x85\u2028\u2029"
 
@@ -202,63 +237,6 @@ def position_of_index(text: str, index: int) -> tuple[int, int]:
     return line, column
 
 
-def node_location(node: Node, source: str, field: str = "") -> SourceLocation:
-    mark = node.start_mark
-    return SourceLocation(source, mark.line + 1, mark.column + 1, field)
-
-
-def is_custom_tag(node: Node) -> bool:
-    tag = node.tag or ""
-    return not tag.startswith(STANDARD_TAG_PREFIX)
-
-
-def scalar_text(node: ScalarNode) -> str:
-    """The text of a scalar as written. ``!Target`` (a YAML tag with an empty value,
-    which is what an unquoted negation becomes) gives back ``!Target``."""
-    if is_custom_tag(node) and node.value == "" and node.tag:
-        return node.tag
-    return str(node.value)
-
-
-_CONSTRUCTOR = SafeConstructor()
-
-
-def scalar_value(node: ScalarNode) -> Scalar:
-    """The Python value of a scalar under YAML 1.1's safe schema; strings for anything
-    else (timestamps, custom tags)."""
-    tag = node.tag
-    if tag in (INT_TAG, FLOAT_TAG, BOOL_TAG, NULL_TAG):
-        try:
-            value = _CONSTRUCTOR.construct_object(node, deep=True)
-        except (ConstructorError, ValueError, OverflowError):
-            return scalar_text(node)
-        if isinstance(value, bool | int | float) or value is None:
-            return value
-    return scalar_text(node)
-
-
-def is_null(node: Node) -> bool:
-    return isinstance(node, ScalarNode) and node.tag == NULL_TAG
-
-
-def describe(node: Node) -> str:
-    """What a node is, for 'expected X, got Y' messages."""
-    if isinstance(node, MappingNode):
-        return "a mapping"
-    if isinstance(node, SequenceNode):
-        return "a list"
-    assert isinstance(node, ScalarNode)
-    value = scalar_value(node)
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, bool):
-        return f"the boolean {str(value).lower()}"
-    if isinstance(value, int | float):
-        return f"the number {node.value}"
-    text = value if len(value) <= 40 else value[:37] + "..."
-    return f"the string {text!r}"
-
-
 # --- positions inside a scalar -------------------------------------------------------
 
 
@@ -350,128 +328,6 @@ class ScalarPositions:
                 column += 1
             i += 1
         return line, column
-
-
-# --- reading validated values from nodes --------------------------------------------
-
-
-@dataclass(frozen=True, slots=True)
-class Entry:
-    """One entry of a YAML mapping: its key (text and node) and its value node."""
-
-    key: str
-    key_node: ScalarNode
-    value: Node
-
-
-def join_path(path: str, key: str) -> str:
-    """The field path of ``key`` inside ``path`` (``plays`` + ``Search``)."""
-    return f"{path}.{key}" if path else key
-
-
-def suggest(word: str, candidates: Iterable[str]) -> str | None:
-    """The candidate closest to ``word`` (a likely misspelling), or None."""
-    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
-    return close[0] if close else None
-
-
-class NodeReader:
-    """Reads mappings, lists and booleans out of YAML nodes, collecting every problem as a
-    Diagnostic in ``errors``. Subclasses say how a wrong type and a key that is not a
-    plain name are reported (:meth:`wrong_type`, :meth:`reject_key`)."""
-
-    null_is_empty = False
-    """Whether a null (an empty value) always reads as an empty mapping or list; when
-    False only with ``null_ok=True``."""
-
-    def __init__(self, source: str) -> None:
-        self.source = source
-        self.errors: list[Diagnostic] = []
-
-    # --- reporting ---------------------------------------------------------------------
-
-    def location(self, where: Node | SourceLocation, path: str) -> SourceLocation:
-        if isinstance(where, SourceLocation):
-            return replace(where, field=path)
-        return node_location(where, self.source, path)
-
-    def error(
-        self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str = ""
-    ) -> None:
-        self.errors.append(Diagnostic(self.location(where, path), message, fix, code))
-
-    def wrong_type(
-        self, node: Node, path: str, what: str, expected: Expected, example: str
-    ) -> None:
-        raise NotImplementedError  # pragma: no cover - every reader reports its own way
-
-    def reject_key(self, key_node: Node, path: str, what: str) -> bool:
-        """Report ``key_node`` if it is not a plain name; whether it was reported."""
-        raise NotImplementedError  # pragma: no cover - every reader reports its own way
-
-    # --- node readers ------------------------------------------------------------------
-
-    def mapping(
-        self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
-    ) -> dict[str, Entry] | None:
-        """The entries of a mapping node, without duplicate keys (each reported)."""
-        if (null_ok or self.null_is_empty) and is_null(node):
-            return {}
-        if not isinstance(node, MappingNode):
-            self.wrong_type(node, path, what, "mapping", example)
-            return None
-        out: dict[str, Entry] = {}
-        for key_node, value in node.value:
-            if self.reject_key(key_node, path, what):
-                continue
-            assert isinstance(key_node, ScalarNode)
-            key = scalar_text(key_node)
-            if key in out:
-                first = out[key].key_node.start_mark.line + 1
-                self.error(
-                    key_node,
-                    join_path(path, key),
-                    "duplicate-key",
-                    f"'{key}' appears twice in {what} (first at line {first}); YAML would "
-                    "silently keep only the last one",
-                    f"remove one of the two '{key}' entries or rename one",
-                )
-                continue
-            out[key] = Entry(key, key_node, value)
-        return out
-
-    def check_keys(
-        self, entries: dict[str, Entry], allowed: Sequence[str], path: str, what: str
-    ) -> None:
-        """Report every key not in ``allowed``, with a did-you-mean when one is close."""
-        for key, entry in entries.items():
-            if key in allowed:
-                continue
-            close = suggest(key, allowed)
-            message = f"unknown key '{key}' in {what}"
-            if close:
-                message += f"; did you mean '{close}'?"
-            fix = f"rename it to '{close}'" if close else "remove it"
-            fix += f" (the keys of {what} are: {', '.join(allowed)})"
-            self.error(entry.key_node, join_path(path, key), "unknown-key", message, fix)
-
-    def seq(
-        self, node: Node, path: str, what: str, example: str, *, null_ok: bool = False
-    ) -> list[Node] | None:
-        if (null_ok or self.null_is_empty) and is_null(node):
-            return []
-        if not isinstance(node, SequenceNode):
-            self.wrong_type(node, path, what, "list", example)
-            return None
-        return list(node.value)
-
-    def boolean(self, node: Node, path: str, what: str, example: str) -> bool | None:
-        if isinstance(node, ScalarNode) and node.tag == BOOL_TAG:
-            value = scalar_value(node)
-            if isinstance(value, bool):
-                return value
-        self.wrong_type(node, path, what, "boolean", example)
-        return None
 
 
 def read_source(path: str | Path, what: str, limit: int = MAX_YAML_BYTES) -> str:
