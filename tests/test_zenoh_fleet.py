@@ -10,6 +10,7 @@ them.
 from __future__ import annotations
 
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -359,8 +360,12 @@ def test_standalone_vehicle_with_status_serving_as_the_hub(tmp_path: Path) -> No
 
     try:
         assert eventually(listening, 15.0), "the hub did not start listening"
-        # the vehicle starts once the hub listens: its boot record then has a route to
-        # the hub's recorder (on a loaded machine it could be sent before the hub is up)
+        # the vehicle starts once the hub says it serves (its recorder subscribed): its
+        # boot record then has a route to the recorder, even on a loaded machine
+        assert hub.stderr is not None
+        ready, _, _ = select.select([hub.stderr], [], [], 15.0)
+        served = hub.stderr.readline() if ready else ""
+        assert served.startswith("status: serving fleet test on"), served
         vehicle = subprocess.Popen(
             [
                 sys.executable,

@@ -373,6 +373,14 @@ def status_command(
     try:
         monitor = FleetMonitor(fleet, bus, key=key, log=log, record_feed=log is not None)
         monitor.start()
+        if serve:  # the hub is ready: vehicles started from now on are heard from their boot
+            recording = f"; recording the log feed in {record_file}" if record_file else ""
+            click.echo(
+                f"status: serving fleet {fleet.name} on "
+                f"{', '.join(fleet.zenoh.listen) or 'the default endpoint'}{recording}",
+                err=True,
+            )
+            sys.stderr.flush()
         monitor.refresh(timeout=timeout)
         monitor.wait_until(
             lambda m: all(s.state is not None and s.alive for s in m.snapshot()), timeout
