@@ -153,6 +153,29 @@ SEMANTICS_HELP = (
     "(docs/semantics.md)."
 )
 
+SEMANTICS_OPTION = click.option(
+    "--semantics",
+    type=click.Choice(["slugs", "robotics"]),
+    default="slugs",
+    show_default=True,
+    help=SEMANTICS_HELP,
+)
+"""The ``--semantics`` option of the commands that solve a game."""
+
+
+def format_option(
+    help_text: str, *, choices: tuple[str, ...] = ("text", "json")
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """A ``--format`` option (parameter ``fmt``) over ``choices``, the first the default."""
+    return click.option(
+        "--format",
+        "fmt",
+        type=click.Choice(list(choices)),
+        default=choices[0],
+        show_default=True,
+        help=help_text,
+    )
+
 
 def load_input(path: str) -> Any:
     from playcall.pipeline import load_spec
@@ -278,8 +301,7 @@ def controller_for(path: str) -> tuple[Any, Any]:
     except UnrealizableError:
         name = load_input(path).spec.name
         click.echo(
-            f"{name}: UNREALIZABLE; nothing to simulate. "
-            f"Run `playcall explain {path}` to see why.",
+            f"{name}: UNREALIZABLE; nothing to simulate. Run `playcall explain {path}` to see why.",
             err=True,
         )
         sys.exit(EXIT_UNREALIZABLE)

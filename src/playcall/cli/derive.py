@@ -23,6 +23,8 @@ from typing import Any, TypeVar
 
 import click
 
+from playcall.cli._common import format_option
+
 F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_PROBLEMS = 1
@@ -185,14 +187,7 @@ def _in_use(result: Any, playbook: Any) -> Any:
     help="Derive for the fleet's vehicles of this playbook: the fleet's world: under the "
     "playbook's vehicle:, at the slowest vehicle's speed, the world's time step and roles.",
 )
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["text", "json"]),
-    default="text",
-    show_default=True,
-    help="The report on standard output: a table with the arguments, or the JSON document.",
-)
+@format_option("The report on standard output: a table with the arguments, or the JSON document.")
 @click.option(
     "-o",
     "--output",

@@ -16,6 +16,8 @@ from typing import Any
 
 import click
 
+from playcall.cli._common import format_option
+
 DEFAULT_RATES = "0,0.02,0.05,0.1,0.2"
 MAX_RUNS = 10_000
 
@@ -198,14 +200,7 @@ def render_text(document: dict[str, Any]) -> str:
     show_default=True,
     help="False-positive rates of the mission sensors for the sweep of --plot.",
 )
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["text", "json"]),
-    default="text",
-    show_default=True,
-    help="The report on standard output: a table, or the JSON document.",
-)
+@format_option("The report on standard output: a table, or the JSON document.")
 @click.option(
     "-o", "--output", type=click.Path(dir_okay=False), help="Write the JSON document to FILE."
 )

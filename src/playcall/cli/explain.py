@@ -11,8 +11,9 @@ import click
 
 from playcall.cli._common import (
     EXIT_UNREALIZABLE,
-    SEMANTICS_HELP,
+    SEMANTICS_OPTION,
     check_output,
+    format_option,
     format_table,
     load_input,
     print_vacuity,
@@ -30,21 +31,8 @@ from playcall.errors import (
 
 @click.command("explain")
 @click.argument("playbook", type=click.Path(dir_okay=False))
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["text", "json"]),
-    default="text",
-    show_default=True,
-    help="text: the core, counter-play and suggestions; json: the same, machine-readable.",
-)
-@click.option(
-    "--semantics",
-    type=click.Choice(["slugs", "robotics"]),
-    default="slugs",
-    show_default=True,
-    help=SEMANTICS_HELP,
-)
+@format_option("text: the core, counter-play and suggestions; json: the same, machine-readable.")
+@SEMANTICS_OPTION
 @click.option(
     "-o",
     "--output",

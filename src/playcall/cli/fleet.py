@@ -24,6 +24,8 @@ from typing import Any
 
 import click
 
+from playcall.cli._common import format_option
+
 EXIT_GRACE_S = 3.0
 """After a stop request, the agent leaves cleanly within this many seconds or exits
 anyway (a middleware session that hangs on close must not leave an orphan flying; the
@@ -319,13 +321,12 @@ def call_command(
 @click.option("--watch", is_flag=True, help="Keep the table up to date until Ctrl-C.")
 @click.option("--interval", type=float, default=0.5, show_default=True, help="Refresh period.")
 @click.option("--duration", type=float, help="With --watch: stop after this many seconds.")
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["table", "json"]),
-    default="table",
-    show_default=True,
-    help="table: one row per vehicle; json: one object per vehicle.",
+@format_option(
+    "table: one row per vehicle; json: one object per vehicle.",
+    choices=(
+        "table",
+        "json",
+    ),
 )
 @click.option(
     "--timeout", type=float, default=1.5, show_default=True, help="Seconds to wait for answers."
@@ -583,14 +584,7 @@ def runner_listen(runner: Any) -> tuple[str, ...]:
 
 @click.command("replay")
 @click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["text", "json"]),
-    default="text",
-    show_default=True,
-    help="text: one line per mission; json: every mission's comparison.",
-)
+@format_option("text: one line per mission; json: every mission's comparison.")
 @click.option(
     "--mcap",
     "mcap_file",

@@ -14,6 +14,7 @@ from playcall.cli._common import (
     EXIT_TEST_FAILED,
     check_output,
     controller_for,
+    format_option,
     format_table,
     sensor_text,
     write_atomic,
@@ -28,13 +29,12 @@ from playcall.errors import (
 
 @click.command("simulate")
 @click.argument("files", metavar="[PLAYBOOK] SCENARIO", nargs=-1, type=click.Path(dir_okay=False))
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["table", "json"]),
-    default="table",
-    show_default=True,
-    help="table: one line per step; json: every step's inputs, outputs and events.",
+@format_option(
+    "table: one line per step; json: every step's inputs, outputs and events.",
+    choices=(
+        "table",
+        "json",
+    ),
 )
 @click.option(
     "-o",

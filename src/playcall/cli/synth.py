@@ -13,7 +13,7 @@ import click
 
 from playcall.cli._common import (
     EXIT_UNREALIZABLE,
-    SEMANTICS_HELP,
+    SEMANTICS_OPTION,
     check_output,
     guarded,
     load_input,
@@ -35,13 +35,7 @@ from playcall.errors import (
 
 @click.command("check")
 @click.argument("playbook", type=click.Path(dir_okay=False))
-@click.option(
-    "--semantics",
-    type=click.Choice(["slugs", "robotics"]),
-    default="slugs",
-    show_default=True,
-    help=SEMANTICS_HELP,
-)
+@SEMANTICS_OPTION
 @click.option("--no-verify", is_flag=True, help="Skip the independent verification.")
 @click.option(
     "--explicit",
@@ -275,13 +269,7 @@ def _check(
     help="Also write the explicit machine as Graphviz DOT (and SVG when dot is installed); "
     "implies --explicit.",
 )
-@click.option(
-    "--semantics",
-    type=click.Choice(["slugs", "robotics"]),
-    default="slugs",
-    show_default=True,
-    help=SEMANTICS_HELP,
-)
+@SEMANTICS_OPTION
 @click.option("--no-verify", is_flag=True, help="Skip the independent verification.")
 @click.option(
     "--aut",

@@ -29,6 +29,8 @@ from typing import Any
 
 import click
 
+from playcall.cli._common import SEMANTICS_OPTION, format_option
+
 EXIT_UNREALIZABLE = 1
 EXIT_INTERNAL = 3
 
@@ -101,13 +103,6 @@ MODE_OPTION = click.option(
     "and the team constraints; contracts: one controller per vehicle, with token "
     "contracts for shared regions, discharged soundly (docs/team.md). Default: joint up "
     "to 120 joint state bits (8 ISR UAVs), contracts above.",
-)
-SEMANTICS_OPTION = click.option(
-    "--semantics",
-    type=click.Choice(["slugs", "robotics"]),
-    default="slugs",
-    show_default=True,
-    help="Initial-state semantics of the GR(1) game (as for `playcall check`).",
 )
 
 
@@ -522,14 +517,7 @@ def _health(product: Any) -> set[str]:
 @TEAM_OPTION
 @MODE_OPTION
 @SEMANTICS_OPTION
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["text", "json"]),
-    default="text",
-    show_default=True,
-    help="text: the core, the counter-play and suggestions; json: the same.",
-)
+@format_option("text: the core, the counter-play and suggestions; json: the same.")
 def explain_command(fleet_file: str, team: str | None, mode: str, semantics: str, fmt: str) -> None:
     """Explain why FLEET's team constraints cannot be guaranteed, in team terms.
 
@@ -646,13 +634,12 @@ def _print_explanation(result: Any, fleet_file: str) -> None:
 @click.option(
     "--seed", type=int, default=0, show_default=True, help="Seed of the random environment."
 )
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["table", "json"]),
-    default="table",
-    show_default=True,
-    help="table: one row per step, one column per vehicle; json: the steps and checks.",
+@format_option(
+    "table: one row per step, one column per vehicle; json: the steps and checks.",
+    choices=(
+        "table",
+        "json",
+    ),
 )
 def simulate_command(
     fleet_file: str, team: str | None, mode: str, steps: int, seed: int, fmt: str
@@ -746,14 +733,7 @@ def simulate_command(
 @click.argument("fleet_file", metavar="FLEET", type=click.Path(dir_okay=False))
 @TEAM_OPTION
 @MODE_OPTION
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["text", "json"]),
-    default="text",
-    show_default=True,
-    help="text: the parts with provenance; json: docs/spec-json.md.",
-)
+@format_option("text: the parts with provenance; json: docs/spec-json.md.")
 def spec_command(fleet_file: str, team: str | None, mode: str, fmt: str) -> None:
     """Print the product specification of FLEET's team (every vehicle's parts renamed
     VEHICLE.NAME, and the team constraints)."""
