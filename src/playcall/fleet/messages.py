@@ -202,6 +202,21 @@ def _require(data: Mapping[str, Any], name: str, kind: type) -> Any:
     return value
 
 
+def _envelope(data: Mapping[str, Any], *, vehicle: bool = False) -> dict[str, Any]:
+    """The fields every signed message has (``fleet``, ``sender``, ``seq``, ``ts_ms``,
+    ``nonce``; ``vehicle`` too when asked), checked, as keyword arguments."""
+    seq = _require(data, "seq", int)
+    ts = _require(data, "ts_ms", int)
+    if seq < 0 or ts < 0:
+        raise Rejected("malformed", "seq and ts_ms must be >= 0")
+    fields = {"fleet": _require(data, "fleet", str)}
+    if vehicle:
+        fields["vehicle"] = _require(data, "vehicle", str)
+    fields.update(sender=_require(data, "sender", str), seq=seq, ts_ms=ts)
+    fields["nonce"] = _require(data, "nonce", str)
+    return fields
+
+
 @dataclass(frozen=True, slots=True)
 class Call:
     """An operator's play call (``play`` None cancels the play), signed with the key of
@@ -254,17 +269,9 @@ def parse_call(data: Mapping[str, Any]) -> Call:
     play = data.get("play", ...)
     if play is ... or (play is not None and (not isinstance(play, str) or len(play) > MAX_NAME)):
         raise Rejected("malformed", "play must be a play name or null")
-    seq = _require(data, "seq", int)
-    ts = _require(data, "ts_ms", int)
-    if seq < 0 or ts < 0:
-        raise Rejected("malformed", "seq and ts_ms must be >= 0")
     return Call(
-        fleet=_require(data, "fleet", str),
+        **_envelope(data),
         call_id=_require(data, "call_id", str),
-        sender=_require(data, "sender", str),
-        seq=seq,
-        ts_ms=ts,
-        nonce=_require(data, "nonce", str),
         play=play,
         vehicle=vehicle,
         team=team,
@@ -326,17 +333,8 @@ def parse_sensors(data: Mapping[str, Any]) -> SensorUpdate:
     region = data.get("region")
     if region is not None and (not isinstance(region, str) or len(region) > MAX_NAME):
         raise Rejected("malformed", "region must be a region name")
-    seq = _require(data, "seq", int)
-    ts = _require(data, "ts_ms", int)
-    if seq < 0 or ts < 0:
-        raise Rejected("malformed", "seq and ts_ms must be >= 0")
     return SensorUpdate(
-        fleet=_require(data, "fleet", str),
-        vehicle=_require(data, "vehicle", str),
-        sender=_require(data, "sender", str),
-        seq=seq,
-        ts_ms=ts,
-        nonce=_require(data, "nonce", str),
+        **_envelope(data, vehicle=True),
         values=tuple(checked),
         region=region,
         operator=operator_of(data, None),
@@ -407,23 +405,17 @@ def parse_directive(data: Mapping[str, Any]) -> Directive:
         isinstance(e, str) and len(e) <= MAX_NAME for e in events
     ):
         raise Rejected("malformed", "events must be a list of names")
-    seq = _require(data, "seq", int)
-    ts = _require(data, "ts_ms", int)
+    envelope = _envelope(data, vehicle=True)
     step = _require(data, "step", int)
-    if seq < 0 or ts < 0 or step < 0:
-        raise Rejected("malformed", "seq, ts_ms and step must be >= 0")
+    if step < 0:
+        raise Rejected("malformed", "step must be >= 0")
     team = data.get("team", "")
     reason = data.get("reason", "")
     for name, text in (("team", team), ("reason", reason)):
         if not isinstance(text, str) or len(text) > MAX_NAME:
             raise Rejected("malformed", f"field {name!r} must be a short string")
     return Directive(
-        fleet=_require(data, "fleet", str),
-        vehicle=_require(data, "vehicle", str),
-        sender=_require(data, "sender", str),
-        seq=seq,
-        ts_ms=ts,
-        nonce=_require(data, "nonce", str),
+        **envelope,
         step=step,
         state=state,
         values=tuple(sorted(checked)),
