@@ -337,8 +337,10 @@ def _closed_wal(path: Path) -> bool:
     except OSError:
         return False
     wal = path.with_name(path.name + "-wal")
-    return header[:16] == b"SQLite format 3\x00" and header[18:20] == b"\x02\x02" and (
-        not wal.exists()
+    return (
+        header[:16] == b"SQLite format 3\x00"
+        and header[18:20] == b"\x02\x02"
+        and (not wal.exists())
     )
 
 
@@ -508,6 +510,10 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
     transitions = 0
     vehicles: list[str] = []
     loaded: dict[str, AnyController] = {}
+
+    def result_of(divergence: Divergence | None) -> ReplayResult:
+        return ReplayResult(len(boots), transitions, tuple(vehicles), divergence, len(records))
+
     for boot in boots:
         vehicle = boot.vehicle or boot.source
         if vehicle not in vehicles:
@@ -515,10 +521,7 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
         run = sorted(by_run.get((boot.source, boot.boot), []), key=lambda r: r.seq)
         for expected_seq, record in enumerate(run):
             if record.seq != expected_seq:
-                return ReplayResult(
-                    len(boots),
-                    transitions,
-                    tuple(vehicles),
+                return result_of(
                     Divergence(
                         vehicle,
                         boot.boot,
@@ -526,19 +529,14 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
                         expected_seq,
                         f"the log is incomplete: records {expected_seq}..{record.seq - 1} "
                         "are missing",
-                    ),
-                    len(records),
+                    )
                 )
         digest = str(boot.data.get("controller", ""))
         if digest not in controllers:
-            return ReplayResult(
-                len(boots),
-                transitions,
-                tuple(vehicles),
+            return result_of(
                 Divergence(
                     vehicle, boot.boot, None, boot.seq, f"controller {digest} is not in the log"
-                ),
-                len(records),
+                )
             )
         aliases = _team_aliases(boot)
         if digest not in loaded:
@@ -558,35 +556,27 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
                     result = executor.reset(inputs)
                     started = True
                 elif not started:
-                    return ReplayResult(
-                        len(boots),
-                        transitions,
-                        tuple(vehicles),
+                    return result_of(
                         Divergence(
                             vehicle,
                             boot.boot,
                             record.step,
                             record.seq,
                             "a transition before the reset",
-                        ),
-                        len(records),
+                        )
                     )
                 else:
                     result = executor.step(inputs)
                     transitions += 1
             except ExecutorError as error:
-                return ReplayResult(
-                    len(boots),
-                    transitions,
-                    tuple(vehicles),
+                return result_of(
                     Divergence(
                         vehicle,
                         boot.boot,
                         record.step,
                         record.seq,
                         f"the executor refuses the logged inputs: {error}",
-                    ),
-                    len(records),
+                    )
                 )
             logged = {
                 "step": data.get("step"),
@@ -602,10 +592,7 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
             }
             if logged != got:
                 differing = [k for k in logged if logged[k] != got[k]]
-                return ReplayResult(
-                    len(boots),
-                    transitions,
-                    tuple(vehicles),
+                return result_of(
                     Divergence(
                         vehicle,
                         boot.boot,
@@ -614,10 +601,9 @@ def replay(paths: Sequence[str | Path]) -> ReplayResult:
                         f"the replayed {record.kind} differs in {', '.join(differing)}",
                         {k: logged[k] for k in differing},
                         {k: got[k] for k in differing},
-                    ),
-                    len(records),
+                    )
                 )
-    return ReplayResult(len(boots), transitions, tuple(vehicles), None, len(records))
+    return result_of(None)
 
 
 __all__ = [
