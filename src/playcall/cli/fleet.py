@@ -9,6 +9,10 @@
 Exit codes as everywhere: 0 ok, 1 the thing asked did not happen (a call not
 acknowledged, a vehicle not up, a replay that diverges), 2 invalid input or usage,
 3 internal error. Only these commands print.
+
+Why one module of this size: the five fleet commands (vehicle, call, status, fleet,
+replay) share the fleet-file, key and endpoint options and the helpers that load them;
+each command is about a screen.
 """
 
 from __future__ import annotations

@@ -17,6 +17,9 @@ contracts discharged.
 Exit codes as everywhere: 0 realizable (ok), 1 unrealizable, 2 invalid input or usage,
 3 internal error (a synthesized controller that breaks a team constraint is a bug).
 Only these commands print.
+
+Why one module of this size: the subcommands of ``playcall team`` share loading the
+fleet file and the printers of the team summary; one command group, one module.
 """
 
 from __future__ import annotations

@@ -12,6 +12,9 @@ and written to the mission log with who made it (name, role, fleet operator, rem
 address: the TCP peer, or with trusted proxies the client they name): records
 ``call-sent`` and ``sensors-sent`` of the console's source ``operator:<console id>``,
 with a ``console`` object.
+
+Why one module of this size: the console's routes share its authentication, sessions and
+rate limits, and the OpenAPI document describes them from this one place.
 """
 
 from __future__ import annotations

@@ -22,6 +22,10 @@ all states and inputs at once, never one BDD call per transition:
    outputs; every initial state under ``"robotics"``), successors in lexicographic order
    of the next inputs — the order of the machine the engine enumerated state by state
    before (:func:`playcall.synthesis.explicit_machine`), so both give the same machine.
+
+Why one module of this size: the two extraction methods (all states at once, state by
+state) and their vectorized helpers must build the same machine, and the tests compare
+them.
 """
 
 from __future__ import annotations

@@ -74,6 +74,9 @@ The formula grammar is a Lark (LALR) grammar string in this module rather than a
 ``.lark`` file, so that it ships without a package-data entry. Errors are
 :class:`~playcall.errors.InputError` with file, line, column, the section, and a fix;
 every problem of a file is reported at once.
+
+Why one module of this size: the structuredslugs and slugsin readers share one
+expression parser and one set of diagnostics.
 """
 
 from __future__ import annotations

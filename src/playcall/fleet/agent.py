@@ -20,6 +20,9 @@ from the vehicle's start position).
 
 Run as a process: ``python -m playcall.fleet.agent --id ID --fleet FLEET [--simulate]``
 (the same as ``playcall vehicle``).
+
+Why one module of this size: the vehicle agent is one class whose message handlers, tick
+loop and task messages share its state and locks.
 """
 
 from __future__ import annotations

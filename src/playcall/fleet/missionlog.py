@@ -26,6 +26,10 @@ Replay (:func:`replay`): for every boot of a vehicle, a fresh
 :class:`~playcall.runtime.executor.Executor` of the logged controller is reset with the
 logged initial inputs and stepped with every logged input valuation; each answer (state,
 every variable's value, the executor's events) must equal the logged one.
+
+Why one module of this size: the schema, the writer, the reader and the replay stay
+together: the replay reads exactly what the writer writes, and the schema is their
+contract.
 """
 
 from __future__ import annotations

@@ -40,6 +40,9 @@ controller, which ``playcall replay`` checks like a vehicle's), plus ``team-dire
 ``team-hold``, ``team-alert`` and ``team-fallback`` records. :meth:`TeamRuntime.status`
 is the live picture of every constraint: who holds each shared region, who waits for
 it, whether each covered region is covered.
+
+Why one module of this size: the coordinator's runtime (joint steps, the gate, the lost-
+vehicle fallback) is one class over one joint executor.
 """
 
 from __future__ import annotations

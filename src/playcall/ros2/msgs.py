@@ -15,6 +15,9 @@ its type at all is not converted (``None``), so that the exporter can write it a
 
 ROS 2 names allow letters, digits and single underscores only, so a vehicle ID becomes a
 ROS name (:func:`ros_name`: ``uav-1`` → ``uav_1``) in topic names.
+
+Why one module of this size: one table of message types with their CDR conversions;
+splitting it would separate each type from its conversion.
 """
 
 import json

@@ -25,6 +25,9 @@ Steps are numbered as in ``simulate``: the initial state, then steps 0, 1, …; 
 set made before step t is the scenario event ``at: t``. All the analysis is on BDDs: the
 spec's formulas encoded in the controller's own manager, so a formula named in an answer
 is a formula of the spec, with its provenance.
+
+Why one module of this size: stepping by hand (call, set, next, back, why, options) is
+one state machine over one executor, and its explanations need the executor's internals.
 """
 
 from __future__ import annotations

@@ -35,6 +35,9 @@ schedule (``fail`` a health sensor, a fuel ``leak``) or at random with a seed.
 Everything is deterministic given the settings (and their seed) and the fixed time step
 ``dt``: the model never reads a clock. Names of sensors and behaviors are matched to
 their role in the world by :class:`Roles`.
+
+Why one module of this size: the continuous world (polygons, motion, fuel, storage,
+targets, faults) advances in one step function over one state.
 """
 
 from __future__ import annotations

@@ -24,6 +24,9 @@ event kind at the step) and ``goal`` (the liveness goal of a play or contingency
 ``guarantee N``, holds at the step: the body J of its □◇J as compiled).
 
 Everything here returns values; :mod:`playcall.cli` prints them.
+
+Why one module of this size: the expectation language (reading, validating, evaluating
+over a trace) shares its condition types between its three parts.
 """
 
 from __future__ import annotations

@@ -13,6 +13,9 @@ half-written picture.
 * :func:`plot_map` draws the regions from their polygons (or, for regions without one, an
   automatic layout on a circle around the hub), the hub as the background area, and the
   vehicle's path through the regions it visits, with arrows, step numbers and the start.
+
+Why one module of this size: the timeline and the map share matplotlib's figure set-up
+and the styling of plays, behaviors and sensors.
 """
 
 from __future__ import annotations

@@ -18,6 +18,9 @@ gets a "did you mean". What is checked:
 * formulas: they parse, every name is qualified (``VEHICLE.NAME``) with a vehicle of the
   fleet and a proposition of its playbook, the shape is GR(1), and an assumption
   constrains only the environment (plays called, sensors).
+
+Why one module of this size: the readers of the four constraint kinds share the scope,
+region and count readers and their diagnostics.
 """
 
 from __future__ import annotations

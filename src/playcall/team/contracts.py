@@ -75,6 +75,9 @@ environment's assumptions, which are the team's environment's. :func:`simulate_c
 is the second line of evidence: the separately synthesized controllers, composed with the
 one-step wiring, against a seeded random environment, with every team constraint checked
 at every step by the explicit evaluator.
+
+Why one module of this size: contract synthesis and the discharge check share the token-
+ring encoding: the check must read exactly the contracts that synthesis made.
 """
 
 from __future__ import annotations

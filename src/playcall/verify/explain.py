@@ -18,6 +18,9 @@ Three answers (``playcall explain``):
    formula, the environment keeps every assumption, and each step is marked with the
    core's elements that keep the vehicle from the goal the environment blocks.
 3. **Suggestions** for recognised patterns, each with a concrete change to the playbook.
+
+Why one module of this size: the core, the counter-play and the suggestions are computed
+from one unrealizable game and share its encoding.
 """
 
 from __future__ import annotations

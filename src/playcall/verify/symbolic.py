@@ -102,6 +102,9 @@ split into single formulas only when a cluster is broken. Measured (CPU seconds,
 (0.03), ISR 0.001 (0.03), arbiter 16 0.02 (0.2), genbuf 12 0.15–0.18 (0.9–1.2), AMBA 3
 0.33–0.37 (1.35–1.5), a 10×10 grid playbook with 32 plays 0.15–0.21 (0.47–0.53).
 Liveness is most of it (AMBA 3: about 30 pre-images of a 17,000-node relation per goal).
+
+Why one module of this size: the independent verifier shares no code with synthesis
+(beyond the BDD manager), so its own formula encoding lives here beside its checks.
 """
 
 from __future__ import annotations
