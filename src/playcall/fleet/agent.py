@@ -18,8 +18,8 @@ call ID unseen) and in order; anything else is ignored and logged with the reaso
 A restarted agent starts again from the controller's initial state (and, simulated,
 from the vehicle's start position).
 
-Run as a process: ``python -m playcall.fleet.agent --id ID --fleet FLEET [--simulate]``
-(the same as ``playcall vehicle``).
+Run as a process: ``playcall vehicle --id ID --fleet FLEET [--simulate]`` (what the fleet
+spawns is ``python -m playcall.cli.vehicle``, the same command).
 
 Why one module of this size: the vehicle agent is one class whose message handlers, tick
 loop and task messages share its state and locks.
