@@ -42,6 +42,7 @@ _EXPORTS = {
     "SolverOptions": "playcall.synthesis",
     "load_spec": "playcall.pipeline",
     "synthesize": "playcall.pipeline",
+    "controller_for": "playcall.pipeline",
     # controllers, verification, explanation
     "SymbolicController": "playcall.controller.symbolic",
     "Controller": "playcall.controller.model",
