@@ -32,6 +32,14 @@ from playcall.errors import (
     plural,
 )
 
+MAX_STATES_OPTION = click.option(
+    "--max-states",
+    type=click.IntRange(min=1),
+    default=200_000,
+    show_default=True,
+    help="With --explicit: stop when the explicit machine would have more states.",
+)
+
 
 @click.command("check")
 @click.argument("playbook", type=click.Path(dir_okay=False))
@@ -43,13 +51,7 @@ from playcall.errors import (
     help="Also enumerate the explicit machine (state and transition counts) and check it "
     "with the explicit-state verifier.",
 )
-@click.option(
-    "--max-states",
-    type=click.IntRange(min=1),
-    default=200_000,
-    show_default=True,
-    help="With --explicit: stop when the explicit machine would have more states.",
-)
+@MAX_STATES_OPTION
 @click.option(
     "--realizability-only",
     is_flag=True,
@@ -291,13 +293,7 @@ def _check(
     help="Without --explicit: enumerate it anyway when it surely has at most this many "
     "states (winning states x goals); 0 never.",
 )
-@click.option(
-    "--max-states",
-    type=click.IntRange(min=1),
-    default=200_000,
-    show_default=True,
-    help="With --explicit: stop when the explicit machine would have more states.",
-)
+@MAX_STATES_OPTION
 @click.option(
     "--verify-explicit",
     is_flag=True,

@@ -483,9 +483,7 @@ def _simulate_contracts(
         click.echo("  (each vehicle: play region behaviors [sensors off nominal]; token holders)")
         for line in _table(("step", *product.vehicles, "tokens"), rows):
             click.echo("  " + line)
-        for c in checks:
-            state = "held at every step" if c.held else f"BROKEN at steps {list(c.violations)}"
-            click.echo(f"  {c.constraint.name}: {state} ({c.constraint.summary()})")
+        _print_checks(checks)
         passes = ", ".join(f"{k} passed {n} times" for k, n in result.passes.items())
         if passes:
             click.echo(f"  tokens: {passes}")
@@ -720,9 +718,7 @@ def simulate_command(
         click.echo("  (each vehicle: play region behaviors [sensors off nominal])")
         for line in _table(("step", *product.vehicles, ""), rows):
             click.echo("  " + line)
-        for c in checks:
-            state = "held at every step" if c.held else f"BROKEN at steps {list(c.violations)}"
-            click.echo(f"  {c.constraint.name}: {state} ({c.constraint.summary()})")
+        _print_checks(checks)
     if any(not c.held for c in checks):
         click.echo(
             "internal error: the verified joint controller broke a team constraint (a bug "
@@ -762,3 +758,10 @@ def spec_command(fleet_file: str, team: str | None, mode: str, fmt: str) -> None
 
 
 __all__ = ["team_command"]
+
+
+def _print_checks(checks: Any) -> None:
+    """Each team constraint's verdict over a simulated run."""
+    for c in checks:
+        state = "held at every step" if c.held else f"BROKEN at steps {list(c.violations)}"
+        click.echo(f"  {c.constraint.name}: {state} ({c.constraint.summary()})")
