@@ -2,7 +2,10 @@
 
 The console serves the embedded console fleet (three times faster than real time) on
 a free loopback port; the browser signs in, calls plays, injects a fault, and reads
-what the page shows. Screenshots of both views go to test-artifacts/console/.
+what the page shows. The team of examples/isr/team.yaml (five times faster) shows its
+constraints in the Team panel: who holds R_CS, the coverage of R_BC, and the team alert
+and safe fallback when a UAV is lost at the station. Screenshots go to
+test-artifacts/console/.
 
 Skipped, with the reason, when Playwright or /usr/bin/chromium is missing (CI installs
 the Debian package ``chromium``); browsers are never downloaded.
@@ -11,6 +14,7 @@ the Debian package ``chromium``); browsers are never downloaded.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -20,9 +24,13 @@ import pytest
 from playcall.console.app import Console
 from playcall.console.backend import EmbeddedBackend
 from playcall.console.server import ConsoleServer
+from playcall.fleet.loader import load_fleet
 from playcall.fleet.missionlog import read_records
+from playcall.fleet.teamfeed import TeamStatusFeed
+from playcall.fleet.teamrun import STATUS_STALE_S
 from playcall.playbook import load_playbook
-from tests.test_console_helpers import ARTIFACTS, KEY, UNREALIZABLE, start
+from tests.test_console_helpers import ARTIFACTS, KEY, UNREALIZABLE, WAIT, start
+from tests.test_team_runtime import team_fleet
 
 CHROMIUM = os.environ.get("PLAYCALL_CHROMIUM", "/usr/bin/chromium")
 ARGS = [
@@ -255,3 +263,140 @@ def test_design_view(tab: Page) -> None:
     tab.errors = [e for e in tab.errors if "status of 400" not in e]
     page.click("#tab-mission")
     expect(page.locator("#view-mission")).to_be_visible()
+
+
+# --- the Team panel (examples/isr/team.yaml) --------------------------------------------
+
+TEAM_SCALE = 5.0
+
+
+@pytest.fixture
+def team_served(tmp_path: Path) -> Iterator[tuple[EmbeddedBackend, str]]:
+    """The ISR team (one-at-cs, bc-watched) embedded, five times faster than real time,
+    with a slow refuel: a UAV low on fuel holds R_CS for about 9 s of wall time."""
+    fleet = load_fleet(team_fleet(tmp_path, refuel_rate=2.0))
+    backend = EmbeddedBackend(fleet, log_path=tmp_path / "team.db", time_scale=TEAM_SCALE)
+    backend.start()
+    try:
+        assert backend.wait_ready(WAIT)
+        console = Console(backend, allowed_hosts=["127.0.0.1"])
+        with ConsoleServer(console.app, "127.0.0.1", 0) as server:
+            yield backend, server.url
+    finally:
+        backend.close()
+
+
+@pytest.fixture
+def team_tab(browser: Any, team_served: tuple[EmbeddedBackend, str]) -> Iterator[Page]:
+    page = Page(browser, team_served[1])
+    try:
+        yield page
+    finally:
+        page.close()
+
+
+def test_the_team_panel_shows_each_constraint_and_follows_the_team(team_tab: Page) -> None:
+    page = team_tab.page
+    expect(page.locator("#constraints-panel")).to_be_visible()
+    expect(page.locator("#constraints-step")).to_contain_text("joint step")
+    at_cs = page.get_by_test_id("constraint-one-at-cs")
+    holder = at_cs.locator(".holder")
+    cover = page.get_by_test_id("coverage-bc-watched")
+    expect(holder).to_have_text("R_CS: free")
+    expect(cover).to_have_text("R_BC: TrackTargetBC not called")
+    expect(cover).to_have_class("indicator not-called")
+    expect(page.get_by_test_id("constraint-refuel-to-full")).to_contain_text("guaranteed")
+    expect(page.get_by_test_id("constraint-refuelling-ends")).to_contain_text("assumed")
+    expect(page.get_by_test_id("team-source")).to_be_hidden()  # the coordinator runs here
+    team_tab.sign_in("operator", "tess")
+    # the team call: R_BC is reached, then covered by a UAV of bc-team
+    page.get_by_test_id("team-bc-team-TrackTargetBC").click()
+    expect(page.get_by_test_id("toast").last).to_contain_text("TrackTargetBC → team bc-team")
+    expect(cover).to_have_class("indicator covered")
+    expect(cover).to_have_text(re.compile(r"^R_BC covered by uav-[12](, uav-[12])?$"))
+    # a fault sends uav-3 to refuel: it holds the station
+    page.get_by_test_id("fault-uav-3-Fuel").click()
+    expect(holder).to_have_text("R_CS: uav-3")
+    expect(holder).to_have_class("holder held")
+    expect(team_tab.card("uav-3", "region")).to_contain_text("R_CS")
+    expect(cover).to_have_class("indicator covered")  # R_BC stays covered meanwhile
+    expect(page.locator("#team-fallback")).to_be_hidden()
+    team_tab.screenshot("team-panel.png")
+
+
+def test_a_vehicle_lost_at_the_station_raises_a_team_alert(
+    team_tab: Page, team_served: tuple[EmbeddedBackend, str]
+) -> None:
+    page = team_tab.page
+    backend = team_served[0]
+    team_tab.sign_in("operator", "tess")
+    holder = page.get_by_test_id("constraint-one-at-cs").locator(".holder")
+    page.get_by_test_id("fault-uav-3-Fuel").click()
+    expect(holder).to_have_text("R_CS: uav-3")
+    backend.runner.kill("uav-3")  # a crash: it leaves the bus without a word
+    lost = page.locator("#alerts li[data-kind=team-lost]")
+    expect(lost).to_have_count(1)
+    expect(lost).to_have_class("danger")
+    expect(lost).to_contain_text("uav-3 lost while holding R_CS (one-at-cs)")
+    expect(lost).to_contain_text("Safe fallback: R_CS stay reserved for uav-3")
+    banner = page.locator("#team-fallback")
+    expect(banner).to_be_visible()
+    expect(banner).to_have_text("SAFE FALLBACK: uav-3 lost, R_CS reserved")
+    expect(holder).to_have_text("R_CS: free · reserved for uav-3 (lost)")
+    expect(page.locator("#alerts")).to_contain_text("uav-3 lost: its link is down")
+    team_tab.screenshot("team-lost.png")
+    # back (at its start): the reservation is lifted, it is directed again
+    backend.runner.restart("uav-3")
+    found = page.locator("#alerts li[data-kind=team-found]")
+    expect(found).to_contain_text("uav-3 is back")
+    expect(found).to_contain_text("the safe fallback is over")
+    expect(banner).to_be_hidden()
+    expect(holder).not_to_contain_text("reserved")
+
+
+def test_the_team_panel_of_a_joined_console_shows_the_published_status(
+    browser: Any, tmp_path: Path
+) -> None:
+    """A console that does not run the coordinator (as with --zenoh --connect) shows the
+    status it hears on the bus: here a TeamStatusFeed on another station of the embedded
+    network, its clock in the test's hands (to make the picture stale)."""
+    fleet = load_fleet(team_fleet(tmp_path, refuel_rate=2.0))
+    backend = EmbeddedBackend(fleet, log_path=tmp_path / "team.db", time_scale=TEAM_SCALE)
+    now = [0.0]
+    bus = backend.runner.network.bus()
+    feed = TeamStatusFeed(fleet, bus, backend.monitor, key=backend.key, clock=lambda: now[0])
+    backend.team = feed
+    backend.start()
+    tab: Page | None = None
+    try:
+        assert backend.wait_ready(WAIT)
+        console = Console(backend, allowed_hosts=["127.0.0.1"])
+        with ConsoleServer(console.app, "127.0.0.1", 0) as server:
+            tab = Page(browser, server.url)
+            page = tab.page
+            source = page.get_by_test_id("team-source")
+            expect(source).to_contain_text("waiting for the team coordinator's status")
+            expect(page.locator("#constraints-step")).to_have_text("no status yet")
+            at_cs = page.get_by_test_id("constraint-one-at-cs")
+            expect(at_cs).to_contain_text("no status yet")
+            feed.start()  # the coordinator's statuses arrive
+            expect(source).to_have_text(
+                "status published by the team coordinator of the fleet (on the bus)"
+            )
+            expect(page.locator("#constraints-step")).to_contain_text("joint step")
+            expect(at_cs.locator(".holder")).to_have_text("R_CS: free")
+            tab.sign_in("operator", "tess")
+            page.get_by_test_id("fault-uav-3-Fuel").click()
+            expect(at_cs.locator(".holder")).to_have_text("R_CS: uav-3")
+            # the coordinator falls silent: the panel says its picture may be old
+            assert backend.runner.team is not None
+            backend.runner.team.close()
+            now[0] += STATUS_STALE_S + 1
+            expect(source).to_contain_text("the team coordinator is silent")
+            expect(source).to_have_class("team-source hint stale")
+            expect(at_cs.locator(".holder")).to_have_text("R_CS: uav-3")
+    finally:
+        if tab is not None:
+            tab.close()
+        feed.close()
+        backend.close()

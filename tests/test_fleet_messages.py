@@ -13,9 +13,11 @@ from playcall.fleet.messages import (
     Directive,
     Rejected,
     SensorUpdate,
+    TeamStatus,
     parse_call,
     parse_directive,
     parse_sensors,
+    parse_team_status,
 )
 
 ENVELOPE = {"fleet": "test", "sender": "op-1", "seq": 3, "ts_ms": 1000, "nonce": "ab12"}
@@ -35,7 +37,12 @@ def test_a_body_parses_back(message: Any, parse: Callable[[dict[str, Any]], Any]
     assert parse(message.body()) == message
 
 
-@pytest.mark.parametrize(("message", "parse"), MESSAGES)
+ENVELOPE_ONLY = [*MESSAGES, (TeamStatus(**ENVELOPE, status={}), parse_team_status)]
+"""A team status's own fields are checked after the envelope (tests/test_team_runtime.py
+checks them): an envelope defect is found first even in an empty status."""
+
+
+@pytest.mark.parametrize(("message", "parse"), ENVELOPE_ONLY)
 @pytest.mark.parametrize(
     ("field", "value", "detail"),
     [

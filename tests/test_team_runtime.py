@@ -7,6 +7,8 @@ and that R_BC stayed covered from the moment it was first covered; the log repla
 A vehicle killed while it holds R_CS: the coordinator alerts, the safe fallback keeps
 R_CS reserved (a third UAV that needs it waits), the console's API shows it, and it ends
 when the vehicle is back. Directives are signed messages: forged ones are refused.
+The coordinator's status is published on the bus (signed): another station's feed
+follows it, and refuses forged, malformed, foreign and stale statuses.
 """
 
 from __future__ import annotations
@@ -20,16 +22,32 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+import yaml
 from starlette.testclient import TestClient
 
 from playcall.console.app import Console
 from playcall.console.backend import EmbeddedBackend
 from playcall.fleet.directed import DirectedStepper, directed_vehicles
 from playcall.fleet.loader import load_fleet
-from playcall.fleet.messages import Directive, Keys, Rejected, encode, parse_directive, sign
+from playcall.fleet.messages import (
+    Directive,
+    Keys,
+    Rejected,
+    TeamStatus,
+    decode,
+    encode,
+    new_nonce,
+    parse_directive,
+    parse_team_status,
+    sign,
+)
 from playcall.fleet.missionlog import Record, read_records, replay
+from playcall.fleet.operator import FleetMonitor
 from playcall.fleet.runner import EmbeddedFleet
+from playcall.fleet.teamfeed import TeamStatusFeed
+from playcall.fleet.teamrun import STATUS_STALE_S
 from tests.conftest import ROOT
+from tests.test_fleet_helpers import KEY
 
 TEAM = ROOT / "examples" / "isr" / "team.yaml"
 PLAYCALL = Path(sys.executable).with_name("playcall")
@@ -175,6 +193,29 @@ def _lost_fleet(tmp_path: Path) -> Path:
     return path
 
 
+def team_fleet(
+    directory: Path, *, refuel_rate: float | None = None, port: int | None = None
+) -> Path:
+    """examples/isr/team.yaml for the tests that make the calls and faults themselves:
+    its playbook by absolute path, the test key, no faults and no script; optionally a
+    slow refuel (a UAV low on fuel holds R_CS for long) and a Zenoh endpoint on
+    loopback (``port``: listen there, and connect there)."""
+    data = yaml.safe_load(TEAM.read_text(encoding="utf-8"))
+    for spec in data["vehicles"].values():
+        spec["playbook"] = str(TEAM.parent / spec["playbook"])
+    data["key"] = KEY
+    data["world"].pop("faults", None)
+    data.pop("script", None)
+    if refuel_rate is not None:
+        data["world"]["refuel_rate"] = refuel_rate
+    if port is not None:
+        endpoint = f"tcp/127.0.0.1:{port}"
+        data["zenoh"] = {"listen": [endpoint], "connect": [endpoint]}
+    path = directory / "team-test.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
 def _where(runner: EmbeddedFleet, vehicle: str) -> Any:
     return (runner.monitor.status(vehicle).state or {}).get("physical_region")
 
@@ -315,6 +356,95 @@ def test_a_directed_vehicle_refuses_forged_and_wrong_directives(tmp_path: Path) 
         applied = agent.stepper.applied
         assert applied is None or applied.sender == team_sender
     finally:
+        runner.close()
+
+
+# --- the coordinator's status on the bus -------------------------------------------------
+
+
+def test_team_statuses_are_parsed_strictly(tmp_path: Path) -> None:
+    runner = EmbeddedFleet(load_fleet(TEAM), log_path=tmp_path / "status.db")
+    try:
+        team = runner.team
+        assert team is not None
+        message = parse_team_status(decode(team.status_message()))
+        assert message.sender == team.sender and message.fleet == "isr-team"
+        assert message.status == team.status()
+        assert Keys("isr-team").team_status == "playcall/isr-team/team/status"
+        body = message.body()
+        constraints = body["status"]["constraints"]
+        at_cs, cover = constraints[0], constraints[1]
+        for bad in (
+            {**body, "type": "state"},
+            {**body, "status": []},
+            {**body, "seq": -1},
+            {**body, "status": {**body["status"], "team": None}},
+            {**body, "status": {**body["status"], "step": "one"}},
+            {**body, "status": {**body["status"], "fallback": "no"}},
+            {**body, "status": {**body["status"], "lost": {"uav-1": "R_CS"}}},
+            {**body, "status": {**body["status"], "constraints": [{**at_cs, "kind": "most"}]}},
+            {**body, "status": {**body["status"], "constraints": [{**at_cs, "regions": [{}]}]}},
+            {**body, "status": {**body["status"], "constraints": [{**cover, "indicator": "?"}]}},
+            {**body, "status": {**body["status"], "alerts": [{"id": 0}]}},
+        ):
+            with pytest.raises(Rejected) as error:
+                parse_team_status(bad)
+            assert error.value.reason == "malformed"
+    finally:
+        runner.close()
+
+
+def test_another_station_follows_the_coordinator_status(tmp_path: Path) -> None:
+    fleet = load_fleet(_lost_fleet(tmp_path))
+    runner = EmbeddedFleet(fleet, log_path=tmp_path / "feed.db", time_scale=SCALE)
+    team = runner.team
+    assert team is not None
+    now = [0.0]
+    bus = runner.network.bus()  # another station on the same network
+    monitor = FleetMonitor(fleet, bus, key=runner.key, log=runner.log)
+    feed = TeamStatusFeed(fleet, bus, monitor, key=runner.key, clock=lambda: now[0])
+    placeholder = feed.status()
+    assert placeholder["remote"]["received"] is False and placeholder["step"] is None
+    assert [c["name"] for c in placeholder["constraints"]] == [
+        c.name for c in fleet.constraints
+    ]
+    runner.start()
+    monitor.start()
+    feed.start()
+    try:
+        assert eventually(lambda: runner.step_script() == [] and team.status()["started"])
+        assert eventually(lambda: feed.status()["remote"]["received"])
+        # it shows what the coordinator shows (within a publication)
+        assert eventually(lambda: {**feed.status(), "remote": 0} == {**team.status(), "remote": 0})
+        assert eventually(lambda: _where(runner, "uav-1") == "R_CS")
+        runner.kill("uav-1")
+        assert eventually(lambda: any(a["kind"] == "team-lost" for a in feed.alerts))
+        assert [a["kind"] for a in feed.alerts].count("team-lost") == 1  # once per alert
+        assert feed.status()["fallback"]
+        # the coordinator stops: silent for long, its last status is stale
+        team.close()
+        assert feed.status()["remote"]["stale"] is False
+        now[0] += STATUS_STALE_S + 1
+        assert feed.status()["remote"]["stale"] is True
+        # an older status of the same coordinator is dropped; stale and foreign ones
+        # are refused and counted with the monitor's rejections
+        keys = Keys(fleet.name)
+        fake = {**team.status(), "step": 10**6}
+        wall = int(time.time() * 1000)
+        before = feed.received
+        for message in (
+            TeamStatus(fleet.name, team.sender, 0, wall, new_nonce(), fake),
+            TeamStatus(fleet.name, "x", 0, wall - 10**6, new_nonce(), fake),
+            TeamStatus("other", "x", 0, wall, new_nonce(), fake),
+        ):
+            bus.publish(keys.team_status, encode(message.signed(runner.key)))
+        assert feed.rejected == {"stale": 1, "wrong-fleet": 1}
+        assert monitor.rejected == {"stale": 1, "wrong-fleet": 1}
+        assert feed.received == before and feed.status()["step"] != 10**6
+        assert feed.status()["fallback"]
+    finally:
+        feed.close()
+        monitor.close()
         runner.close()
 
 

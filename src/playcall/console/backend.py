@@ -8,6 +8,11 @@
   processes connect), or as a client of another operator's peer (``connect``), e.g. a
   ``playcall fleet --zenoh``.
 
+With team ``constraints:`` the backend has ``team``: the team's coordinator where the
+console runs the fleet (embedded, or as the Zenoh operator), else the coordinator's
+status as published on the bus by the operator that runs it
+(:class:`~playcall.fleet.teamfeed.TeamStatusFeed`).
+
 Both give the console a :class:`~playcall.fleet.operator.FleetMonitor` to watch, an
 :class:`~playcall.fleet.operator.Operator` to call plays and inject sensor readings
 with (holding every operator's key: each signed-in operator's calls are signed with its
@@ -29,7 +34,8 @@ from playcall.fleet.missionlog import MissionLog
 from playcall.fleet.model import Fleet, FleetError
 from playcall.fleet.operator import FleetMonitor, Operator
 from playcall.fleet.runner import EmbeddedFleet
-from playcall.fleet.teamrun import TeamRuntime
+from playcall.fleet.teamfeed import TeamStatusFeed
+from playcall.fleet.teamrun import TeamRuntime, TeamView
 
 MIN_STATE_RATE = 5.0
 """State messages per second at least, in the embedded fleet (for smooth motion)."""
@@ -47,7 +53,7 @@ class ConsoleBackend:
     operator: Operator
     log: MissionLog | None
     time_scale: float = 1.0
-    team: TeamRuntime | None = None  # the team's coordinator (fleets with constraints)
+    team: TeamView | None = None  # the team's coordinator or its status (with constraints)
 
     def __init__(
         self, fleet: Fleet, key: bytes, operator_keys: Mapping[str, bytes] | None = None
@@ -191,9 +197,11 @@ class ZenohBackend(ConsoleBackend):
         )
         self.operator = self._make_operator(bus)
         # as the fleet's operator the console directs a constrained team; joined to
-        # another operator's fleet, that operator does
+        # another operator's fleet, that operator does and publishes its status
         if self.role == "operator" and fleet.constraints:
             self.team = TeamRuntime(fleet, bus, self.monitor, key=self.key, log=self.log)
+        elif fleet.constraints:
+            self.team = TeamStatusFeed(fleet, bus, self.monitor, key=self.key)
 
     def start(self) -> ZenohBackend:
         self.started = time.monotonic()

@@ -11,8 +11,9 @@ and never renumbered, so a client asks for "everything after N".
 Alerts are raised on: a health sensor that fails (and is restored), a contingency
 that takes over from the play (and hands back), an assumption violation or fallback
 of the controller, and a vehicle that is lost (and found again). With a team
-coordinator (:meth:`LiveState.attach_team`) its picture of the team constraints is
-part of the state (``team``) and its alerts (a vehicle it relies on lost, the safe
+coordinator (:meth:`LiveState.attach_team`: the coordinator itself, or its status as
+heard on the bus from the operator that runs it) its picture of the team constraints
+is part of the state (``team``) and its alerts (a vehicle it relies on lost, the safe
 fallback, a cover lost) are alerts too.
 """
 
@@ -28,7 +29,7 @@ from typing import Any
 
 from playcall.fleet.model import Fleet
 from playcall.fleet.operator import FleetMonitor, VehicleStatus
-from playcall.fleet.teamrun import TeamRuntime
+from playcall.fleet.teamrun import TeamView
 from playcall.playbook.model import Playbook
 from playcall.sim.continuous import ENERGY, energy_sensor
 
@@ -224,7 +225,7 @@ class LiveState:
         self.version = 0
         self._listeners: list[Callable[[], None]] = []
         self._monitor: FleetMonitor | None = None
-        self._team: TeamRuntime | None = None
+        self._team: TeamView | None = None
         self.team_version = 0
 
     # --- wiring -------------------------------------------------------------------
@@ -237,8 +238,10 @@ class LiveState:
                 self.update(status)
         return self
 
-    def attach_team(self, team: TeamRuntime) -> LiveState:
-        """Show the team coordinator's constraints and raise its alerts."""
+    def attach_team(self, team: TeamView) -> LiveState:
+        """Show the team coordinator's constraints and raise its alerts (a local
+        :class:`~playcall.fleet.teamrun.TeamRuntime` or a remote one's
+        :class:`~playcall.fleet.teamfeed.TeamStatusFeed`)."""
         self._team = team
         team.on_change(self._team_changed)
         for alert in team.alerts:
@@ -517,14 +520,14 @@ class LiveState:
             "activity": _tail(self._activity, self._activity_count, 0),
         }
 
-    def _cursor(self) -> Cursor:
+    def _cursor(self, team: dict[str, Any] | None) -> Cursor:
         return Cursor(
             versions={v: e.version for v, e in self._vehicles.items()},
             samples={v: e.sample_count for v, e in self._vehicles.items()},
             trails={v: e.trail_count for v, e in self._vehicles.items()},
             alerts=self._alert_count,
             activity=self._activity_count,
-            team=self.team_version,
+            team=team,
         )
 
     def snapshot(self) -> dict[str, Any]:
@@ -537,16 +540,18 @@ class LiveState:
         """A snapshot and the cursor just after it (for :meth:`changes`)."""
         team = self.team()
         with self._lock:
-            return self._snapshot(team), self._cursor()
+            return self._snapshot(team), self._cursor(team)
 
     def changes(self, cursor: Cursor) -> list[dict[str, Any]]:
         """The WebSocket messages that bring a client at ``cursor`` up to date (and
         advance the cursor)."""
         out: list[dict[str, Any]] = []
-        team = self.team() if self._team is not None else None
+        team = self.team()
         with self._lock:
-            if team is not None and cursor.team != self.team_version:
-                cursor.team = self.team_version
+            # by content: who holds a region changes with the vehicles' states, and a
+            # remote coordinator's status goes stale with time, not only on its changes
+            if team is not None and team != cursor.team:
+                cursor.team = team
                 out.append({"type": "team", "team": team})
             for vid, entry in self._vehicles.items():
                 if entry.version == cursor.versions.get(vid):
@@ -580,7 +585,7 @@ class Cursor:
     trails: dict[str, int]
     alerts: int
     activity: int
-    team: int = -1
+    team: dict[str, Any] | None = None  # the team status last sent
 
 
 __all__ = [

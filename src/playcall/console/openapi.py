@@ -340,7 +340,8 @@ def openapi_document(fleet: str) -> dict[str, Any]:
         "/api/team": get(
             "The team coordinator's picture of the team constraints (docs/team.md): who "
             "holds each shared region and who waits for it, each coverage indicator, the "
-            "safe fallback, the team alerts",
+            "safe fallback, the team alerts; in a console joined with --connect, the status "
+            "the fleet's coordinator publishes, with `remote` (received, stale, rejected)",
             {"type": "object"},
             404,
         ),

@@ -9,6 +9,9 @@ numbers its messages (``seq``, from 0 for every sender ID); play calls and senso
 injections also carry a timestamp (``ts_ms``, milliseconds since the Unix epoch), a
 random ``nonce``, and calls a ``call_id``, so that a receiver can drop duplicates,
 reordered and replayed messages (:class:`Freshness`).
+
+Why one module of this size: every message type's schema, parser and signing share the
+envelope, the limits and the MAC rules; a receiver checks them all the same way.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from playcall.errors import PlaycallError
+from playcall.team.model import CONSTRAINT_KINDS
 
 MAX_MESSAGE_BYTES = 65536
 MAX_LOG_MESSAGE_BYTES = 64 * 1024 * 1024  # a boot record carries the controller
@@ -65,6 +69,11 @@ class Keys:
         """Where a team's coordinator sends a directed vehicle its part of the joint
         controller's answer (docs/team.md, "In the fleet")."""
         return f"{self.root}/{vehicle}/directive"
+
+    @property
+    def team_status(self) -> str:
+        """Where a team's coordinator publishes its status (and answers queries for it)."""
+        return f"{self.root}/team/status"
 
     @property
     def log(self) -> str:
@@ -441,6 +450,181 @@ def parse_state(data: Mapping[str, Any]) -> dict[str, Any]:
     return dict(data)
 
 
+# --- the team coordinator's status ------------------------------------------------------
+
+MAX_TEXT = 8192
+"""The longest free text of a team status (a constraint's summary, an alert)."""
+
+MAX_ITEMS = 256
+"""The longest list (or mapping) of a team status."""
+
+TEAM_INDICATORS = ("covered", "reaching", "uncovered", "not-called")
+ALERT_LEVELS = ("info", "warning", "danger")
+
+
+@dataclass(frozen=True, slots=True)
+class TeamStatus:
+    """A team coordinator's picture of its constraints (docs/team.md, "In the fleet"):
+    :meth:`playcall.fleet.teamrun.TeamRuntime.status` (the team, its joint step, the
+    safe fallback, every constraint with its holders or its coverage indicator, the last
+    alerts), published for the stations that do not run the coordinator, such as a
+    console joined with ``--connect``. Signed with the fleet key."""
+
+    fleet: str
+    sender: str
+    seq: int
+    ts_ms: int
+    nonce: str
+    status: dict[str, Any]
+
+    def body(self) -> dict[str, Any]:
+        return {
+            "type": "team-status",
+            "fleet": self.fleet,
+            "sender": self.sender,
+            "seq": self.seq,
+            "ts_ms": self.ts_ms,
+            "nonce": self.nonce,
+            "status": self.status,
+        }
+
+    def signed(self, key: bytes) -> dict[str, Any]:
+        return sign(key, self.body())
+
+
+def _field(data: Mapping[str, Any], name: str, where: str) -> Any:
+    if name not in data:
+        raise Rejected("malformed", f"{where}: missing field {name!r}")
+    return data[name]
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _check(ok: bool, where: str, name: str, what: str) -> None:
+    if not ok:
+        raise Rejected("malformed", f"{where}: field {name!r} must be {what}")
+
+
+def _name(data: Mapping[str, Any], name: str, where: str, *, null: bool = False) -> None:
+    value = _field(data, name, where)
+    ok = (value is None and null) or (isinstance(value, str) and len(value) <= MAX_NAME)
+    _check(ok, where, name, "a name" + (" or null" if null else ""))
+
+
+def _text(data: Mapping[str, Any], name: str, where: str) -> None:
+    value = _field(data, name, where)
+    _check(isinstance(value, str) and len(value) <= MAX_TEXT, where, name, "a text")
+
+
+def _names(data: Mapping[str, Any], name: str, where: str) -> None:
+    value = _field(data, name, where)
+    ok = (
+        isinstance(value, list)
+        and len(value) <= MAX_ITEMS
+        and all(isinstance(v, str) and len(v) <= MAX_NAME for v in value)
+    )
+    _check(ok, where, name, "a list of names")
+
+
+def _flag(data: Mapping[str, Any], name: str, where: str) -> None:
+    _check(isinstance(_field(data, name, where), bool), where, name, "true or false")
+
+
+def _count(data: Mapping[str, Any], name: str, where: str, *, null: bool = False) -> None:
+    value = _field(data, name, where)
+    ok = (value is None and null) or (_is_int(value) and value >= 0)
+    _check(ok, where, name, "an integer >= 0" + (" or null" if null else ""))
+
+
+def _items(data: Mapping[str, Any], name: str, where: str) -> list[Mapping[str, Any]]:
+    value = _field(data, name, where)
+    ok = (
+        isinstance(value, list)
+        and len(value) <= MAX_ITEMS
+        and all(isinstance(v, dict) for v in value)
+    )
+    _check(ok, where, name, "a list of objects")
+    return list(value)
+
+
+def _check_constraint(item: Mapping[str, Any], where: str) -> None:
+    _name(item, "name", where)
+    kind = _field(item, "kind", where)
+    _check(kind in CONSTRAINT_KINDS, where, "kind", f"one of {', '.join(CONSTRAINT_KINDS)}")
+    _text(item, "summary", where)
+    if kind in ("at_most", "separation"):
+        for j, region in enumerate(_items(item, "regions", where)):
+            inner = f"{where}.regions[{j}]"
+            _name(region, "region", inner)
+            for name in ("holders", "arriving", "reserved", "waiting"):
+                _names(region, name, inner)
+            _count(region, "limit", inner)
+            _flag(region, "ok", inner)
+    elif kind == "coverage":
+        for name in ("region", "play"):
+            _name(item, name, where)
+        _name(item, "team", where, null=True)
+        for name in ("count", "gaps"):
+            _count(item, name, where)
+        for name in ("called", "covered"):
+            _flag(item, name, where)
+        for name in ("covered_by", "waiting"):
+            _names(item, name, where)
+        indicator = _field(item, "indicator", where)
+        _check(indicator in TEAM_INDICATORS, where, "indicator", ", ".join(TEAM_INDICATORS))
+
+
+def _check_alert(alert: Mapping[str, Any], where: str) -> None:
+    _count(alert, "id", where)
+    _count(alert, "ts_ms", where)
+    t = _field(alert, "t", where)
+    _check(isinstance(t, int | float) and not isinstance(t, bool), where, "t", "a number")
+    _name(alert, "kind", where)
+    level = _field(alert, "level", where)
+    _check(level in ALERT_LEVELS, where, "level", ", ".join(ALERT_LEVELS))
+    _name(alert, "vehicle", where, null=True)
+    _names(alert, "constraints", where)
+    _text(alert, "message", where)
+
+
+def _check_team_status(status: Mapping[str, Any]) -> None:
+    """The fields of a coordinator's status that a console reads (and draws)."""
+    where = "status"
+    _name(status, "team", where)
+    _names(status, "vehicles", where)
+    _count(status, "step", where, null=True)
+    _count(status, "state", where, null=True)
+    _count(status, "version", where)
+    for name in ("started", "fallback", "joint_fallback"):
+        _flag(status, name, where)
+    lost = _field(status, "lost", where)
+    _check(isinstance(lost, dict) and len(lost) <= MAX_ITEMS, where, "lost", "an object")
+    for vehicle in lost:
+        _name({"vehicle": vehicle}, "vehicle", f"{where}.lost")
+        _names(lost, vehicle, f"{where}.lost")
+    holds = _field(status, "holds", where)
+    _check(isinstance(holds, dict) and len(holds) <= MAX_ITEMS, where, "holds", "an object")
+    for vehicle in holds:
+        _name({"vehicle": vehicle}, "vehicle", f"{where}.holds")
+        _name(holds, vehicle, f"{where}.holds")
+    for i, item in enumerate(_items(status, "constraints", where)):
+        _check_constraint(item, f"{where}.constraints[{i}]")
+    for i, alert in enumerate(_items(status, "alerts", where)):
+        _check_alert(alert, f"{where}.alerts[{i}]")
+
+
+def parse_team_status(data: Mapping[str, Any]) -> TeamStatus:
+    """Check a ``team-status`` message (its MAC checked before, by :func:`verify`)."""
+    if data.get("type") != "team-status":
+        raise Rejected("malformed", "type is not 'team-status'")
+    envelope = _envelope(data)
+    status = _require(data, "status", dict)
+    _check_team_status(status)
+    return TeamStatus(**envelope, status=dict(status))
+
+
 # --- freshness: duplicates, reordering, replays ---------------------------------------
 
 
@@ -533,6 +717,7 @@ __all__ = [
     "Keys",
     "Rejected",
     "SensorUpdate",
+    "TeamStatus",
     "canonical",
     "claimed_sender",
     "decode",
@@ -545,6 +730,7 @@ __all__ = [
     "parse_directive",
     "parse_sensors",
     "parse_state",
+    "parse_team_status",
     "sign",
     "verify",
 ]

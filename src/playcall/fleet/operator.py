@@ -303,7 +303,9 @@ class FleetMonitor:
 
     # --- callbacks ----------------------------------------------------------------
 
-    def _reject(self, reason: str, key: str, detail: str = "", channel: str = "state") -> None:
+    def reject(self, reason: str, key: str, detail: str = "", channel: str = "state") -> None:
+        """Count a rejected message (``reason``, a stable word) and log it, aggregated,
+        as the monitor's own rejections are (channel: what kind of message it was)."""
         with self._cond:
             self.rejected[reason] = self.rejected.get(reason, 0) + 1
         # the sender: the vehicle the key names (any chunk matches */state)
@@ -317,14 +319,14 @@ class FleetMonitor:
             verify(self.key, data)
             state = parse_state(data)
         except Rejected as rejected:
-            self._reject(rejected.reason, key, rejected.detail)
+            self.reject(rejected.reason, key, rejected.detail)
             return
         vehicle = self.keys.vehicle_of(key)
         if vehicle is None or vehicle != state["vehicle"] or vehicle not in self._status:
-            self._reject("wrong-target", key, f"state of {state['vehicle']} on {key}")
+            self.reject("wrong-target", key, f"state of {state['vehicle']} on {key}")
             return
         if state.get("fleet") != self.fleet.name:
-            self._reject("wrong-fleet", key)
+            self.reject("wrong-fleet", key)
             return
         changed: VehicleStatus | None = None
         with self._cond:
@@ -357,7 +359,7 @@ class FleetMonitor:
             data = decode(payload)
             verify(self.key, data)
         except Rejected as rejected:
-            self._reject(rejected.reason, key, rejected.detail, "tasks")
+            self.reject(rejected.reason, key, rejected.detail, "tasks")
             return
         with self._cond:
             self.tasks.append(data)
@@ -394,10 +396,10 @@ class FleetMonitor:
             verify(self.key, data)
             record = Record.from_json(data["record"])
         except Rejected as rejected:
-            self._reject(rejected.reason, key, rejected.detail, "log")
+            self.reject(rejected.reason, key, rejected.detail, "log")
             return
         except (MissionLogError, KeyError, TypeError) as error:
-            self._reject("malformed", key, str(error), "log")
+            self.reject("malformed", key, str(error), "log")
             return
         controller = data.get("controller")
         if isinstance(controller, str) and controller:

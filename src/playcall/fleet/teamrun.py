@@ -39,10 +39,15 @@ The coordinator writes its own run to the mission log (source ``coordinator:<fle
 controller, which ``playcall replay`` checks like a vehicle's), plus ``team-directive``,
 ``team-hold``, ``team-alert`` and ``team-fallback`` records. :meth:`TeamRuntime.status`
 is the live picture of every constraint: who holds each shared region, who waits for
-it, whether each covered region is covered.
+it, whether each covered region is covered. The coordinator publishes it, signed with
+the fleet key, on ``playcall/<fleet>/team/status`` (on every change, at most ten times a
+second, and every :data:`STATUS_EVERY_S` seconds; a queryable there answers it too), so
+that a station that does not run the coordinator (a console joined with ``--connect``)
+shows the same picture: :class:`~playcall.fleet.teamfeed.TeamStatusFeed`.
 
 Why one module of this size: the coordinator's runtime (joint steps, the gate, the lost-
-vehicle fallback) is one class over one joint executor.
+vehicle fallback, the status it publishes) is one class over one joint executor; the
+stations that only hear that status read it with :mod:`playcall.fleet.teamfeed`.
 """
 
 from __future__ import annotations
@@ -51,12 +56,20 @@ import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 from playcall.controller.symbolic import SymbolicController
-from playcall.fleet.bus import Bus
+from playcall.fleet.bus import Bus, Handle
 from playcall.fleet.directed import directed_vehicles
-from playcall.fleet.messages import Directive, Keys, encode, new_id, new_nonce
+from playcall.fleet.messages import (
+    MAX_MESSAGE_BYTES,
+    Directive,
+    Keys,
+    TeamStatus,
+    encode,
+    new_id,
+    new_nonce,
+)
 from playcall.fleet.missionlog import MissionLog, controller_json
 from playcall.fleet.model import Fleet, FleetError
 from playcall.fleet.operator import FleetMonitor, VehicleStatus
@@ -67,7 +80,11 @@ from playcall.team.product import TeamProduct, build_product
 __all__ = [
     "MAX_SETTLE",
     "RESEND_S",
+    "STATUS_ALERTS",
+    "STATUS_EVERY_S",
+    "STATUS_STALE_S",
     "TeamRuntime",
+    "TeamView",
     "joint_controller",
     "render_team",
     "team_product",
@@ -78,6 +95,34 @@ RESEND_S = 0.5
 
 MAX_SETTLE = 64
 """At most this many joint steps in place before the coordinator waits for new inputs."""
+
+STATUS_EVERY_S = 1.0
+"""The coordinator publishes its status at least this often (also when nothing changed)."""
+
+STATUS_MIN_S = 0.1
+"""... and at most once in this many seconds when it changes."""
+
+STATUS_ALERTS = 20
+"""A published status carries the coordinator's last alerts, at most this many."""
+
+STATUS_STALE_S = 3 * STATUS_EVERY_S
+"""A status heard longer ago than this is shown as stale (the coordinator is silent)."""
+
+
+class TeamView(Protocol):
+    """What a console shows of a team coordinator: :class:`TeamRuntime` where it runs,
+    :class:`TeamStatusFeed` where its status is heard on the bus."""
+
+    def start(self) -> object: ...
+
+    def close(self) -> None: ...
+
+    def status(self) -> dict[str, Any]: ...
+
+    @property
+    def alerts(self) -> list[dict[str, Any]]: ...
+
+    def on_change(self, listener: Callable[[dict[str, Any] | None], None]) -> None: ...
 
 
 def team_product(fleet: Fleet) -> TeamProduct:
@@ -204,6 +249,11 @@ class TeamRuntime:
         self._status = _Status()
         self._listeners: list[Callable[[dict[str, Any] | None], None]] = []
         self.steps = 0
+        self._status_lock = threading.Lock()
+        self._status_seq = 0
+        self._published: dict[str, Any] | None = None
+        self._published_at: float | None = None
+        self._queryable: Handle | None = None
         monitor.on_change(self._on_change)
 
     # --- life cycle -----------------------------------------------------------------
@@ -227,6 +277,9 @@ class TeamRuntime:
                     ],
                 },
             )
+        self._queryable = self.bus.declare_queryable(
+            self.keys.team_status, lambda key: self.status_message()
+        )
         self._thread = threading.Thread(target=self._run, name="team-coordinator", daemon=True)
         self._thread.start()
         return self
@@ -237,6 +290,9 @@ class TeamRuntime:
         if self._thread is not None:
             self._thread.join(timeout=5)
             self._thread = None
+        if self._queryable is not None:
+            self._queryable.close()
+            self._queryable = None
 
     def on_change(self, listener: Callable[[dict[str, Any] | None], None]) -> None:
         """``listener(alert)`` after every change of :meth:`status`; ``alert`` is the new
@@ -254,6 +310,47 @@ class TeamRuntime:
             if self._stop.is_set():
                 break
             self.tick()
+            self.publish_status()
+
+    # --- the published status ---------------------------------------------------------
+
+    def status_message(self, status: dict[str, Any] | None = None) -> bytes:
+        """The status (default: :meth:`status` now) as a signed ``team-status`` message,
+        with the last :data:`STATUS_ALERTS` alerts (fewer if it would be too long)."""
+        status = dict(status if status is not None else self.status())
+        alerts = list(status.get("alerts") or ())[-STATUS_ALERTS:]
+        with self._status_lock:
+            while True:
+                message = TeamStatus(
+                    fleet=self.fleet.name,
+                    sender=self.sender,
+                    seq=self._status_seq,
+                    ts_ms=int(time.time() * 1000),
+                    nonce=new_nonce(),
+                    status={**status, "alerts": alerts},
+                )
+                payload = encode(message.signed(self.key))
+                if len(payload) <= MAX_MESSAGE_BYTES or not alerts:
+                    break
+                alerts = alerts[len(alerts) // 2 + 1 :]
+            self._status_seq += 1
+        return payload
+
+    def publish_status(self) -> bool:
+        """Publish the status if it changed (at most every :data:`STATUS_MIN_S`) or was
+        last published :data:`STATUS_EVERY_S` ago; whether it did (the coordinator's
+        thread calls it after every round)."""
+        now = self.clock()
+        last = self._published_at
+        status = self.status()
+        if last is not None:
+            age = now - last
+            if age < STATUS_MIN_S or (age < STATUS_EVERY_S and status == self._published):
+                return False
+        self.bus.publish(self.keys.team_status, self.status_message(status))
+        self._published = status
+        self._published_at = now
+        return True
 
     # --- one round --------------------------------------------------------------------
 

@@ -661,10 +661,12 @@
 
   // --- team constraints (the team coordinator, docs/team.md) -----------------------------
 
-  function constraintRow(c) {
+  function constraintRow(c, live) {
     const li = el("li", { class: `constraint ${c.kind}`, "data-testid": `constraint-${c.name}` });
     li.appendChild(el("span", { class: "constraint-name", text: c.name, title: c.summary }));
-    if (c.kind === "at_most" || c.kind === "separation") {
+    if (!live && (c.kind === "at_most" || c.kind === "separation" || c.kind === "coverage")) {
+      li.appendChild(el("span", { class: "hint", text: "no status yet", title: c.summary }));
+    } else if (c.kind === "at_most" || c.kind === "separation") {
       for (const r of c.regions) {
         const who = r.holders.length ? r.holders.join(", ") : "free";
         const cls = r.ok ? (r.holders.length || r.reserved.length ? "held" : "free") : "broken";
@@ -698,6 +700,23 @@
     panel.hidden = !t;
     if (!t) return;
     $("constraints-step").textContent = t.step === null ? "starting" : `joint step ${t.step}`;
+    // a console joined to another operator's fleet shows the status that coordinator publishes
+    const remote = t.remote || null;
+    const live = !remote || remote.received;
+    const source = $("team-source");
+    source.hidden = !remote;
+    source.classList.toggle("stale", Boolean(remote && remote.stale));
+    if (remote) {
+      if (!remote.received) {
+        $("constraints-step").textContent = "no status yet";
+        source.textContent = "waiting for the team coordinator's status on the bus (it runs where the fleet runs)";
+      } else {
+        const when = remote.ts_ms ? new Date(remote.ts_ms).toLocaleTimeString() : "?";
+        source.textContent = remote.stale
+          ? `the team coordinator is silent (last status at ${when}): this picture may be out of date`
+          : "status published by the team coordinator of the fleet (on the bus)";
+      }
+    }
     const banner = $("team-fallback");
     const lost = Object.entries(t.lost || {});
     banner.hidden = !(t.fallback || t.joint_fallback);
@@ -706,7 +725,7 @@
       : (t.joint_fallback ? "the joint controller runs in fallback" : "");
     const list = $("constraints");
     clear(list);
-    for (const c of t.constraints) list.appendChild(constraintRow(c));
+    for (const c of t.constraints) list.appendChild(constraintRow(c, live));
   }
 
   // --- alerts and activity ---------------------------------------------------------------
