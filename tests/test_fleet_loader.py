@@ -289,3 +289,24 @@ def test_the_fleet_key_is_read_as_every_operator_key_is(
         fleet.key()
     monkeypatch.setenv("PLAYCALL_TEST_NO_SUCH_KEY", "k" * 32)
     assert fleet.key() == b"k" * 32
+
+
+def test_a_playbook_named_twice_is_loaded_once_and_checked_for_every_vehicle() -> None:
+    """Two spellings of one playbook's path: one playbook, and the second vehicle's
+    fault and script are checked against it as the first vehicle's are."""
+    other = ISR_PLAYBOOK.parent / ".." / ISR_PLAYBOOK.parent.name / ISR_PLAYBOOK.name
+    text = (
+        f"fleet: t\nvehicles:\n  uav-1: {{playbook: {ISR_PLAYBOOK}, start: [5, 6]}}\n"
+        f"  uav-2: {{playbook: {other}, start: [5, 8]}}\n"
+        "world:\n  faults:\n    - {at: 1, vehicle: uav-2, fail: Fule}\n"
+        "script:\n  - {at: 1, call: Nope, vehicle: uav-2}\n"
+    )
+    with pytest.raises(InputError) as info:
+        parse_fleet(text, "f.yaml")
+    found = {(d.code, d.location.field) for d in info.value.diagnostics}
+    assert found == {
+        ("unknown-sensor", "world.faults[0].fail"),
+        ("unknown-play", "script[0].call"),
+    }, info.value.render()
+    fleet = parse_fleet(text.split("world:")[0], "f.yaml")
+    assert [path for path, _ in fleet.playbooks] == [ISR_PLAYBOOK]

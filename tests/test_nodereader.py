@@ -3,6 +3,9 @@ field, and the same fix) in a playbook and in a fleet file."""
 
 from __future__ import annotations
 
+import re
+from collections.abc import Callable
+
 import pytest
 
 from playcall.errors import Diagnostic, InputError
@@ -193,3 +196,66 @@ def test_null_is_empty_only_where_empty_is_allowed() -> None:
             parse_fleet(text, "f.yaml")
         d = first(info.value.diagnostics, "wrong-type")
         assert d.location.field == field and "not nothing (null)" in d.message
+
+
+# --- the other files read through NodeReader: scenarios, classifiers, vehicle models -----
+
+SCENARIO = "steps: 4\nevents:\n  - {at: 0, call: TrackTargetBC}\n"
+CLASSIFIER = "sensors:\n  Target: {false_positive: 0.05}\n"
+
+
+def scenario_errors(text: str) -> tuple[Diagnostic, ...]:
+    from playcall.sim.scenario import parse_scenario
+
+    with pytest.raises(InputError) as info:
+        parse_scenario(text, "s.yaml")
+    return info.value.diagnostics
+
+
+def classifier_errors(text: str) -> tuple[Diagnostic, ...]:
+    from playcall.sim.classifier import parse_classifier
+
+    with pytest.raises(InputError) as info:
+        parse_classifier(text, "c.yaml")
+    return info.value.diagnostics
+
+
+@pytest.mark.parametrize(
+    ("errors", "base", "prefix"),
+    [(scenario_errors, SCENARIO, "scenario"), (classifier_errors, CLASSIFIER, "classifier")],
+)
+def test_a_format_keeps_its_codes_and_gets_the_readers_messages(
+    errors: Callable[[str], tuple[Diagnostic, ...]], base: str, prefix: str
+) -> None:
+    """A scenario and a classifier file report a duplicate key, a merge key and an unknown
+    key as a playbook does, each with its own stable code."""
+    in_playbook = first(playbook_errors("description: a\ndescription: b\n"), "duplicate-key")
+    duplicate = first(errors(base + "seed: 1\nseed: 2\n"), f"{prefix}-duplicate-key")
+
+    def same(message: str) -> str:
+        return re.sub(r"in (a|the) \w+ \(first at line \d+\)", "in FILE", message)
+
+    assert same(duplicate.message) == same(in_playbook.message).replace("description", "seed")
+    assert duplicate.fix == in_playbook.fix.replace("description", "seed")
+    merge = first(errors(base + "<<: {a: 1}\n"), f"{prefix}-unknown-key")
+    assert merge.message.startswith("YAML merge keys (<<) are not supported in a")
+    unknown = first(errors(base + "sede: 1\n"), f"{prefix}-unknown-key")
+    assert unknown.message.startswith("unknown key 'sede' in ")
+
+
+def test_the_classifiers_numbers_are_read_as_every_number() -> None:
+    quoted = first(
+        classifier_errors('sensors:\n  Target: {false_positive: "0.5"}\n'), "classifier-type"
+    )
+    assert quoted.fix == "write it without quotes: false_positive: 0.5"
+    exponent = first(
+        classifier_errors("sensors:\n  Target: {false_positive: 1e-3}\n"), "classifier-type"
+    )
+    assert exponent.fix == "write false_positive: 1.0e-3"
+    infinite = first(classifier_errors("period: .inf\nsensors: {}\n"), "classifier-range")
+    assert infinite.message == "period must be a finite number"
+
+
+def test_a_vehicle_models_exponent_gets_the_fix_that_works() -> None:
+    d = first(playbook_errors("vehicle: {speed: 1e-3}\n"), "wrong-type")
+    assert d.location.field == "vehicle.speed" and d.fix == "write speed: 1.0e-3"

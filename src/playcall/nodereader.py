@@ -6,8 +6,9 @@ duplicate keys, lists, strings, numbers, integers, booleans, choices) and report
 problem as a :class:`~playcall.errors.Diagnostic` with the file, line and column of the
 offending node, its field path (``vehicles.uav-1.start``), a stable code and a fix. The
 playbook loader and the fleet loader (and the readers that they hand it to: the vehicle
-model, the team constraints) read through one NodeReader, so that the same YAML gets the
-same diagnostic in every file:
+model, the team constraints) read through one NodeReader, and so do the scenario and
+classifier files (each with its own codes, :attr:`NodeReader.codes`), so that the same
+YAML gets the same diagnostic in every file:
 
 - null is an empty mapping or list only where the caller allows it (``null_ok``), a
   wrong type everywhere else;
@@ -29,9 +30,9 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import ClassVar, Literal
 
 from yaml.constructor import ConstructorError, SafeConstructor
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
@@ -205,7 +206,13 @@ def suggest(word: str, candidates: Iterable[str]) -> str | None:
 class NodeReader:
     """Reads validated values out of the YAML nodes of one file (``source``), collecting
     every problem as a Diagnostic: errors in ``errors``, warnings (severity "warning") in
-    ``warnings``. ``document`` names the kind of file in messages ("a playbook")."""
+    ``warnings``. ``document`` names the kind of file in messages ("a playbook").
+
+    A file format with codes of its own (``scenario-type`` for ``wrong-type``) sets
+    ``codes`` in its subclass: every diagnostic with a code listed there gets the
+    format's code instead."""
+
+    codes: ClassVar[Mapping[str, str]] = {}
 
     def __init__(self, source: str, document: str = "a playbook") -> None:
         self.source = source
@@ -226,11 +233,13 @@ class NodeReader:
     def error(
         self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str = ""
     ) -> None:
+        code = self.codes.get(code, code)
         self.errors.append(Diagnostic(self.location(where, path), message, fix, code))
 
     def warn(
         self, where: Node | SourceLocation, path: str, code: str, message: str, fix: str = ""
     ) -> None:
+        code = self.codes.get(code, code)
         self.warnings.append(
             Diagnostic(self.location(where, path), message, fix, code, severity="warning")
         )
@@ -437,6 +446,13 @@ class NodeReader:
             if null_ok and node.tag == NULL_TAG:
                 return ""
         self.wrong_type(node, path, what, "string", example)
+        return None
+
+    def name(self, node: Node, path: str, what: str, example: str) -> str | None:
+        """The text of a name: a string or integer scalar (``7`` names as ``"7"`` does)."""
+        if isinstance(node, ScalarNode) and node.tag in (STR_TAG, INT_TAG):
+            return scalar_text(node)
+        self.wrong_type(node, path, what, "name", example)
         return None
 
     def number(

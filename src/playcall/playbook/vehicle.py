@@ -2,7 +2,7 @@
 
 One reader for both places a model is written: a playbook's ``vehicle:`` section and a
 fleet file's ``vehicle_types:`` (docs/derive.md, docs/fleet.md). Every problem is
-reported through the caller's :class:`~playcall.playbook.yamlsrc.NodeReader`, with the
+reported through the caller's :class:`~playcall.nodereader.NodeReader`, with the
 file, line, column, field path and a fix, like the rest of the file.
 """
 
@@ -18,19 +18,17 @@ from yaml.nodes import MappingNode, Node, ScalarNode
 
 from playcall.errors import InputError, SourceLocation
 from playcall.limits import read_text
-from playcall.playbook.model import VehicleModel
-from playcall.playbook.yamlsrc import (
-    FLOAT_TAG,
-    INT_TAG,
+from playcall.nodereader import (
     STR_TAG,
     Entry,
     NodeReader,
     join_path,
     node_location,
+    plain_number,
     scalar_text,
-    scalar_value,
     suggest,
 )
+from playcall.playbook.model import VehicleModel
 
 __all__ = [
     "MODEL_KEYS",
@@ -77,15 +75,13 @@ MODEL_KEYS: tuple[str, ...] = (
 
 
 def _number(reader: NodeReader, node: Node, path: str, key: str, code: str) -> float | None:
+    """The number ``key`` of a vehicle model, in the range :data:`NUMBERS` gives it (out of
+    range: a ``code`` error that says what the number is)."""
     low, high, strict, example, what = NUMBERS.get(key, (0.0, None, False, "1.0", "a rate"))
     leaf = path.rsplit(".", 1)[-1]
-    value: object = None
-    if isinstance(node, ScalarNode) and node.tag in (INT_TAG, FLOAT_TAG):
-        value = scalar_value(node)
-    if not isinstance(value, int | float) or isinstance(value, bool):
-        reader.wrong_type(node, path, path, "number", example)
+    number = reader.number(node, path, path, example)
+    if number is None:
         return None
-    number = float(value)
     if not math.isfinite(number):
         reader.error(node, path, code, f"{path} must be a finite number", f"{leaf}: {example}")
         return None
@@ -114,10 +110,9 @@ def _name(
     known: Sequence[str] | None,
     code: str,
 ) -> str | None:
-    if not isinstance(node, ScalarNode) or node.tag not in (STR_TAG, INT_TAG):
-        reader.wrong_type(node, path, path, "name", known[0] if known else "Fuel")
+    text = reader.name(node, path, path, known[0] if known else "Fuel")
+    if text is None:
         return None
-    text = scalar_text(node)
     if known is not None and text not in known:
         close = suggest(text, known)
         reader.error(
@@ -133,6 +128,7 @@ def _name(
 
 
 def _threshold_value(value: object) -> float | None:
+    """A fuel amount of a thresholds file's JSON: a finite number, at least 0."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         return None
     number = float(value)
@@ -146,8 +142,7 @@ def _inline_thresholds(
     for region, item in (reader.mapping(node, path, path, "{R_CS: 0.2, R_F: 9.3}") or {}).items():
         item_path = join_path(path, region)
         name = _name(reader, item.key_node, item_path, "region", regions, "unknown-region")
-        value = scalar_value(item.value) if isinstance(item.value, ScalarNode) else None
-        number = _threshold_value(value) if item.value.tag in (INT_TAG, FLOAT_TAG) else None
+        number = _threshold_value(plain_number(item.value))
         if number is None:
             reader.error(
                 item.value,

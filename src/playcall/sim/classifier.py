@@ -29,25 +29,25 @@ fix (exit 2 in the CLI), like every input of playcall.
 
 from __future__ import annotations
 
-import math
 import random
 from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from yaml.nodes import MappingNode, Node, ScalarNode
 
 from playcall.errors import Diagnostic, InputError, SourceLocation
-from playcall.playbook.yamlsrc import (
-    compose,
+from playcall.nodereader import (
+    NodeReader,
     describe,
-    node_location,
-    read_source,
+    leaf_of,
+    plain_int,
     scalar_value,
     suggest,
 )
+from playcall.playbook.yamlsrc import compose, read_source
 
 CODES: dict[str, str] = {
     "classifier-shape": "the file is not a mapping with sensors",
@@ -188,126 +188,93 @@ class Classifier:
 # --- reading the file -------------------------------------------------------------------
 
 
-class _Reader:
+class _Reader(NodeReader):
+    """A classifier file's reader: :class:`~playcall.nodereader.NodeReader` with the
+    classifier's codes, and the playbook's sensors (None: not checked)."""
+
+    codes: ClassVar[Mapping[str, str]] = {
+        "wrong-type": "classifier-type",
+        "duplicate-key": "classifier-duplicate-key",
+        "unknown-key": "classifier-unknown-key",
+        "yaml-merge-key": "classifier-unknown-key",
+        "out-of-range": "classifier-range",
+    }
+
     def __init__(self, source: str, sensors: Sequence[str] | None) -> None:
-        self.source = source
+        super().__init__(source, "a classifier file")
         self.sensors = sensors
-        self.errors: list[Diagnostic] = []
 
-    def error(self, node: Node, field: str, message: str, fix: str, code: str) -> None:
-        self.errors.append(Diagnostic(node_location(node, self.source, field), message, fix, code))
-
-    def entries(self, node: MappingNode, path: str, what: str) -> dict[str, tuple[Node, Node]]:
-        out: dict[str, tuple[Node, Node]] = {}
-        for key_node, value in node.value:
-            key = str(key_node.value)
-            field = f"{path}.{key}" if path else key
-            if key in out:
-                first = out[key][0].start_mark.line + 1
-                self.error(
-                    key_node,
-                    field,
-                    f"'{key}' appears twice in {what} (first at line {first}); YAML would "
-                    "keep only the last one",
-                    f"remove one of the two '{key}' entries",
-                    "classifier-duplicate-key",
-                )
-                continue
-            out[key] = (key_node, value)
-        return out
-
-    def unknown_key(self, key_node: Node, field: str, key: str, allowed: Sequence[str]) -> None:
-        close = suggest(key, allowed)
-        message = f"unknown key '{key}'" + (f"; did you mean '{close}'?" if close else "")
-        fix = (f"rename it to '{close}'" if close else "remove it") + (
-            f" (the keys are: {', '.join(allowed)})"
-        )
-        self.error(key_node, field, message, fix, "classifier-unknown-key")
-
-    def number(self, node: Node, field: str, example: str) -> float | None:
-        value = scalar_value(node) if isinstance(node, ScalarNode) else None
-        if (
-            isinstance(value, int | float)
-            and not isinstance(value, bool)
-            and math.isfinite(value)
-        ):
-            return float(value)
-        self.error(
-            node,
-            field,
-            f"{field.rsplit('.', 1)[-1]} must be a number, not {describe(node)}",
-            f"write for example {field.rsplit('.', 1)[-1]}: {example}",
-            "classifier-type",
-        )
-        return None
+    def finite(self, node: Node, field: str, example: str) -> float | None:
+        """A finite number, named in messages by its key."""
+        return self.number(node, field, leaf_of(field), example, finite=True)
 
     def sensor_error(self, node: Node, field: str) -> SensorError | None:
         if not isinstance(node, MappingNode):
             self.error(
                 node,
                 field,
+                "classifier-type",
                 f"{field} must be a mapping of rates, not {describe(node)}",
                 "write for example {false_positive: 0.05, false_negative: 0.02}",
-                "classifier-type",
             )
             return None
         values: dict[str, Any] = {}
-        ok = True
-        for key, (key_node, value) in self.entries(node, field, field).items():
-            path = f"{field}.{key}"
+        entries = self.mapping(node, field, field, "") or {}
+        self.check_keys(entries, _SENSOR_KEYS, field, field)
+        ok = all(key in _SENSOR_KEYS for key in entries)
+        for key, entry in entries.items():
+            path, value = f"{field}.{key}", entry.value
             if key not in _SENSOR_KEYS:
-                self.unknown_key(key_node, path, key, _SENSOR_KEYS)
-                ok = False
                 continue
             if key in ("false_positive", "false_negative"):
-                number = self.number(value, path, "0.05")
+                number = self.finite(value, path, "0.05")
                 if number is None:
                     ok = False
                 elif not 0.0 <= number <= 1.0:
                     self.error(
                         value,
                         path,
+                        "classifier-range",
                         f"{key} is a probability per sample, from 0 to 1, not {number:g}",
                         f"write a rate such as {key}: 0.05 (5 % of the samples)",
-                        "classifier-range",
                     )
                     ok = False
                 else:
                     values[key] = number
             elif key == "latency":
-                raw = scalar_value(value) if isinstance(value, ScalarNode) else None
-                if not isinstance(raw, int) or isinstance(raw, bool):
+                raw = plain_int(value)
+                if raw is None:
                     self.error(
                         value,
                         path,
+                        "classifier-type",
                         f"latency must be a whole number of samples, not {describe(value)}",
                         "write for example latency: 1 (the reading is one sample late)",
-                        "classifier-type",
                     )
                     ok = False
                 elif not 0 <= raw <= MAX_LATENCY:
                     self.error(
                         value,
                         path,
+                        "classifier-range",
                         f"latency must be from 0 to {MAX_LATENCY} samples, not {raw}",
                         "write latency: 0 for a sensor without delay",
-                        "classifier-range",
                     )
                     ok = False
                 else:
                     values[key] = raw
             else:
-                number = self.number(value, path, "2")
+                number = self.finite(value, path, "2")
                 if number is None:
                     ok = False
                 elif number < 1.0:
                     self.error(
                         value,
                         path,
+                        "classifier-range",
                         f"flicker is the mean length of a run of wrong readings, at least 1 "
                         f"sample, not {number:g}",
                         "write flicker: 1 (single wrong readings) or more",
-                        "classifier-range",
                     )
                     ok = False
                 else:
@@ -336,12 +303,9 @@ def parse_classifier(
                 )
             ]
         )
-    fields: dict[str, Node] = {}
-    for key, (key_node, node) in reader.entries(root, "", "the classifier").items():
-        if key not in _KEYS:
-            reader.unknown_key(key_node, key, key, _KEYS)
-            continue
-        fields[key] = node
+    top = reader.mapping(root, "", "the classifier", "") or {}
+    reader.check_keys(top, _KEYS, "", "the classifier")
+    fields = {key: entry.value for key, entry in top.items() if key in _KEYS}
     name = description = ""
     for key in ("classifier", "description"):
         if key in fields:
@@ -351,9 +315,9 @@ def parse_classifier(
                 reader.error(
                     text_node,
                     key,
+                    "classifier-type",
                     f"{key} must be text, not {describe(text_node)}",
                     f'write {key}: "..."',
-                    "classifier-type",
                 )
             elif key == "classifier":
                 name = value
@@ -361,14 +325,14 @@ def parse_classifier(
                 description = value
     period = 1.0
     if "period" in fields:
-        number = reader.number(fields["period"], "period", "1.0")
+        number = reader.finite(fields["period"], "period", "1.0")
         if number is not None and number <= 0:
             reader.error(
                 fields["period"],
                 "period",
+                "classifier-range",
                 f"period is the time between two samples, positive, not {number:g}",
                 "write period: 1.0 (one reading a second)",
-                "classifier-range",
             )
         elif number is not None:
             period = number
@@ -380,26 +344,25 @@ def parse_classifier(
     sensors_node = fields.get("sensors")
     if sensors_node is None:
         if "default" not in fields:
-            reader.errors.append(
-                Diagnostic(
-                    SourceLocation(source, 1, 1, "sensors"),
-                    "missing `sensors`: the classifier says nothing about any sensor",
-                    "add `sensors: {SENSOR: {false_positive: 0.05}}` (or a `default:`)",
-                    "classifier-shape",
-                )
+            reader.error(
+                SourceLocation(source, 1, 1),
+                "sensors",
+                "classifier-shape",
+                "missing `sensors`: the classifier says nothing about any sensor",
+                "add `sensors: {SENSOR: {false_positive: 0.05}}` (or a `default:`)",
             )
     elif not isinstance(sensors_node, MappingNode):
         reader.error(
             sensors_node,
             "sensors",
+            "classifier-type",
             f"sensors must be a mapping of sensor names, not {describe(sensors_node)}",
             "write `sensors: {Target: {false_positive: 0.05}}`",
-            "classifier-type",
         )
     else:
-        listed = reader.entries(sensors_node, "sensors", "sensors")
-        for sensor, (key_node, entry) in listed.items():
-            field = f"sensors.{sensor}"
+        listed = reader.mapping(sensors_node, "sensors", "sensors", "") or {}
+        for sensor, item in listed.items():
+            key_node, entry, field = item.key_node, item.value, f"sensors.{sensor}"
             if sensors is not None and sensor not in sensors:
                 close = suggest(sensor, sensors)
                 message = f"unknown sensor '{sensor}'" + (
@@ -409,9 +372,9 @@ def parse_classifier(
                 reader.error(
                     key_node,
                     field,
+                    "classifier-unknown-sensor",
                     message,
                     f"write '{close}'" if close else "use one of the playbook's sensors",
-                    "classifier-unknown-sensor",
                 )
                 continue
             found = reader.sensor_error(entry, field)

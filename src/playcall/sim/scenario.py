@@ -36,27 +36,29 @@ as the same scenario (``playcall explain --scenario`` and the stepper's ``save``
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from playcall.errors import Diagnostic, InputError, SourceLocation
 from playcall.limits import LIMITS_DOC, MAX_SCENARIO_STEPS
-from playcall.playbook.yamlsrc import (
-    compose,
+from playcall.nodereader import (
+    NodeReader,
     describe,
     node_location,
-    read_source,
+    plain_int,
     scalar_value,
     suggest,
 )
+from playcall.playbook.yamlsrc import compose, read_source
 from playcall.sim.classifier import ClassifierModel, load_classifier
 from playcall.sim.expect import (
     Expectation,
     Vocabulary,
     read_expectations,
-    unknown_key,
     unknown_name,
     yaml_quoted,
     yaml_scalar,
@@ -125,35 +127,19 @@ _KEYS = ("title", "description", "playbook", "steps", "events", "expect", "class
 _EVENT_KEYS = ("at", "call", "set")
 
 
-class _Reader:
+class _Reader(NodeReader):
+    """A scenario's reader: :class:`~playcall.nodereader.NodeReader` with the scenario's
+    codes."""
+
+    codes: ClassVar[Mapping[str, str]] = {
+        "wrong-type": "scenario-type",
+        "duplicate-key": "scenario-duplicate-key",
+        "unknown-key": "scenario-unknown-key",
+        "yaml-merge-key": "scenario-unknown-key",
+    }
+
     def __init__(self, source: str) -> None:
-        self.source = source
-        self.errors: list[Diagnostic] = []
-        self.warnings: list[Diagnostic] = []
-
-    def error(self, node: Node, field: str, message: str, fix: str, code: str) -> None:
-        self.errors.append(Diagnostic(node_location(node, self.source, field), message, fix, code))
-
-    def entries(self, node: MappingNode, path: str, what: str) -> dict[str, tuple[Node, Node]]:
-        """The mapping's keys (text) to (key node, value node); a key given twice is
-        reported (YAML would keep only the last)."""
-        out: dict[str, tuple[Node, Node]] = {}
-        for key_node, value in node.value:
-            key = str(key_node.value)
-            field = f"{path}.{key}" if path else key
-            if key in out:
-                first = out[key][0].start_mark.line + 1
-                self.error(
-                    key_node,
-                    field,
-                    f"'{key}' appears twice in {what} (first at line {first}); YAML would "
-                    "keep only the last one",
-                    f"remove one of the two '{key}' entries",
-                    "scenario-duplicate-key",
-                )
-                continue
-            out[key] = (key_node, value)
-        return out
+        super().__init__(source, "a scenario")
 
 
 def parse_scenario(
@@ -187,64 +173,48 @@ def parse_scenario(
                 )
             ]
         )
-    fields: dict[str, Node] = {}
-    for key, (key_node, field_node) in reader.entries(root, "", "the scenario").items():
-        if key not in _KEYS:
-            message, fix = unknown_key(key, _KEYS, "a scenario")
-            reader.error(key_node, key, message, fix, "scenario-unknown-key")
-        fields[key] = field_node
+    top = reader.mapping(root, "", "the scenario", "") or {}
+    reader.check_keys(top, _KEYS, "", "a scenario")
+    fields = {key: entry.value for key, entry in top.items()}
     title = _text(reader, fields, "title")
     description = _text(reader, fields, "description")
     steps = 0
     if "steps" not in fields:
-        reader.errors.append(
-            Diagnostic(
-                SourceLocation(source, 1, 1, "steps"),
-                "missing `steps`",
-                "add `steps: N`, the number of steps to simulate",
-                "scenario-missing",
-            )
+        reader.error(
+            SourceLocation(source, 1, 1),
+            "steps",
+            "scenario-missing",
+            "missing `steps`",
+            "add `steps: N`, the number of steps to simulate",
         )
     else:
         node = fields["steps"]
-        value = scalar_value(node) if isinstance(node, ScalarNode) else None
-        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        count = plain_int(node)
+        if count is None or count < 1:
             reader.error(
                 node,
                 "steps",
+                "scenario-type",
                 f"steps must be a positive integer, not {describe(node)}",
                 "write for example `steps: 24`",
-                "scenario-type",
             )
-        elif value > MAX_SCENARIO_STEPS:
+        elif count > MAX_SCENARIO_STEPS:
             reader.error(
                 node,
                 "steps",
-                f"steps: {value} is more than {MAX_SCENARIO_STEPS}, the limit ({LIMITS_DOC})",
-                "simulate fewer steps, e.g. `steps: 1000`",
                 "scenario-range",
+                f"steps: {count} is more than {MAX_SCENARIO_STEPS}, the limit ({LIMITS_DOC})",
+                "simulate fewer steps, e.g. `steps: 1000`",
             )
         else:
-            steps = value
+            steps = count
     playbook = None
     playbook_ref = None
     playbook_location = None
     if "playbook" in fields:
         node = fields["playbook"]
-        value = scalar_value(node) if isinstance(node, ScalarNode) else None
-        if not isinstance(value, str) or not value.strip():
-            reader.error(
-                node,
-                "playbook",
-                f"playbook must be a path, not {describe(node)}",
-                "write the playbook's path relative to this file, e.g. "
-                "`playbook: ../playbook.yaml`",
-                "scenario-type",
-            )
-        else:
-            base = Path(source).parent if source != "<scenario>" else Path(".")
-            playbook_ref = value
-            playbook = Path(os.path.normpath(base / value))
+        if (found := _path(reader, node, "playbook", "playbook", "../playbook.yaml")) is not None:
+            playbook_ref, playbook = found
             playbook_location = node_location(node, source, "playbook")
     events: list[ScenarioEvent] = []
     events_node = fields.get("events")
@@ -252,9 +222,9 @@ def parse_scenario(
         reader.error(
             events_node,
             "events",
+            "scenario-type",
             f"events must be a list, not {describe(events_node)}",
             "write `events: [{at: 0, call: PLAY}, ...]`",
-            "scenario-type",
         )
     elif events_node is not None:
         for index, item in enumerate(events_node.value):
@@ -269,28 +239,18 @@ def parse_scenario(
     classifier_ref: str | None = None
     if "classifier" in fields:
         node = fields["classifier"]
-        value = scalar_value(node) if isinstance(node, ScalarNode) else None
-        if not isinstance(value, str) or not value.strip():
-            reader.error(
-                node,
-                "classifier",
-                f"classifier must be a path, not {describe(node)}",
-                "write the classifier file's path relative to this file, e.g. "
-                "`classifier: ../camera.yaml`",
-                "scenario-type",
-            )
-        else:
-            base = Path(source).parent if source != "<scenario>" else Path(".")
-            file = Path(os.path.normpath(base / value))
+        found = _path(reader, node, "classifier", "classifier file", "../camera.yaml")
+        if found is not None:
+            value, file = found
             if not file.is_file():
                 reader.error(
                     node,
                     "classifier",
+                    "scenario-classifier",
                     f"classifier {value!r} does not exist: resolved against the scenario's "
                     f"folder it is {file}",
                     "the path is relative to the scenario file's folder; write the "
                     "classifier file's path from there",
-                    "scenario-classifier",
                 )
             else:
                 try:
@@ -301,17 +261,17 @@ def parse_scenario(
     seed = 0
     if "seed" in fields:
         node = fields["seed"]
-        value = scalar_value(node) if isinstance(node, ScalarNode) else None
-        if not isinstance(value, int) or isinstance(value, bool):
+        number = plain_int(node)
+        if number is None:
             reader.error(
                 node,
                 "seed",
+                "scenario-type",
                 f"seed must be a whole number, not {describe(node)}",
                 "write for example `seed: 7`",
-                "scenario-type",
             )
         else:
-            seed = value
+            seed = number
     if reader.errors:
         raise InputError(reader.errors)
     events.sort(key=lambda e: e.at)
@@ -333,6 +293,24 @@ def parse_scenario(
     )
 
 
+def _path(
+    reader: _Reader, node: Node, key: str, what: str, example: str
+) -> tuple[str, Path] | None:
+    """The path ``key`` as written and resolved against the scenario's folder."""
+    value = scalar_value(node) if isinstance(node, ScalarNode) else None
+    if not isinstance(value, str) or not value.strip():
+        reader.error(
+            node,
+            key,
+            "scenario-type",
+            f"{key} must be a path, not {describe(node)}",
+            f"write the {what}'s path relative to this file, e.g. `{key}: {example}`",
+        )
+        return None
+    base = Path(reader.source).parent if reader.source != "<scenario>" else Path(".")
+    return value, Path(os.path.normpath(base / value))
+
+
 def _text(reader: _Reader, fields: dict[str, Node], key: str) -> str:
     node = fields.get(key)
     if node is None:
@@ -344,9 +322,9 @@ def _text(reader: _Reader, fields: dict[str, Node], key: str) -> str:
         reader.error(
             node,
             key,
+            "scenario-type",
             f"{key} must be text, not {describe(node)}",
             f'write `{key}: "..."`',
-            "scenario-type",
         )
         return ""
     return str(value)
@@ -391,44 +369,41 @@ def _event(
         reader.error(
             item,
             field,
+            "scenario-type",
             f"an event must be a mapping, not {describe(item)}",
             "write `{at: 5, set: {Target: true}}` or `{at: 0, call: PLAY}`",
-            "scenario-type",
         )
         return None
-    parts: dict[str, Node] = {}
-    for key, (key_node, part) in reader.entries(item, field, "an event").items():
-        if key not in _EVENT_KEYS:
-            message, fix = unknown_key(key, _EVENT_KEYS, "an event")
-            reader.error(key_node, f"{field}.{key}", message, fix, "scenario-unknown-key")
-        parts[key] = part
+    entries = reader.mapping(item, field, "an event", "") or {}
+    reader.check_keys(entries, _EVENT_KEYS, field, "an event")
+    parts = {key: entry.value for key, entry in entries.items()}
     at_node = parts.get("at")
-    at = scalar_value(at_node) if isinstance(at_node, ScalarNode) else None
-    if at_node is None or not isinstance(at, int) or isinstance(at, bool):
+    at = plain_int(at_node) if at_node is not None else None
+    if at_node is None or at is None:
         reader.error(
             at_node or item,
             f"{field}.at",
+            "scenario-type",
             "an event needs `at`, a step number >= 0"
             + (f", not {describe(at_node)}" if at_node is not None else ""),
             "write the step it happens at, e.g. `at: 5` (steps count from 0)",
-            "scenario-type",
         )
         return None
     if at < 0:
         reader.error(
             at_node,
             f"{field}.at",
+            "scenario-range",
             f"`at: {at}` is before the first step (steps count from 0)",
             "write `at: 0` for something true from the first step on, or a later step",
-            "scenario-range",
         )
     elif steps and at >= steps:
         reader.error(
             at_node,
             f"{field}.at",
+            "scenario-range",
             f"step {at} is past the end (steps: {steps}, the last is {steps - 1})",
             f"use a step below {steps} or raise `steps`",
-            "scenario-range",
         )
     call: str | None = None
     has_call = "call" in parts
@@ -441,9 +416,9 @@ def _event(
             reader.error(
                 call_node,
                 f"{field}.call",
+                "scenario-type",
                 f"call must be a play name, not {describe(call_node)}",
                 "write `call: PLAY` or `call: null` to cancel",
-                "scenario-type",
             )
         else:
             call = value
@@ -452,9 +427,9 @@ def _event(
                 reader.error(
                     call_node,
                     f"{field}.call",
+                    "scenario-unknown-play",
                     message,
                     fix + ", or `call: null` to cancel",
-                    "scenario-unknown-play",
                 )
     settings: list[tuple[str, bool]] = []
     if "set" in parts:
@@ -463,13 +438,14 @@ def _event(
             reader.error(
                 set_node,
                 f"{field}.set",
+                "scenario-type",
                 f"set must be a mapping, not {describe(set_node)}",
                 "write `set: {Target: true}`",
-                "scenario-type",
             )
         else:
-            entries = reader.entries(set_node, f"{field}.set", "`set`")
-            for name, (key_node, value_node) in entries.items():
+            settings_entries = reader.mapping(set_node, f"{field}.set", "`set`", "") or {}
+            for name, entry in settings_entries.items():
+                key_node, value_node = entry.key_node, entry.value
                 value = scalar_value(value_node) if isinstance(value_node, ScalarNode) else None
                 if sensors is not None:
                     settable = (*sensors, *(commands or ()))
@@ -485,19 +461,15 @@ def _event(
                         fix = f"write '{close}'" if close else "use one of the playbook's sensors"
                         fix += " (`set` may also name a play, to turn its command on or off)"
                         reader.error(
-                            key_node,
-                            f"{field}.set.{name}",
-                            message,
-                            fix,
-                            "scenario-unknown-sensor",
+                            key_node, f"{field}.set.{name}", "scenario-unknown-sensor", message, fix
                         )
                 if not isinstance(value, bool):
                     reader.error(
                         value_node,
                         f"{field}.set.{name}",
+                        "scenario-type",
                         f"a sensor value must be true or false, not {describe(value_node)}",
                         f"write `{name}: true` or `{name}: false`",
-                        "scenario-type",
                     )
                     continue
                 settings.append((name, value))
@@ -505,9 +477,9 @@ def _event(
         reader.error(
             item,
             field,
+            "scenario-empty-event",
             "an event must `call` a play or `set` sensors",
             "add `call: PLAY` or `set: {SENSOR: true}`",
-            "scenario-empty-event",
         )
     return ScenarioEvent(at, call, has_call, tuple(settings), node_location(item, reader.source))
 
