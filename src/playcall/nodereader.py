@@ -200,6 +200,17 @@ def suggest(word: str, candidates: Iterable[str]) -> str | None:
     return close[0] if close else None
 
 
+def unknown_key(key: str, allowed: Sequence[str], what: str) -> tuple[str, str]:
+    """The message and fix for an unknown key of ``what``, with a did-you-mean."""
+    close = suggest(key, allowed)
+    message = f"unknown key '{key}' in {what}"
+    if close:
+        message += f"; did you mean '{close}'?"
+    fix = f"rename it to '{close}'" if close else "remove it"
+    fix += f" (the keys of {what} are: {', '.join(allowed)})"
+    return message, fix
+
+
 # --- the reader ------------------------------------------------------------------------
 
 
@@ -414,12 +425,7 @@ class NodeReader:
         for key, entry in entries.items():
             if key in allowed:
                 continue
-            close = suggest(key, allowed)
-            message = f"unknown key '{key}' in {what}"
-            if close:
-                message += f"; did you mean '{close}'?"
-            fix = f"rename it to '{close}'" if close else "remove it"
-            fix += f" (the keys of {what} are: {', '.join(allowed)})"
+            message, fix = unknown_key(key, allowed, what)
             self.error(entry.key_node, join_path(path, key), "unknown-key", message, fix)
 
     def seq(

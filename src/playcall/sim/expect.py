@@ -42,6 +42,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from playcall.errors import Diagnostic, SourceLocation
 from playcall.ltl.ast import Formula, has_next
+from playcall.nodereader import unknown_key
 from playcall.playbook.yamlsrc import describe, node_location, scalar_value, suggest
 from playcall.sim.trace import Trace
 from playcall.spec.evaluate import EnumTable, evaluate
@@ -369,17 +370,6 @@ def unknown_name(kind: str, name: str, known: Sequence[str]) -> tuple[str, str]:
     owner = "the executor's" if kind == "event kind" else "the playbook's"
     message += f" ({owner} {kind}{plural}: {listed})"
     fix = f"write '{close}'" if close else f"use one of {owner} {kind}{plural}"
-    return message, fix
-
-
-def unknown_key(key: str, allowed: Sequence[str], what: str) -> tuple[str, str]:
-    """The message and fix for an unknown key of ``what``, with a did-you-mean."""
-    close = suggest(key, allowed)
-    message = f"unknown key '{key}' in {what}"
-    if close:
-        message += f"; did you mean '{close}'?"
-    fix = f"rename it to '{close}'" if close else "remove it"
-    fix += f" (the keys of {what} are: {', '.join(allowed)})"
     return message, fix
 
 
