@@ -11,11 +11,12 @@ from pathlib import Path
 
 import pytest
 
-from playcall.codegen import CodegenError, generate, render
+from playcall.codegen import TARGETS, CodegenError, generate, render
 from playcall.codegen.bdd import build_bdd_table
 from playcall.codegen.c import ctype, render_driver
 from playcall.codegen.names import c_comment, c_string, escape_all, prefix_for
 from playcall.codegen.plan import make_plan
+from playcall.codegen.target import make_program
 from playcall.controller.model import Controller, ControllerState
 from playcall.ltl.ast import (
     Compare,
@@ -258,6 +259,21 @@ def test_generate_writes_the_files(tmp_path: Path) -> None:
         "PLAYCALL_region_R_BC 2",
     ):
         assert name in header, name
+
+
+def test_every_target_renders_the_same_program() -> None:
+    """The languages are Targets of one registry, each rendering one Program (the plan and
+    the bdd mode's table, computed once); render() is that registry's entry."""
+    controller = isr_controller()
+    assert sorted(TARGETS) == ["c", "python"]
+    for mode in ("table", "bdd"):
+        program = make_program(controller, mode=mode, prefix="isr", layout="auto")  # type: ignore[arg-type]
+        assert (program.table is None) == (mode == "table")
+        for name, target in TARGETS.items():
+            files = target.render(program)
+            assert files == render(controller, name, mode=mode, prefix="isr")  # type: ignore[arg-type]
+        assert list(TARGETS["c"].render(program)) == ["isr.h", "isr.c"]
+        assert list(TARGETS["python"].render(program)) == ["isr.py"]
 
 
 def test_generation_is_deterministic() -> None:

@@ -19,10 +19,9 @@ from types import ModuleType
 
 import pytest
 
-from playcall.codegen import CodegenError, generate, render
-from playcall.codegen.c import render_c, render_driver
+from playcall.codegen import TARGETS, CodegenError, Program, generate, render
+from playcall.codegen.c import render_driver
 from playcall.codegen.plan import make_plan
-from playcall.codegen.python import render_python
 from playcall.codegen.symbolic import build_symbolic_table, chosen_functions
 from playcall.controller.jsonio import controller_from_json, controller_to_json
 from playcall.controller.symbolic import SymbolicController
@@ -490,7 +489,8 @@ def test_a_10x10_grid_with_32_plays_in_seconds(tmp_path: Path) -> None:
     assert seconds < 30, seconds  # about 2.5 s on a 2-core machine
     assert table.bit_count == 160 and table.goal_count == 34
     plan = make_plan(controller, mode="bdd")
-    module = load_python(render_python(plan, table), tmp_path)
+    program = Program(plan, table, "gen")  # the table built once, for both targets
+    module = load_python(TARGETS["python"].render(program)["gen.py"], tmp_path)
     rng = random.Random(5)
     inputs = _Inputs(controller)
     scripts, expected = [], []
@@ -506,9 +506,8 @@ def test_a_10x10_grid_with_32_plays_in_seconds(tmp_path: Path) -> None:
         expected.append(want)
     if GCC is None:
         return
-    header, source = render_c(plan, "gen", table)
-    (tmp_path / "gen.h").write_text(header)
-    (tmp_path / "gen.c").write_text(source)
+    for name, text in TARGETS["c"].render(program).items():
+        (tmp_path / name).write_text(text)
     (tmp_path / "driver.c").write_text(render_driver(plan, "gen"))
     exe = tmp_path / "driver"
     subprocess.run(

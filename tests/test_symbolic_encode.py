@@ -293,10 +293,8 @@ def test_missing_cudd_raises_backend_error(monkeypatch: pytest.MonkeyPatch) -> N
 
 
 def test_one_bit_width_for_the_encoder_the_exporters_and_the_summary() -> None:
-    """Variable.bit_width is the width the BDD context encodes and slugs' exporters write,
-    a variable with a single value included (a constant: no bit)."""
-    from playcall.export._lower import bit_width
-
+    """Variable.bit_width is the width the BDD context encodes (its BitLayout) and slugs'
+    exporters write, a variable with a single value included (a constant: no bit)."""
     variables = [
         Variable("flag", "env"),
         Variable("mode", "sys", kind="enum", high=2, values=("a", "b", "c")),
@@ -308,6 +306,6 @@ def test_one_bit_width_for_the_encoder_the_exporters_and_the_summary() -> None:
     widths = {v.name: v.bit_width for v in variables}
     assert widths == {"flag": 1, "mode": 2, "only": 0, "level": 0, "count": 4}
     for v in variables:
-        assert len(ctx.encoding(v.name).bits) == v.bit_width == bit_width(v)
+        assert len(ctx.encoding(v.name).bits) == v.bit_width == ctx.layout.width(v.name)
         assert ctx.encoding(v.name).bits == tuple(reversed(v.bit_names))  # MSB first
     assert variables[4].bit_names == ("count@0", "count@1", "count@2", "count@3")

@@ -335,14 +335,14 @@ def sensor_text(sensors: Any, health: set[str]) -> str:
 
 
 def variables_line(spec: Any) -> str:
-    def bits(v: Any) -> int:
-        return int(v.bit_width)
+    """``  variables: N inputs (B bits), M outputs (C bits)`` for a GR1Spec."""
+    from playcall.spec.bits import BitLayout
 
-    ins = [v for v in spec.variables if v.owner == "env"]
-    outs = [v for v in spec.variables if v.owner == "sys"]
+    layout = BitLayout.of(spec)
+    ins, outs = len(layout.inputs), len(layout.outputs)
     return (
-        f"  variables: {plural(len(ins), 'input')} ({plural(sum(bits(v) for v in ins), 'bit')}), "
-        f"{plural(len(outs), 'output')} ({plural(sum(bits(v) for v in outs), 'bit')})"
+        f"  variables: {plural(ins, 'input')} ({plural(layout.input_bits, 'bit')}), "
+        f"{plural(outs, 'output')} ({plural(layout.output_bits, 'bit')})"
     )
 
 

@@ -27,28 +27,19 @@ from __future__ import annotations
 import json
 import sys
 import time
-from collections.abc import Sequence
 from typing import Any
 
 import click
 
-from playcall.cli._common import SEMANTICS_OPTION, format_option
-
-EXIT_UNREALIZABLE = 1
-EXIT_INTERNAL = 3
-
-
-def _ms(seconds: float) -> str:
-    return f"{seconds * 1000:.0f} ms" if seconds < 10 else f"{seconds:.1f} s"
-
-
-def _table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]]) -> list[str]:
-    widths = [max([len(header[k]), *(len(r[k]) for r in rows)]) for k in range(len(header))]
-
-    def line(cells: tuple[str, ...]) -> str:
-        return "  ".join(c.ljust(widths[k]) for k, c in enumerate(cells)).rstrip()
-
-    return [line(header)] + [line(r) for r in rows]
+from playcall.cli._common import (
+    EXIT_INTERNAL,
+    EXIT_UNREALIZABLE,
+    SEMANTICS_OPTION,
+    format_option,
+    format_table,
+    ms,
+    variables_line,
+)
 
 
 def _load(fleet_file: str, team: str | None) -> tuple[Any, Any, float]:
@@ -77,19 +68,6 @@ def _constraint_lines(product: Any) -> list[str]:
     for c in product.skipped:
         lines.append(f"    - {c.name}: skipped, it concerns none of the team's vehicles")
     return lines
-
-
-def _variables_line(spec: Any) -> str:
-    from playcall.errors import plural
-
-    def bits(v: Any) -> int:
-        return int(v.bit_width)
-
-    ins, outs = spec.inputs, spec.outputs
-    return (
-        f"  variables: {plural(len(ins), 'input')} ({plural(sum(bits(v) for v in ins), 'bit')}), "
-        f"{plural(len(outs), 'output')} ({plural(sum(bits(v) for v in outs), 'bit')})"
-    )
 
 
 TEAM_OPTION = click.option(
@@ -172,8 +150,8 @@ def check_command(
         click.echo(_headline(product, fleet_file, verdict))
         for line in _constraint_lines(product):
             click.echo(line)
-        click.echo(_variables_line(spec))
-        click.echo(f"  time: load+compile {_ms(load_seconds)}, realizability {_ms(seconds)}")
+        click.echo(variables_line(spec))
+        click.echo(f"  time: load+compile {ms(load_seconds)}, realizability {ms(seconds)}")
         if not solution.realizable:
             sys.exit(EXIT_UNREALIZABLE)
         return
@@ -193,7 +171,7 @@ def check_command(
     )
     for line in _constraint_lines(product):
         click.echo(line)
-    click.echo(_variables_line(spec))
+    click.echo(variables_line(spec))
     counts = [len(spec.part(p)) for p in ("env_init", "env_safety", "env_liveness")]
     gcounts = [len(spec.part(p)) for p in ("sys_init", "sys_safety", "sys_liveness")]
     click.echo(
@@ -201,7 +179,7 @@ def check_command(
         f"guarantees {gcounts[0]} init, {gcounts[1]} safety, {gcounts[2]} liveness"
     )
     phases = [("load+compile", load_seconds), *synthesis.timings]
-    click.echo("  time: " + ", ".join(f"{n} {_ms(s)}" for n, s in phases))
+    click.echo("  time: " + ", ".join(f"{n} {ms(s)}" for n, s in phases))
     sizes = result.sizes()
     if result.controller is not None:
         c = result.controller
@@ -273,7 +251,7 @@ def _print_discharge(proof: Any, *, verbose: bool) -> None:
         f"  discharge ({proof.rule}): {len(proof.obligations)} obligations, {state}; "
         f"composed guarantees {proof.bits} state bits, "
         f"{proof.reachable:,} reachable states, "
-        f"{_ms(proof.seconds)}"
+        f"{ms(proof.seconds)}"
     )
     for obligation in proof.obligations:
         if verbose or not obligation.held:
@@ -315,7 +293,7 @@ def _check_contracts(
                     contract.vehicle,
                     _bits_of(contract.spec),
                     "yes" if solution.realizable else "NO",
-                    _ms(seconds),
+                    ms(seconds),
                     "",
                     "",
                     "",
@@ -339,9 +317,9 @@ def _check_contracts(
                     contract.vehicle,
                     _bits_of(contract.spec),
                     "yes" if synthesis.realizable else "NO",  # type: ignore[attr-defined]
-                    _ms(timings.get("realizability", 0.0)),
-                    _ms(timings.get("strategy", 0.0)) if controller is not None else "",
-                    _ms(timings.get("verify", 0.0)) if verification is not None else "",
+                    ms(timings.get("realizability", 0.0)),
+                    ms(timings.get("strategy", 0.0)) if controller is not None else "",
+                    ms(timings.get("verify", 0.0)) if verification is not None else "",
                     f"{controller.node_count:,}" if controller is not None else "",
                     ("yes" if verification.ok else "NO") if verification is not None else "-",
                 )
@@ -377,9 +355,9 @@ def _check_contracts(
         "controller nodes",
         "verified",
     )
-    for line in _table(header, rows):
+    for line in format_table(header, rows):
         click.echo("    " + line)
-    click.echo(f"  time: load+compile {_ms(load_seconds)}")
+    click.echo(f"  time: load+compile {ms(load_seconds)}")
     _print_discharge(proof, verbose=False)
     if unrealizable:
         from playcall.verify.explain import minimal_core
@@ -399,10 +377,10 @@ def _check_contracts(
 
 
 def _bits_of(spec: Any) -> str:
-    def bits(v: Any) -> int:
-        return int(v.bit_width)
+    from playcall.spec.bits import BitLayout
 
-    return f"{sum(bits(v) for v in spec.inputs)}/{sum(bits(v) for v in spec.outputs)}"
+    layout = BitLayout.of(spec)
+    return f"{layout.input_bits}/{layout.output_bits}"
 
 
 def _simulate_contracts(
@@ -481,7 +459,7 @@ def _simulate_contracts(
             f"neighbours one step late, for {steps} steps (seed {seed})"
         )
         click.echo("  (each vehicle: play region behaviors [sensors off nominal]; token holders)")
-        for line in _table(("step", *product.vehicles, "tokens"), rows):
+        for line in format_table(("step", *product.vehicles, "tokens"), rows):
             click.echo("  " + line)
         _print_checks(checks)
         passes = ", ".join(f"{k} passed {n} times" for k, n in result.passes.items())
@@ -600,7 +578,7 @@ def _print_explanation(result: Any, fleet_file: str) -> None:
             cells = tuple(_cell(views[v], health) for v in product.vehicles)
             note = f"<- {step.note}" if step.note else ""
             rows.append((str(step.step), *cells, note))
-        lines = _table(("step", *product.vehicles, ""), rows)
+        lines = format_table(("step", *product.vehicles, ""), rows)
         click.echo("  (each vehicle: play region behaviors [sensors off nominal])")
         click.echo("  " + lines[0])
         for step, line in zip(cp.steps, lines[1:], strict=True):
@@ -716,7 +694,7 @@ def simulate_command(
             f"{', '.join(product.vehicles)} for {steps} steps (seed {seed})"
         )
         click.echo("  (each vehicle: play region behaviors [sensors off nominal])")
-        for line in _table(("step", *product.vehicles, ""), rows):
+        for line in format_table(("step", *product.vehicles, ""), rows):
             click.echo("  " + line)
         _print_checks(checks)
     if any(not c.held for c in checks):

@@ -1,6 +1,9 @@
 """playcall.codegen: a controller as C99 or dependency-free Python code (docs/codegen.md).
 
-:func:`generate` writes the files; :func:`render` returns their text. The controller is
+:func:`generate` writes the files; :func:`render` returns their text. Each language is a
+:class:`~playcall.codegen.target.Target` in :data:`TARGETS`, rendering one
+:class:`~playcall.codegen.target.Program` (the plan and the ``bdd`` mode's node table,
+computed once for every language). The controller is
 an explicit :class:`~playcall.controller.model.Controller` or a
 :class:`~playcall.controller.symbolic.SymbolicController` (what
 :func:`playcall.controller.jsonio.load_controller` returns), in one of two modes:
@@ -24,23 +27,35 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
+from playcall.codegen.c import C
 from playcall.codegen.exprs import CodegenError
 from playcall.codegen.names import prefix_for
-from playcall.codegen.plan import Layout, Mode, Plan, make_plan
+from playcall.codegen.plan import Layout, Mode
+from playcall.codegen.python import PYTHON
+from playcall.codegen.target import Program, Target, make_program
 from playcall.controller.symbolic import AnyController
 from playcall.files import write_atomic
-
-if TYPE_CHECKING:
-    from playcall.codegen.bdd import BddTable
-    from playcall.codegen.symbolic import SymbolicTable
 
 Progress = Callable[[str], None]
 
 Language = Literal["c", "python"]
 
-__all__ = ["CodegenError", "Language", "Layout", "Mode", "generate", "render"]
+TARGETS: dict[str, Target] = {target.name: target for target in (C, PYTHON)}
+"""The code generation targets by name (``--lang``)."""
+
+__all__ = [
+    "TARGETS",
+    "CodegenError",
+    "Language",
+    "Layout",
+    "Mode",
+    "Program",
+    "Target",
+    "generate",
+    "render",
+]
 
 
 def _check_prefix(prefix: str) -> str:
@@ -65,31 +80,12 @@ def render(
     """The generated files as ``{file name: text}``: ``{prefix}.h`` and ``{prefix}.c`` for
     C, ``{prefix}.py`` for Python. ``progress`` receives short notes while the symbolic
     mode builds its BDDs."""
-    if lang not in ("c", "python"):
-        raise CodegenError(f"unknown language '{lang}' (use c or python)")
+    target = TARGETS.get(lang)
+    if target is None:
+        raise CodegenError(f"unknown language '{lang}' (use {' or '.join(TARGETS)})")
     prefix = _check_prefix(prefix)
-    plan = make_plan(controller, mode=mode, layout=layout)
-    table = _bdd(plan, progress)
-    if lang == "c":
-        from playcall.codegen.c import render_c
-
-        header, source = render_c(plan, prefix, table)
-        return {f"{prefix}.h": header, f"{prefix}.c": source}
-    from playcall.codegen.python import render_python
-
-    return {f"{prefix}.py": render_python(plan, table)}
-
-
-def _bdd(plan: Plan, progress: Progress | None) -> BddTable | SymbolicTable | None:
-    if plan.mode != "bdd":
-        return None
-    if plan.symbolic is not None:
-        from playcall.codegen.symbolic import build_symbolic_table
-
-        return build_symbolic_table(plan.symbolic, progress)
-    from playcall.codegen.bdd import build_bdd_table
-
-    return build_bdd_table(plan)
+    program = make_program(controller, mode=mode, prefix=prefix, layout=layout, progress=progress)
+    return target.render(program)
 
 
 def generate(

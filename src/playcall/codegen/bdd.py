@@ -28,61 +28,20 @@ from dataclasses import dataclass
 from typing import Any
 
 from playcall.codegen.exprs import CodegenError
+from playcall.codegen.nodes import BitField, NodeTable, StepBits, export_nodes
 from playcall.codegen.plan import KEY_LIMIT, Plan
-
-
-@dataclass(frozen=True, slots=True)
-class BitField:
-    position: int  # variable position, or -1 for the goal counter
-    offset: int  # first bit in the bit vector
-    width: int
-    low: int
+from playcall.spec.bits import BitLayout
+from playcall.symbolic.backend import union
 
 
 @dataclass(frozen=True)
-class BddTable:
-    bit_count: int
-    current: tuple[BitField, ...]  # every variable, spec order
-    goal: BitField
-    next_inputs: tuple[BitField, ...]  # the inputs, input order
-    var: tuple[int, ...]  # per node: bit index (terminals: bit_count)
-    low: tuple[int, ...]
-    high: tuple[int, ...]
-    defined: int  # root
-    outputs: tuple[tuple[int, ...], ...]  # per output (output order): roots, LSB first
-    goal_roots: tuple[int, ...]
-    goal_count: int
+class BddTable(NodeTable):
+    """The node table of an explicit machine, with the index that finds the successor's
+    state id: ``value_keys``, the sorted (valuation key, state id) pairs."""
+
     value_weights: tuple[int, ...]  # per variable (spec order); the goal's weight is 1
     value_space: int
     value_keys: tuple[tuple[int, int], ...]  # sorted (valuation key, state id)
-
-    @property
-    def node_count(self) -> int:
-        return len(self.var)
-
-    def evaluate(self, root: int, bits: list[int]) -> int:
-        node = root
-        for _ in range(self.bit_count + 1):
-            if node <= 1:
-                break
-            node = self.high[node] if bits[self.var[node]] else self.low[node]
-        return node
-
-
-def _width(size: int) -> int:
-    return (size - 1).bit_length()
-
-
-def _or_all(bdd: Any, items: list[Any]) -> Any:
-    if not items:
-        return bdd.false
-    layer = items
-    while len(layer) > 1:
-        nxt = [layer[k] | layer[k + 1] for k in range(0, len(layer) - 1, 2)]
-        if len(layer) % 2:
-            nxt.append(layer[-1])
-        layer = nxt
-    return layer[0]
 
 
 def _bits(value: int, field: BitField) -> Iterable[tuple[int, bool]]:
@@ -91,7 +50,9 @@ def _bits(value: int, field: BitField) -> Iterable[tuple[int, bool]]:
         yield field.offset + b, bool((code >> b) & 1)
 
 
-def state_bits(table: BddTable, values: tuple[int, ...], goal: int, inputs: list[int]) -> list[int]:
+def state_bits(
+    table: NodeTable, values: tuple[int, ...], goal: int, inputs: list[int]
+) -> list[int]:
     """The bit vector of (current valuation, goal, next input values in input order)."""
     bits = [0] * table.bit_count
     for field in table.current:
@@ -118,18 +79,9 @@ def build_bdd_table(plan: Plan) -> BddTable:
             )
         seen[(row, goal)] = s
     goal_count = max(plan.state_goals) + 1
-    offset = 0
-    current: list[BitField] = []
-    for v in plan.variables:
-        current.append(BitField(v.position, offset, _width(v.size), v.low))
-        offset += _width(v.size)
-    goal_field = BitField(-1, offset, _width(goal_count), 0)
-    offset += goal_field.width
-    next_inputs: list[BitField] = []
-    for v in plan.inputs:
-        next_inputs.append(BitField(v.position, offset, _width(v.size), v.low))
-        offset += _width(v.size)
-    bit_count = offset
+    step = StepBits.of(BitLayout.of(plan.spec), goal_count)
+    current, goal_field, next_inputs = step.current, step.goal, step.next_inputs
+    bit_count = step.bit_count
 
     weights = [0] * len(plan.variables)
     space = goal_count
@@ -171,13 +123,13 @@ def build_bdd_table(plan: Plan) -> BddTable:
 
     def input_set(keys: frozenset[int]) -> Any:
         if keys not in memo:
-            memo[keys] = _or_all(bdd, [input_cube(k) for k in sorted(keys)])
+            memo[keys] = union(bdd.false, [input_cube(k) for k in sorted(keys)])
         return memo[keys]
 
     # the functions: defined, then every output bit, then every goal bit
     selectors: list[tuple[int, int]] = []  # (variable position or -1, bit)
     for v in plan.outputs:
-        selectors.extend((v.position, b) for b in range(_width(v.size)))
+        selectors.extend((v.position, b) for b in range(current[v.position].width))
     selectors.extend((-1, b) for b in range(goal_field.width))
     lows = {v.position: v.low for v in plan.variables}
     parts: list[list[Any]] = [[] for _ in range(len(selectors) + 1)]
@@ -206,7 +158,7 @@ def build_bdd_table(plan: Plan) -> BddTable:
             )
             if ones:
                 parts[j + 1].append(here & input_set(ones))
-    functions = [_or_all(bdd, p) for p in parts]
+    functions = [union(bdd.false, p) for p in parts]
     defined = functions[0]
     if bdd.count(defined, nvars=bit_count) != plan.transition_count:
         raise CodegenError("internal error: the transition BDD does not count the transitions")
@@ -220,38 +172,14 @@ def build_bdd_table(plan: Plan) -> BddTable:
     cudd.reorder(bdd)
 
     # export without complement edges
-    index: dict[int, int] = {int(bdd.false): 0, int(bdd.true): 1}
-    var_of: list[int] = [bit_count, bit_count]
-    low_of: list[int] = [0, 1]
-    high_of: list[int] = [0, 1]
     bit_index = {name: k for k, name in enumerate(names)}
-
-    def export(root: Any) -> int:
-        stack = [root]
-        while stack:
-            u = stack[-1]
-            if int(u) in index:
-                stack.pop()
-                continue
-            name = u.var
-            lo = bdd.let({name: False}, u)
-            hi = bdd.let({name: True}, u)
-            missing = [w for w in (lo, hi) if int(w) not in index]
-            if missing:
-                stack.extend(missing)
-                continue
-            stack.pop()
-            index[int(u)] = len(var_of)
-            var_of.append(bit_index[name])
-            low_of.append(index[int(lo)])
-            high_of.append(index[int(hi)])
-        return index[int(root)]
-
-    roots = [export(f) for f in functions]
+    var_of, low_of, high_of, roots = export_nodes(
+        bdd, functions, bit_index.__getitem__, bit_count, low_first=False
+    )
     output_roots: list[tuple[int, ...]] = []
     cursor = 1
     for v in plan.outputs:
-        width = _width(v.size)
+        width = current[v.position].width
         output_roots.append(tuple(roots[cursor : cursor + width]))
         cursor += width
     goal_roots = tuple(roots[cursor:])

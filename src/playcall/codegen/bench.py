@@ -27,8 +27,10 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 from playcall.codegen import render
 from playcall.codegen.c import CNames
@@ -201,17 +203,24 @@ def _time_c(
     return result
 
 
+def _walk(
+    controller: Any, make: Callable[[Any, int, int], list[tuple[int, ...]]], n_steps: int, seed: int
+) -> tuple[list[tuple[int, ...]], list[dict[str, int]]]:
+    """The input walk of ``n_steps`` steps, as value tuples and as input dictionaries."""
+    if n_steps < 1:
+        raise ValueError("n_steps must be at least 1")
+    walk = make(controller, n_steps, seed)
+    names = [v.name for v in controller.spec.inputs]
+    return walk, [dict(zip(names, w, strict=True)) for w in walk]
+
+
 def symbolic_step_latency(
     controller: SymbolicController, n_steps: int, *, seed: int = 0
 ) -> dict[str, float]:
     """Nanoseconds per step of a symbolic controller: ``executor``
     (:class:`SymbolicExecutor`), ``python_bdd`` and, with gcc, ``c_bdd`` (the symbolic
     mode from its BDDs)."""
-    if n_steps < 1:
-        raise ValueError("n_steps must be at least 1")
-    walk = symbolic_input_walk(controller, n_steps, seed)
-    names = [v.name for v in controller.spec.inputs]
-    dicts = [dict(zip(names, w, strict=True)) for w in walk]
+    walk, dicts = _walk(controller, symbolic_input_walk, n_steps, seed)
     result: dict[str, float] = {}
     executor = SymbolicExecutor(controller)
     executor.reset(dicts[0])
@@ -231,11 +240,7 @@ def step_latency(controller: Controller, n_steps: int, *, seed: int = 0) -> dict
     """Nanoseconds per step: ``executor``, ``python``, ``python_bdd``, and, with gcc,
     ``c`` and ``c_bdd``. The Python figures come from one pass over the walk, the C ones
     from the best of five."""
-    if n_steps < 1:
-        raise ValueError("n_steps must be at least 1")
-    walk = input_walk(controller, n_steps, seed)
-    names = [v.name for v in controller.spec.inputs]
-    dicts = [dict(zip(names, w, strict=True)) for w in walk]
+    walk, dicts = _walk(controller, input_walk, n_steps, seed)
     result: dict[str, float] = {}
     executor = Executor(controller)
     executor.reset(dicts[0])

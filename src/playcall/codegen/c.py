@@ -8,6 +8,10 @@ resynchronisation. The symbolic mode from a symbolic controller (:class:`_Symbol
 reproduces :class:`playcall.runtime.symbolic.SymbolicExecutor` in the same way, except
 that it has no state ids (``state`` is 0 under the controller). It compiles cleanly with
 ``gcc -std=c99 -Wall -Wextra -Werror -pedantic``.
+
+Why one module of this size: the header, the source and the two modes' emitters write one
+C program whose declarations refer to each other; the symbolic emitter overrides only the
+mode's tables and lookups of the explicit one.
 """
 
 from __future__ import annotations
@@ -18,8 +22,10 @@ from playcall import __version__
 from playcall.codegen.bdd import BddTable
 from playcall.codegen.exprs import safety_expression
 from playcall.codegen.names import c_comment, c_string, escape_all
+from playcall.codegen.nodes import BitField, NodeTable
 from playcall.codegen.plan import Plan, VarInfo
 from playcall.codegen.symbolic import SymbolicTable
+from playcall.codegen.target import Program
 
 _RESERVED_FIELDS = ("unused_",)
 
@@ -313,15 +319,12 @@ class _Emitter:
 
     def _bdd_tables(self, b: BddTable) -> list[str]:
         p = self.p
-        node_t = ctype(0, b.node_count)
         vkey_t = ctype(0, max(b.value_space - 1, 0))
         return [
             "",
             f"/* BDD node table: {b.node_count} nodes over {b.bit_count} bits; 0 = false,",
             "   1 = true; node k reads bit bdd_var[k] and goes to bdd_high[k] if set. */",
-            *_array(f"{p}_bdd_var", ctype(0, b.bit_count), b.var),
-            *_array(f"{p}_bdd_low", node_t, b.low),
-            *_array(f"{p}_bdd_high", node_t, b.high),
+            *self._node_arrays(b),
             "/* state ids by valuation key (full valuation and goal), sorted */",
             f"typedef {vkey_t} {p}_vkey_t;",
             *_array(f"{p}_vkey", vkey_t, [k for k, _ in b.value_keys]),
@@ -501,17 +504,8 @@ class _Emitter:
     def _bdd_successor(self, b: BddTable) -> list[str]:
         plan, p, P = self.plan, self.p, self.P
         out = self._bsearch("vkey_lower_bound", f"{p}_vkey_t")
+        out += self._bdd_eval(b)
         out += [
-            f"static int {p}_bdd_eval(uint32_t root, const uint8_t *bits) {{",
-            "    uint32_t u = root;",
-            "    uint32_t k;",
-            f"    for (k = 0; k < {b.bit_count + 1}u && u > 1u; k++) {{",
-            f"        u = bits[{p}_bdd_var[u]] ? (uint32_t){p}_bdd_high[u]",
-            f"                                  : (uint32_t){p}_bdd_low[u];",
-            "    }",
-            "    return (int)u;",
-            "}",
-            "",
             f"static int32_t {p}_successor(const {p}_state_t *s, const int32_t *given, "
             f"{p}_key_t key) {{",
             f"    uint8_t bits[{max(b.bit_count, 1)}];",
@@ -520,24 +514,8 @@ class _Emitter:
             f"    {p}_vkey_t vkey = 0;",
             "    uint32_t k;",
             "    (void)key;",
+            *self._fill_bits(b, "s->values", "s->goal", "given"),
         ]
-        if b.bit_count == 0:
-            out.append("    bits[0] = 0;")
-
-        def fill(field_offset: int, width: int, expr: str, low: int) -> None:
-            for bit in range(width):
-                shifted = (
-                    f"((uint32_t)({expr} - ({low})) >> {bit})"
-                    if bit
-                    else f"(uint32_t)({expr} - ({low}))"
-                )
-                out.append(f"    bits[{field_offset + bit}] = (uint8_t)({shifted} & 1u);")
-
-        for field in b.current:
-            fill(field.offset, field.width, f"s->values[{field.position}]", field.low)
-        fill(b.goal.offset, b.goal.width, "s->goal", 0)
-        for field in b.next_inputs:
-            fill(field.offset, field.width, f"given[{field.position}]", field.low)
         out += [
             f"    if (!{p}_bdd_eval({b.defined}u, bits)) {{",
             "        return -1;",
@@ -547,13 +525,9 @@ class _Emitter:
             "    }",
         ]
 
-        def decode(roots: tuple[int, ...], low: int) -> str:
-            terms = [f"({p}_bdd_eval({r}u, bits) << {bit})" for bit, r in enumerate(roots)]
-            return f"({low})" if not terms else f"({low}) + (" + " | ".join(terms) + ")"
-
         for v, roots in zip(plan.outputs, b.outputs, strict=True):
-            out.append(f"    nxt[{v.position}] = (int32_t)({decode(roots, v.low)});")
-        out.append(f"    goal = (int32_t)({decode(b.goal_roots, 0)});")
+            out.append(f"    nxt[{v.position}] = (int32_t)({self._decode(roots, v.low)});")
+        out.append(f"    goal = (int32_t)({self._decode(b.goal_roots, 0)});")
         for v in plan.variables:
             out.append(
                 f"    vkey = ({p}_vkey_t)(vkey * ({p}_vkey_t){v.size}u + "
@@ -570,6 +544,56 @@ class _Emitter:
             "",
         ]
         return out
+
+    # --- the node tables of the bdd mode (both builders) -------------------------------
+
+    def _node_arrays(self, t: NodeTable) -> list[str]:
+        p = self.p
+        node_t = ctype(0, t.node_count)
+        return [
+            *_array(f"{p}_bdd_var", ctype(0, t.bit_count), t.var),
+            *_array(f"{p}_bdd_low", node_t, t.low),
+            *_array(f"{p}_bdd_high", node_t, t.high),
+        ]
+
+    def _bdd_eval(self, t: NodeTable) -> list[str]:
+        p = self.p
+        return [
+            f"static int {p}_bdd_eval(uint32_t root, const uint8_t *bits) {{",
+            "    uint32_t u = root;",
+            "    uint32_t k;",
+            f"    for (k = 0; k < {t.bit_count + 1}u && u > 1u; k++) {{",
+            f"        u = bits[{p}_bdd_var[u]] ? (uint32_t){p}_bdd_high[u]",
+            f"                                  : (uint32_t){p}_bdd_low[u];",
+            "    }",
+            "    return (int)u;",
+            "}",
+            "",
+        ]
+
+    def _fill_bits(self, t: NodeTable, cur: str, goal: str, given: str) -> list[str]:
+        """Statements setting ``bits`` to the step's bit vector from the C arrays ``cur``
+        (valuation) and ``given`` (next inputs) and the goal counter ``goal``."""
+        out = ["    bits[0] = 0;"] if t.bit_count == 0 else []
+
+        def fill(field: BitField, expr: str) -> None:
+            for bit in range(field.width):
+                shifted = f"(uint32_t)({expr} - ({field.low}))"
+                if bit:
+                    shifted = f"({shifted} >> {bit})"
+                out.append(f"    bits[{field.offset + bit}] = (uint8_t)({shifted} & 1u);")
+
+        for field in t.current:
+            fill(field, f"{cur}[{field.position}]")
+        fill(t.goal, goal)
+        for field in t.next_inputs:
+            fill(field, f"{given}[{field.position}]")
+        return out
+
+    def _decode(self, roots: tuple[int, ...], low: int) -> str:
+        p = self.p
+        terms = [f"({p}_bdd_eval({r}u, bits) << {bit})" for bit, r in enumerate(roots)]
+        return f"({low})" if not terms else f"({low}) + (" + " | ".join(terms) + ")"
 
     def _resync(self) -> list[str]:
         plan, p, P = self.plan, self.p, self.P
@@ -720,6 +744,48 @@ class _Emitter:
         ]
         return out
 
+    # --- init and step: the executor's rules, with the mode's lookups -----------------
+
+    def _init_locals(self) -> list[str]:
+        return ["    int32_t id;"]
+
+    def _init_enter(self) -> list[str]:
+        p = self.p
+        return [
+            f"    id = {p}_initial({p}_input_key(given));",
+            "    if (id >= 0) {",
+            f"        {p}_enter(s, id);",
+        ]
+
+    def _step_locals(self) -> list[str]:
+        p, P = self.p, self.P
+        return [f"    int rc = {P}_FALLBACK;", "    int32_t next;", f"    {p}_key_t key;"]
+
+    def _step_key(self) -> list[str]:
+        p = self.p
+        return [f"    key = {p}_input_key(given);"]
+
+    def _step_enter(self) -> list[str]:
+        p = self.p
+        return [
+            f"        next = {p}_successor(s, given, key);",
+            "        if (next >= 0) {",
+            f"            {p}_enter(s, next);",
+        ]
+
+    def _step_resync(self) -> list[str]:
+        p, P = self.p, self.P
+        return [
+            "    } else {",
+            f"        next = {p}_resync(s->values, key);",
+            "        if (next >= 0) {",
+            f"            {p}_enter(s, next);",
+            f"            {p}_store_outputs(out, s->values);",
+            f"            return {P}_RESYNCHRONIZED;",
+            "        }",
+            "    }",
+        ]
+
     def _api(self) -> list[str]:
         plan, p, P = self.plan, self.p, self.P
         nviol = max(len(self.env), 1)
@@ -728,17 +794,34 @@ class _Emitter:
             "        s->violated[k] = 0;",
             "    }",
         ]
-        out = [
-            f"int {p}_init({p}_state_t *s, const {p}_inputs_t *in, {p}_outputs_t *out) {{",
-            f"    int32_t given[{P}_NV];",
-            "    int32_t id;",
-            "    uint32_t k;",
+        checks = [
             "    if (s == NULL || in == NULL || out == NULL) {",
             f"        return {P}_ERR_NULL;",
             "    }",
+        ]
+        in_range = [
             f"    if (!{p}_check_inputs(in)) {{",
             f"        return {P}_ERR_RANGE;",
             "    }",
+        ]
+
+        def fallback(source: str) -> list[str]:
+            return [
+                f"    for (k = 0; k < {P}_NV; k++) {{",
+                f"        s->values[k] = {source}[k];",
+                "    }",
+                "    s->state = -1;",
+                "    s->goal = -1;",
+                f"    {p}_store_outputs(out, s->values);",
+            ]
+
+        out = [
+            f"int {p}_init({p}_state_t *s, const {p}_inputs_t *in, {p}_outputs_t *out) {{",
+            f"    int32_t given[{P}_NV];",
+            *self._init_locals(),
+            "    uint32_t k;",
+            *checks,
+            *in_range,
             f"    for (k = 0; k < {P}_NV; k++) {{",
             "        given[k] = 0;",
             "    }",
@@ -750,47 +833,32 @@ class _Emitter:
             f"    s->ready = {P}_READY;",
             "    s->step = 0;",
             *clear,
-            f"    id = {p}_initial({p}_input_key(given));",
-            "    if (id >= 0) {",
-            f"        {p}_enter(s, id);",
+            *self._init_enter(),
             f"        {p}_store_outputs(out, s->values);",
             f"        return {P}_OK;",
             "    }",
-            f"    for (k = 0; k < {P}_NV; k++) {{",
-            "        s->values[k] = given[k];",
-            "    }",
-            "    s->state = -1;",
-            "    s->goal = -1;",
-            f"    {p}_store_outputs(out, s->values);",
+            *fallback("given"),
             f"    return {P}_ASSUMPTION_VIOLATION | {P}_FALLBACK;",
             "}",
             "",
             f"int {p}_step({p}_state_t *s, const {p}_inputs_t *in, {p}_outputs_t *out) {{",
             f"    int32_t given[{P}_NV];",
             f"    int32_t chosen[{P}_NV];",
-            f"    int rc = {P}_FALLBACK;",
-            "    int32_t next;",
-            f"    {p}_key_t key;",
+            *self._step_locals(),
             "    uint32_t k;",
-            "    if (s == NULL || in == NULL || out == NULL) {",
-            f"        return {P}_ERR_NULL;",
-            "    }",
+            *checks,
             f"    if (s->ready != {P}_READY) {{",
             f"        return {P}_ERR_NOT_INITIALIZED;",
             "    }",
-            f"    if (!{p}_check_inputs(in)) {{",
-            f"        return {P}_ERR_RANGE;",
-            "    }",
+            *in_range,
             f"    for (k = 0; k < {P}_NV; k++) {{",
             "        given[k] = s->values[k];",
             "    }",
             f"    {p}_load_inputs(given, in);",
-            f"    key = {p}_input_key(given);",
+            *self._step_key(),
             "    s->step++;",
             "    if (s->state >= 0) {",
-            f"        next = {p}_successor(s, given, key);",
-            "        if (next >= 0) {",
-            f"            {p}_enter(s, next);",
+            *self._step_enter(),
             *["    " + line for line in clear],
             f"            {p}_store_outputs(out, s->values);",
             f"            return {P}_OK;",
@@ -799,23 +867,11 @@ class _Emitter:
             f"        (void){p}_env_violations(s->values, given, s->violated);",
             f"    }} else if ({p}_env_violations(s->values, given, s->violated) > 0) {{",
             f"        rc |= {P}_ASSUMPTION_VIOLATION;",
-            "    } else {",
-            f"        next = {p}_resync(s->values, key);",
-            "        if (next >= 0) {",
-            f"            {p}_enter(s, next);",
-            f"            {p}_store_outputs(out, s->values);",
-            f"            return {P}_RESYNCHRONIZED;",
-            "        }",
-            "    }",
+            *self._step_resync(),
             f"    if ({p}_choose(s->values, given, chosen)) {{",
             f"        rc |= {P}_UNSAFE_FALLBACK;",
             "    }",
-            f"    for (k = 0; k < {P}_NV; k++) {{",
-            "        s->values[k] = chosen[k];",
-            "    }",
-            "    s->state = -1;",
-            "    s->goal = -1;",
-            f"    {p}_store_outputs(out, s->values);",
+            *fallback("chosen"),
             "    return rc;",
             "}",
         ]
@@ -856,15 +912,12 @@ class _SymbolicEmitter(_Emitter):
         ]
 
     def _tables(self) -> list[str]:
-        t, p = self.table, self.p
-        node_t = ctype(0, t.node_count)
+        t = self.table
         out = [
             f"/* BDD node table: {t.node_count} nodes over {t.bit_count} bits (the current",
             "   valuation, the goal counter, the next inputs); 0 = false, 1 = true; node k",
             "   reads bit bdd_var[k] and goes to bdd_high[k] if it is set, else bdd_low[k]. */",
-            *_array(f"{p}_bdd_var", ctype(0, t.bit_count), t.var),
-            *_array(f"{p}_bdd_low", node_t, t.low),
-            *_array(f"{p}_bdd_high", node_t, t.high),
+            *self._node_arrays(t),
         ]
         out += self._fallback_tables()
         out.append("")
@@ -884,44 +937,16 @@ class _SymbolicEmitter(_Emitter):
             "",
         ]
 
-    def _decode(self, roots: tuple[int, ...], low: int) -> str:
-        p = self.p
-        terms = [f"({p}_bdd_eval({r}u, bits) << {bit})" for bit, r in enumerate(roots)]
-        return f"({low})" if not terms else f"({low}) + (" + " | ".join(terms) + ")"
-
     def _lookups(self) -> list[str]:
         t, plan, p, P = self.table, self.plan, self.p, self.P
         nbits = max(t.bit_count, 1)
-        out = [
-            f"static int {p}_bdd_eval(uint32_t root, const uint8_t *bits) {{",
-            "    uint32_t u = root;",
-            "    uint32_t k;",
-            f"    for (k = 0; k < {t.bit_count + 1}u && u > 1u; k++) {{",
-            f"        u = bits[{p}_bdd_var[u]] ? (uint32_t){p}_bdd_high[u]",
-            f"                                  : (uint32_t){p}_bdd_low[u];",
-            "    }",
-            "    return (int)u;",
-            "}",
-            "",
+        out = self._bdd_eval(t)
+        out += [
             "/* the bit vector of (current valuation, goal counter, next inputs) */",
             f"static void {p}_bdd_bits(uint8_t *bits, const int32_t *cur, int32_t goal, "
             "const int32_t *given) {",
+            *self._fill_bits(t, "cur", "goal", "given"),
         ]
-
-        def fill(offset: int, width: int, expr: str, low: int) -> None:
-            for bit in range(width):
-                shifted = f"(uint32_t)({expr} - ({low}))"
-                if bit:
-                    shifted = f"({shifted} >> {bit})"
-                out.append(f"    bits[{offset + bit}] = (uint8_t)({shifted} & 1u);")
-
-        if t.bit_count == 0:
-            out.append("    bits[0] = 0;")
-        for field in t.current:
-            fill(field.offset, field.width, f"cur[{field.position}]", field.low)
-        fill(t.goal.offset, t.goal.width, "goal", 0)
-        for field in t.next_inputs:
-            fill(field.offset, field.width, f"given[{field.position}]", field.low)
         out += ["    (void)cur;", "    (void)goal;", "    (void)given;", "}", ""]
         out += [
             "/* the step from the bits: 0 if no move is allowed (the inputs are not",
@@ -1002,113 +1027,59 @@ class _SymbolicEmitter(_Emitter):
             "",
         ]
 
-    def _api(self) -> list[str]:
-        plan, p, P = self.plan, self.p, self.P
-        nviol = max(len(self.env), 1)
-        clear = [
-            f"    for (k = 0; k < {nviol}u; k++) {{",
-            "        s->violated[k] = 0;",
-            "    }",
-        ]
-        out = [
-            f"int {p}_init({p}_state_t *s, const {p}_inputs_t *in, {p}_outputs_t *out) {{",
-            f"    int32_t given[{P}_NV];",
-            f"    int32_t values[{P}_NV];",
-            "    int32_t goal;",
-            "    uint32_t k;",
-            "    if (s == NULL || in == NULL || out == NULL) {",
-            f"        return {P}_ERR_NULL;",
-            "    }",
-            f"    if (!{p}_check_inputs(in)) {{",
-            f"        return {P}_ERR_RANGE;",
-            "    }",
-            f"    for (k = 0; k < {P}_NV; k++) {{",
-            "        given[k] = 0;",
-            "    }",
-        ]
-        for v in plan.outputs:
-            out.append(f"    given[{v.position}] = {v.low};")
-        out += [
-            f"    {p}_load_inputs(given, in);",
-            f"    s->ready = {P}_READY;",
-            "    s->step = 0;",
-            *clear,
+    def _init_locals(self) -> list[str]:
+        return [f"    int32_t values[{self.P}_NV];", "    int32_t goal;"]
+
+    def _init_enter(self) -> list[str]:
+        p = self.p
+        return [
             f"    if ({p}_initial(given, values, &goal)) {{",
             f"        {p}_enter_values(s, values, goal);",
-            f"        {p}_store_outputs(out, s->values);",
-            f"        return {P}_OK;",
-            "    }",
-            f"    for (k = 0; k < {P}_NV; k++) {{",
-            "        s->values[k] = given[k];",
-            "    }",
-            "    s->state = -1;",
-            "    s->goal = -1;",
-            f"    {p}_store_outputs(out, s->values);",
-            f"    return {P}_ASSUMPTION_VIOLATION | {P}_FALLBACK;",
-            "}",
-            "",
-            f"int {p}_step({p}_state_t *s, const {p}_inputs_t *in, {p}_outputs_t *out) {{",
-            f"    int32_t given[{P}_NV];",
-            f"    int32_t chosen[{P}_NV];",
-            f"    int32_t nxt[{P}_NV];",
-            "    int32_t goal;",
-            f"    int rc = {P}_FALLBACK;",
-            "    uint32_t k;",
-            "    if (s == NULL || in == NULL || out == NULL) {",
-            f"        return {P}_ERR_NULL;",
-            "    }",
-            f"    if (s->ready != {P}_READY) {{",
-            f"        return {P}_ERR_NOT_INITIALIZED;",
-            "    }",
-            f"    if (!{p}_check_inputs(in)) {{",
-            f"        return {P}_ERR_RANGE;",
-            "    }",
-            f"    for (k = 0; k < {P}_NV; k++) {{",
-            "        given[k] = s->values[k];",
-            "    }",
-            f"    {p}_load_inputs(given, in);",
-            "    s->step++;",
-            "    if (s->state >= 0) {",
+        ]
+
+    def _step_locals(self) -> list[str]:
+        P = self.P
+        return [f"    int32_t nxt[{P}_NV];", "    int32_t goal;", f"    int rc = {P}_FALLBACK;"]
+
+    def _step_key(self) -> list[str]:
+        return []
+
+    def _step_enter(self) -> list[str]:
+        p = self.p
+        return [
             f"        if ({p}_successor(s->values, s->goal, given, nxt, &goal)) {{",
             f"            {p}_enter_values(s, nxt, goal);",
-            *["    " + line for line in clear],
-            f"            {p}_store_outputs(out, s->values);",
-            f"            return {P}_OK;",
-            "        }",
-            f"        rc |= {P}_ASSUMPTION_VIOLATION;",
-            f"        (void){p}_env_violations(s->values, given, s->violated);",
-            f"    }} else if ({p}_env_violations(s->values, given, s->violated) > 0) {{",
-            f"        rc |= {P}_ASSUMPTION_VIOLATION;",
+        ]
+
+    def _step_resync(self) -> list[str]:
+        p, P = self.p, self.P
+        return [
             f"    }} else if ({p}_resync(s->values, given, nxt, &goal)) {{",
             f"        {p}_enter_values(s, nxt, goal);",
             f"        {p}_store_outputs(out, s->values);",
             f"        return {P}_RESYNCHRONIZED;",
             "    }",
-            f"    if ({p}_choose(s->values, given, chosen)) {{",
-            f"        rc |= {P}_UNSAFE_FALLBACK;",
-            "    }",
-            f"    for (k = 0; k < {P}_NV; k++) {{",
-            "        s->values[k] = chosen[k];",
-            "    }",
-            "    s->state = -1;",
-            "    s->goal = -1;",
-            f"    {p}_store_outputs(out, s->values);",
-            "    return rc;",
-            "}",
         ]
-        return out
 
 
-def render_c(
-    plan: Plan, prefix: str, bdd: BddTable | SymbolicTable | None = None
-) -> tuple[str, str]:
-    """The header and the source text for ``plan`` (names ``{prefix}.h``/``{prefix}.c``)."""
-    emitter: _Emitter
-    if isinstance(bdd, SymbolicTable):
-        emitter = _SymbolicEmitter(plan, prefix, bdd)
-    else:
-        emitter = _Emitter(plan, prefix, bdd)
-    return emitter.header(), emitter.source(f"{prefix}.h")
+class CTarget:
+    """The C99 target (:class:`~playcall.codegen.target.Target`): ``{prefix}.h`` and
+    ``{prefix}.c``."""
+
+    name = "c"
+
+    def render(self, program: Program) -> dict[str, str]:
+        plan, prefix = program.plan, program.prefix
+        emitter: _Emitter
+        if isinstance(program.table, SymbolicTable):
+            emitter = _SymbolicEmitter(plan, prefix, program.table)
+        else:
+            emitter = _Emitter(plan, prefix, program.table)
+        header = f"{prefix}.h"
+        return {header: emitter.header(), f"{prefix}.c": emitter.source(header)}
+
+
+C = CTarget()
 
 
 def render_driver(plan: Plan, prefix: str) -> str:

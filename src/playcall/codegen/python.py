@@ -11,12 +11,16 @@ symbolic mode from a symbolic controller: :class:`playcall.runtime.symbolic.Symb
 from __future__ import annotations
 
 import pprint
+from dataclasses import dataclass
+from string import Template
 
 from playcall import __version__
-from playcall.codegen.bdd import BddTable, BitField
+from playcall.codegen.bdd import BddTable
 from playcall.codegen.exprs import safety_expression
+from playcall.codegen.nodes import BitField, NodeTable
 from playcall.codegen.plan import Plan
 from playcall.codegen.symbolic import SymbolicTable
+from playcall.codegen.target import Program
 
 _RUNTIME = '''
 
@@ -110,87 +114,6 @@ def _choose(cur, given):
             return candidate, False
     return held, True
 
-'''
-
-_MACHINE = '''
-
-class Machine:
-    """One running controller. ``state`` is the controller state id (-1 in fallback),
-    ``goal`` its goal counter (-1 in fallback), ``values`` the current full valuation
-    (a list in VARIABLES order), ``violated`` the labels of the environment safety
-    assumptions the last step broke."""
-
-    __slots__ = ("goal", "state", "step_count", "values", "violated")
-
-    def __init__(self):
-        self.state = -1
-        self.goal = -1
-        self.values = None
-        self.violated = ()
-        self.step_count = 0
-
-    def outputs(self):
-        values = self.values
-        return {name: values[pos] for name, pos in _OUTPUT_NAMES}
-
-    def valuation(self):
-        return dict(zip(VARIABLES, self.values))
-
-    def _enter(self, ident):
-        self.state = ident
-        self.goal = STATE_GOALS[ident]
-        self.values = list(STATE_VALUES[ident])
-        self.violated = ()
-
-    def init(self, inputs):
-        """Enter the initial state for these inputs: ``(OK, outputs)``, or
-        ``(ASSUMPTION_VIOLATION | FALLBACK, outputs)`` if they break the initial
-        condition (every output at the lowest value of its domain)."""
-        given = _read(inputs, _INIT_BASE)
-        self.step_count = 0
-        ident = _initial(_input_key(given))
-        if ident >= 0:
-            self._enter(ident)
-            return OK, self.outputs()
-        self.state = -1
-        self.goal = -1
-        self.values = given
-        self.violated = ()
-        return ASSUMPTION_VIOLATION | FALLBACK, self.outputs()
-
-    def step(self, inputs):
-        """One Mealy step: ``(code, outputs)``; code is OK, RESYNCHRONIZED, or FALLBACK
-        with ASSUMPTION_VIOLATION and UNSAFE_FALLBACK as they apply."""
-        cur = self.values
-        if cur is None:
-            raise RuntimeError("call init() before step()")
-        given = _read(inputs, cur)
-        key = _input_key(given)
-        self.step_count += 1
-        code = FALLBACK
-        if self.state >= 0:
-            nxt = _successor(self, given, key)
-            if nxt >= 0:
-                self._enter(nxt)
-                return OK, self.outputs()
-            code |= ASSUMPTION_VIOLATION
-            self.violated = _violations(cur, given)
-        else:
-            self.violated = _violations(cur, given)
-            if self.violated:
-                code |= ASSUMPTION_VIOLATION
-            else:
-                nxt = _resync(cur, key)
-                if nxt >= 0:
-                    self._enter(nxt)
-                    return RESYNCHRONIZED, self.outputs()
-        chosen, unsafe = _choose(cur, given)
-        if unsafe:
-            code |= UNSAFE_FALLBACK
-        self.state = -1
-        self.goal = -1
-        self.values = chosen
-        return code, self.outputs()
 '''
 
 _TABLE_SPARSE = """
@@ -313,13 +236,10 @@ def _resync(cur, given):
     return None
 """
 
-_MACHINE_SYMBOLIC = '''
+_MACHINE = Template('''
 
 class Machine:
-    """One running controller. ``state`` is 0 under the controller and -1 in fallback (the
-    symbolic mode has no state ids), ``goal`` the goal counter (-1 in fallback),
-    ``values`` the current full valuation (a list in VARIABLES order), ``violated`` the
-    labels of the environment safety assumptions the last step broke."""
+    """$doc"""
 
     __slots__ = ("goal", "state", "step_count", "values", "violated")
 
@@ -337,10 +257,7 @@ class Machine:
     def valuation(self):
         return dict(zip(VARIABLES, self.values))
 
-    def _enter(self, found):
-        self.values, self.goal = found
-        self.state = 0
-        self.violated = ()
+$enter        self.violated = ()
 
     def init(self, inputs):
         """Enter the initial state for these inputs: ``(OK, outputs)``, or
@@ -348,10 +265,7 @@ class Machine:
         condition (every output at the lowest value of its domain)."""
         given = _read(inputs, _INIT_BASE)
         self.step_count = 0
-        found = _initial(given)
-        if found is not None:
-            self._enter(found)
-            return OK, self.outputs()
+$initial            return OK, self.outputs()
         self.state = -1
         self.goal = -1
         self.values = given
@@ -365,13 +279,10 @@ class Machine:
         if cur is None:
             raise RuntimeError("call init() before step()")
         given = _read(inputs, cur)
-        self.step_count += 1
+$key        self.step_count += 1
         code = FALLBACK
         if self.state >= 0:
-            found = _bdd_next(_bdd_bits(cur, self.goal, given), given)
-            if found is not None:
-                self._enter(found)
-                return OK, self.outputs()
+$successor                return OK, self.outputs()
             code |= ASSUMPTION_VIOLATION
             self.violated = _violations(cur, given)
         else:
@@ -379,10 +290,7 @@ class Machine:
             if self.violated:
                 code |= ASSUMPTION_VIOLATION
             else:
-                found = _resync(cur, given)
-                if found is not None:
-                    self._enter(found)
-                    return RESYNCHRONIZED, self.outputs()
+$resync                    return RESYNCHRONIZED, self.outputs()
         chosen, unsafe = _choose(cur, given)
         if unsafe:
             code |= UNSAFE_FALLBACK
@@ -390,7 +298,78 @@ class Machine:
         self.goal = -1
         self.values = chosen
         return code, self.outputs()
-'''
+''')
+
+
+@dataclass(frozen=True, slots=True)
+class _Flavor:
+    """What the two modes' Machine classes differ in: how a state is entered and found
+    (an explicit state id, or the symbolic mode's (valuation, goal) pair)."""
+
+    doc: str
+    enter: str
+    found: tuple[str, str]  # the variables holding what init and step looked up
+    missing: str  # the test of a failed lookup
+    initial: str
+    successor: str
+    resync: str
+    key: bool  # compute the input key
+
+    def machine(self) -> str:
+        def lookup(var: str, call: str, indent: int) -> str:
+            pad = " " * indent
+            return (
+                f"{pad}{var} = {call}\n{pad}if {var} {self.missing}:\n{pad}    self._enter({var})\n"
+            )
+
+        return _MACHINE.substitute(
+            doc=self.doc,
+            enter=self.enter,
+            initial=lookup(self.found[0], self.initial, 8),
+            key="        key = _input_key(given)\n" if self.key else "",
+            successor=lookup(self.found[1], self.successor, 12),
+            resync=lookup(self.found[1], self.resync, 16),
+        )
+
+
+_EXPLICIT = _Flavor(
+    doc=(
+        "One running controller. ``state`` is the controller state id (-1 in fallback),\n"
+        "    ``goal`` its goal counter (-1 in fallback), ``values`` the current full valuation\n"
+        "    (a list in VARIABLES order), ``violated`` the labels of the environment safety\n"
+        "    assumptions the last step broke."
+    ),
+    enter="""    def _enter(self, ident):
+        self.state = ident
+        self.goal = STATE_GOALS[ident]
+        self.values = list(STATE_VALUES[ident])
+""",
+    found=("ident", "nxt"),
+    missing=">= 0",
+    initial="_initial(_input_key(given))",
+    successor="_successor(self, given, key)",
+    resync="_resync(cur, key)",
+    key=True,
+)
+
+_SYMBOLIC_FLAVOR = _Flavor(
+    doc=(
+        "One running controller. ``state`` is 0 under the controller and -1 in fallback "
+        "(the\n    symbolic mode has no state ids), ``goal`` the goal counter (-1 in fallback),\n"
+        "    ``values`` the current full valuation (a list in VARIABLES order), ``violated`` "
+        "the\n    labels of the environment safety assumptions the last step broke."
+    ),
+    enter="""    def _enter(self, found):
+        self.values, self.goal = found
+        self.state = 0
+""",
+    found=("found", "found"),
+    missing="is not None",
+    initial="_initial(given)",
+    successor="_bdd_next(_bdd_bits(cur, self.goal, given), given)",
+    resync="_resync(cur, given)",
+    key=False,
+)
 
 
 def _const(name: str, value: object) -> str:
@@ -398,7 +377,20 @@ def _const(name: str, value: object) -> str:
     return f"{name} = {text}\n"
 
 
-def render_python(plan: Plan, bdd: BddTable | SymbolicTable | None = None) -> str:
+class PythonTarget:
+    """The Python target (:class:`~playcall.codegen.target.Target`): one dependency-free
+    module ``{prefix}.py``."""
+
+    name = "python"
+
+    def render(self, program: Program) -> dict[str, str]:
+        return {f"{program.prefix}.py": _module(program.plan, program.table)}
+
+
+PYTHON = PythonTarget()
+
+
+def _module(plan: Plan, bdd: BddTable | SymbolicTable | None) -> str:
     """The module's source text."""
     spec = plan.spec
     if isinstance(bdd, SymbolicTable):
@@ -477,13 +469,7 @@ def render_python(plan: Plan, bdd: BddTable | SymbolicTable | None = None) -> st
     else:
         assert isinstance(bdd, BddTable)
         out += [
-            _const("BDD_BITS", bdd.bit_count),
-            _const("BDD_VAR", bdd.var),
-            _const("BDD_LOW", bdd.low),
-            _const("BDD_HIGH", bdd.high),
-            _const("BDD_DEFINED", bdd.defined),
-            _const("BDD_GOAL_ROOTS", bdd.goal_roots),
-            _const("BDD_GOAL_COUNT", bdd.goal_count),
+            *_node_table(bdd),
             _const(
                 "_BDD_CURRENT", tuple((f.position, f.offset, f.width, f.low) for f in bdd.current)
             ),
@@ -491,13 +477,7 @@ def render_python(plan: Plan, bdd: BddTable | SymbolicTable | None = None) -> st
             _const(
                 "_BDD_NEXT", tuple((f.position, f.offset, f.width, f.low) for f in bdd.next_inputs)
             ),
-            _const(
-                "_BDD_OUTPUTS",
-                tuple(
-                    (v.position, v.low, roots)
-                    for v, roots in zip(plan.outputs, bdd.outputs, strict=True)
-                ),
-            ),
+            _roots("_BDD_OUTPUTS", plan, bdd.outputs),
             _const("_VARIABLE_FIELDS", tuple((v.position, v.low, v.size) for v in plan.variables)),
             _const("VKEYS", tuple(k for k, _ in bdd.value_keys)),
             _const("VKEY_STATES", tuple(s for _, s in bdd.value_keys)),
@@ -524,14 +504,35 @@ def render_python(plan: Plan, bdd: BddTable | SymbolicTable | None = None) -> st
     body = "\n        and ".join(sys_exprs) if sys_exprs else "True"
     out.append(f"\n\ndef _sys_safe(c, n):\n    return (\n        {body}\n    )\n")
     if isinstance(bdd, SymbolicTable):
-        out += [_SYMBOLIC, _RUNTIME, _RUNTIME_FALLBACK, _MACHINE_SYMBOLIC]
+        out += [_SYMBOLIC, _RUNTIME, _RUNTIME_FALLBACK, _SYMBOLIC_FLAVOR.machine()]
         return "".join(out)
     if plan.mode == "table":
         out.append(_TABLE_DENSE if plan.dense else _TABLE_SPARSE)
     else:
         out.append(_BDD)
-    out += [_RUNTIME, _RUNTIME_TABLES, _RUNTIME_FALLBACK, _MACHINE]
+    out += [_RUNTIME, _RUNTIME_TABLES, _RUNTIME_FALLBACK, _EXPLICIT.machine()]
     return "".join(out)
+
+
+def _node_table(table: NodeTable) -> list[str]:
+    """The node table and the roots both builders export."""
+    return [
+        _const("BDD_BITS", table.bit_count),
+        _const("BDD_VAR", table.var),
+        _const("BDD_LOW", table.low),
+        _const("BDD_HIGH", table.high),
+        _const("BDD_DEFINED", table.defined),
+        _const("BDD_GOAL_ROOTS", table.goal_roots),
+        _const("BDD_GOAL_COUNT", table.goal_count),
+    ]
+
+
+def _roots(name: str, plan: Plan, roots: tuple[tuple[int, ...], ...]) -> str:
+    """Per output (position, low, the roots of its bits)."""
+    return _const(
+        name,
+        tuple((v.position, v.low, r) for v, r in zip(plan.outputs, roots, strict=True)),
+    )
 
 
 def _field_bits(fields: tuple[BitField, ...]) -> tuple[tuple[int, int, int], ...]:
@@ -547,13 +548,7 @@ def _symbolic_tables(plan: Plan, bdd: SymbolicTable) -> list[str]:
         assert field.offset == offset
         offset += field.width
     return [
-        _const("BDD_BITS", bdd.bit_count),
-        _const("BDD_VAR", bdd.var),
-        _const("BDD_LOW", bdd.low),
-        _const("BDD_HIGH", bdd.high),
-        _const("BDD_DEFINED", bdd.defined),
-        _const("BDD_GOAL_ROOTS", bdd.goal_roots),
-        _const("BDD_GOAL_COUNT", bdd.goal_count),
+        *_node_table(bdd),
         _const("BDD_WINNING", bdd.winning),
         _const("BDD_INIT_DEFINED", bdd.init_defined),
         _const("BDD_INIT_GOAL_ROOTS", bdd.init_goal_roots),
@@ -561,18 +556,6 @@ def _symbolic_tables(plan: Plan, bdd: SymbolicTable) -> list[str]:
         _const("_BITS_CURRENT", _field_bits(bdd.current)),
         _const("_BITS_GOAL", tuple(range(bdd.goal.width))),
         _const("_BITS_NEXT", _field_bits(bdd.next_inputs)),
-        _const(
-            "_BDD_OUTPUTS",
-            tuple(
-                (v.position, v.low, roots)
-                for v, roots in zip(plan.outputs, bdd.outputs, strict=True)
-            ),
-        ),
-        _const(
-            "_BDD_INIT_OUTPUTS",
-            tuple(
-                (v.position, v.low, roots)
-                for v, roots in zip(plan.outputs, bdd.init_outputs, strict=True)
-            ),
-        ),
+        _roots("_BDD_OUTPUTS", plan, bdd.outputs),
+        _roots("_BDD_INIT_OUTPUTS", plan, bdd.init_outputs),
     ]

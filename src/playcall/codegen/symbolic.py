@@ -54,32 +54,17 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from playcall.codegen.bdd import BitField
 from playcall.codegen.exprs import CodegenError
+from playcall.codegen.nodes import NodeTable, StepBits, export_nodes
 from playcall.controller.symbolic import SymbolicController
-from playcall.symbolic.backend import Node, load_cudd, new_manager
+from playcall.spec.bits import BitLayout, bit_name, width_for
+from playcall.symbolic.backend import Node, load_cudd, new_manager, union
 
 __all__ = ["ChosenFunctions", "SymbolicTable", "build_symbolic_table", "chosen_functions"]
 
-GOAL_BIT = "#goal@{}"  # the counter's bits in the private manager (no spec bit has '#')
+GOAL = "#goal"  # the counter's bits #goal@k in the private manager (no spec bit has '#')
 
 Progress = Callable[[str], None]
-
-
-def _width(size: int) -> int:
-    return (size - 1).bit_length()
-
-
-def _or_all(bdd: Any, items: Sequence[Any]) -> Any:
-    layer = [u for u in items if u != bdd.false]
-    if not layer:
-        return bdd.false
-    while len(layer) > 1:
-        nxt = [layer[k] | layer[k + 1] for k in range(0, len(layer) - 1, 2)]
-        if len(layer) % 2:
-            nxt.append(layer[-1])
-        layer = nxt
-    return layer[0]
 
 
 def _goal_values(goal_bits: Sequence[str], goal: int) -> dict[str, bool]:
@@ -151,7 +136,7 @@ class _Chooser:
         ctx = sc.context
         chooser = sc.chooser
         n = self.n = len(sc.goals)
-        self.goal_bits = tuple(GOAL_BIT.format(k) for k in reversed(range(_width(n))))
+        self.goal_bits = tuple(bit_name(GOAL, k) for k in reversed(range(width_for(n))))
         bdd = self.bdd = new_manager()
         bdd.configure(reordering=False)
         for bit in (*self.goal_bits, *ctx.level_order()):
@@ -206,7 +191,7 @@ class _Chooser:
             if remaining == false:
                 break
         chosen.append(remaining)
-        result: Node = _or_all(self.bdd, chosen)
+        result: Node = union(self.bdd.false, chosen)
         return result
 
     def rules_1_to_3(self, goal: int) -> Node:
@@ -265,7 +250,7 @@ class _Chooser:
             if active == false:
                 break
         pieces.append(live)
-        result: Node = _or_all(self.bdd, pieces)
+        result: Node = union(self.bdd.false, pieces)
         return result
 
     def stopped(self) -> list[Node]:
@@ -273,7 +258,7 @@ class _Chooser:
         out: list[Node] = []
         for g, pools in enumerate(self.pending):
             if pools:
-                out.append(self.first(_or_all(self.bdd, pools), self.rings_next[g]))
+                out.append(self.first(union(self.bdd.false, pools), self.rings_next[g]))
         return out
 
     # --- rule 4, every goal at once --------------------------------------------------
@@ -325,7 +310,8 @@ def _advance(
 def _bits_of(bdd: Any, parts: dict[int, Node], width: int) -> tuple[Node, ...]:
     """Per bit (least significant first) the union of the parts whose value has it."""
     return tuple(
-        _or_all(bdd, [u for h, u in sorted(parts.items()) if (h >> k) & 1]) for k in range(width)
+        union(bdd.false, [u for h, u in sorted(parts.items()) if (h >> k) & 1])
+        for k in range(width)
     )
 
 
@@ -350,8 +336,8 @@ def chosen_functions(
         relations.append(chooser.rules_1_to_3(j))
         domains.append(chooser.goal_cube(j) & chooser.ex(chooser.moves[j]))
     relations.extend(chooser.stopped())
-    moves = _or_all(bdd, relations)
-    defined = _or_all(bdd, domains)
+    moves = union(bdd.false, relations)
+    defined = union(bdd.false, domains)
     relations.clear()
     chooser.note("codegen: keep, then smallest outputs")
     outputs = chooser.keep_then_smallest(moves)
@@ -420,72 +406,31 @@ def chosen_functions(
 
 
 @dataclass(frozen=True)
-class SymbolicTable:
-    """The node table of the step functions, over the bit vector (current valuation of
-    every variable, goal counter, next inputs); each value encoded as ``value - low``,
-    least significant bit first. Node 0 is false, node 1 true."""
+class SymbolicTable(NodeTable):
+    """The node table of the step functions (:class:`~playcall.codegen.nodes.NodeTable`)
+    with W and the initial choice."""
 
-    bit_count: int
-    current: tuple[BitField, ...]  # every variable, spec order
-    goal: BitField
-    next_inputs: tuple[BitField, ...]  # the inputs, input order
-    var: tuple[int, ...]  # per node: bit index (terminals: bit_count)
-    low: tuple[int, ...]
-    high: tuple[int, ...]
-    defined: int
-    outputs: tuple[tuple[int, ...], ...]  # per output (output order): roots, LSB first
-    goal_roots: tuple[int, ...]
-    goal_count: int
     winning: int  # over the current valuation
     init_defined: int  # over the current inputs' bits
     init_outputs: tuple[tuple[int, ...], ...]  # over the current inputs' bits
     init_goal_roots: tuple[int, ...]
     default_inputs: tuple[int, ...]  # per input, input order
 
-    @property
-    def node_count(self) -> int:
-        return len(self.var)
 
-    def evaluate(self, root: int, bits: Sequence[int]) -> int:
-        node = root
-        for _ in range(self.bit_count + 1):
-            if node <= 1:
-                break
-            node = self.high[node] if bits[self.var[node]] else self.low[node]
-        return node
-
-
-def _layout(
-    sc: SymbolicController,
-) -> tuple[tuple[BitField, ...], BitField, tuple[BitField, ...], dict[str, int], int]:
-    """The bit fields and the index of every BDD bit name in the bit vector."""
+def _bit_index(sc: SymbolicController, step: StepBits) -> dict[str, int]:
+    """The index in the step's bit vector of every BDD bit name: the context's bits of
+    the current valuation and of the next inputs, and the counter's bits."""
     ctx = sc.context
-    spec = sc.spec
-    offset = 0
-    current: list[BitField] = []
     index: dict[str, int] = {}
-    for position, var in enumerate(spec.variables):
-        enc = ctx.encoding(var.name)
-        field = BitField(position, offset, enc.width, var.low)
-        current.append(field)
-        for i, bit in enumerate(enc.bits):  # most significant first
-            index[bit] = offset + enc.width - 1 - i
-        offset += enc.width
-    n = len(sc.goals)
-    goal = BitField(-1, offset, _width(n), 0)
-    for k in range(goal.width):
-        index[GOAL_BIT.format(k)] = offset + k
-    offset += goal.width
-    next_inputs: list[BitField] = []
-    for position, var in enumerate(spec.variables):
-        if var.owner != "env":
-            continue
-        enc = ctx.encoding(var.name)
-        next_inputs.append(BitField(position, offset, enc.width, var.low))
-        for i, bit in enumerate(enc.next_bits):
-            index[bit] = offset + enc.width - 1 - i
-        offset += enc.width
-    return tuple(current), goal, tuple(next_inputs), index, offset
+    for field, var in zip(step.current, sc.spec.variables, strict=True):
+        for k, bit in enumerate(reversed(ctx.encoding(var.name).bits)):  # LSB first
+            index[bit] = field.offset + k
+    for k in range(step.goal.width):
+        index[bit_name(GOAL, k)] = step.goal.offset + k
+    for field, var in zip(step.next_inputs, sc.spec.inputs, strict=True):
+        for k, bit in enumerate(reversed(ctx.encoding(var.name).next_bits)):
+            index[bit] = field.offset + k
+    return index
 
 
 def build_symbolic_table(
@@ -497,7 +442,9 @@ def build_symbolic_table(
     ctx = sc.context
     spec = sc.spec
     functions = chosen_functions(sc, progress)
-    current, goal_field, next_inputs, index, bit_count = _layout(sc)
+    layout = BitLayout.of(spec)
+    step = StepBits.of(layout, len(sc.goals))
+    index = _bit_index(sc, step)
     src = functions.bdd
     defined = functions.defined
 
@@ -531,32 +478,27 @@ def build_symbolic_table(
     copied = [cudd.copy_bdd(u, bdd) for u in roots]
     if support:
         cudd.reorder(bdd)
-    table = _export(bdd, copied, index, bit_count)
-    var_of, low_of, high_of, refs = table
-    _check_export(bdd, copied, refs, var_of, low_of, high_of, index, bit_count)
-    cursor = 1
-    output_roots: list[tuple[int, ...]] = []
-    for var in spec.outputs:
-        width = ctx.encoding(var.name).width
-        output_roots.append(tuple(refs[cursor : cursor + width]))
-        cursor += width
-    goal_roots = tuple(refs[cursor : cursor + goal_field.width])
-    cursor += goal_field.width
-    winning = refs[cursor]
-    init_defined = refs[cursor + 1]
-    cursor += 2
-    init_roots: list[tuple[int, ...]] = []
-    for var in spec.outputs:
-        width = ctx.encoding(var.name).width
-        init_roots.append(tuple(refs[cursor : cursor + width]))
-        cursor += width
-    init_goal = tuple(refs[cursor : cursor + goal_field.width])
+    var_of, low_of, high_of, refs = export_nodes(
+        bdd, copied, index.__getitem__, step.bit_count, low_first=True
+    )
+    _check_export(bdd, copied, refs, var_of, low_of, high_of, index)
+    rest = iter(refs[1:])  # in the order of roots
+
+    def take(count: int) -> tuple[int, ...]:
+        return tuple(next(rest) for _ in range(count))
+
+    widths = [b.width for b in layout.outputs]
+    output_roots = [take(width) for width in widths]
+    goal_roots = take(step.goal.width)
+    winning, init_defined = take(2)
+    init_roots = [take(width) for width in widths]
+    init_goal = take(step.goal.width)
     defaults = tuple(functions.default_inputs[v.name] for v in spec.inputs)
     return SymbolicTable(
-        bit_count=bit_count,
-        current=current,
-        goal=goal_field,
-        next_inputs=next_inputs,
+        bit_count=step.bit_count,
+        current=step.current,
+        goal=step.goal,
+        next_inputs=step.next_inputs,
         var=tuple(var_of),
         low=tuple(low_of),
         high=tuple(high_of),
@@ -572,40 +514,6 @@ def build_symbolic_table(
     )
 
 
-def _export(
-    bdd: Any, roots: list[Any], index: dict[str, int], bit_count: int
-) -> tuple[list[int], list[int], list[int], list[int]]:
-    """Nodes (bit, low, high) without complement edges, children first, in a
-    deterministic order (depth first from the roots in order, low before high)."""
-    true_key = int(bdd.true)
-    false_key = int(bdd.false)
-    number: dict[int, int] = {false_key: 0, true_key: 1}
-    var_of = [bit_count, bit_count]
-    low_of = [0, 1]
-    high_of = [0, 1]
-    for root in roots:
-        stack: list[Any] = [root]
-        while stack:
-            u = stack[-1]
-            key = int(u)
-            if key in number:
-                stack.pop()
-                continue
-            low, high = u.low, u.high
-            if u.negated:
-                low, high = ~low, ~high
-            missing = [w for w in (high, low) if int(w) not in number]
-            if missing:
-                stack.extend(missing)
-                continue
-            stack.pop()
-            number[key] = len(var_of)
-            var_of.append(index[u.var])
-            low_of.append(number[int(low)])
-            high_of.append(number[int(high)])
-    return var_of, low_of, high_of, [number[int(u)] for u in roots]
-
-
 def _check_export(
     bdd: Any,
     roots: list[Any],
@@ -614,7 +522,6 @@ def _check_export(
     low_of: list[int],
     high_of: list[int],
     index: dict[str, int],
-    bit_count: int,
 ) -> None:
     """Read the table back into BDDs: every root must be the function it came from."""
     name_of = {k: name for name, k in index.items()}
@@ -624,4 +531,3 @@ def _check_export(
     for root, ref in zip(roots, refs, strict=True):
         if back[ref] != root:
             raise CodegenError("internal error: the exported BDD table differs from the BDDs")
-    del bit_count

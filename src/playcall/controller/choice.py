@@ -33,26 +33,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
-from playcall.symbolic.backend import Node
+from playcall.symbolic.backend import Node, union
 
 if TYPE_CHECKING:
     from playcall.controller.symbolic import SymbolicController
-    from playcall.symbolic.context import SymbolicContext
 
 __all__ = ["MoveChooser"]
-
-
-def _or_all(ctx: SymbolicContext, items: list[Node]) -> Node:
-    """The union of ``items``, pairwise (a balanced tree of disjunctions)."""
-    layer = [u for u in items if u != ctx.false]
-    if not layer:
-        return ctx.false
-    while len(layer) > 1:
-        nxt = [layer[k] | layer[k + 1] for k in range(0, len(layer) - 1, 2)]
-        if len(layer) % 2:
-            nxt.append(layer[-1])
-        layer = nxt
-    return layer[0]
 
 
 class MoveChooser:
@@ -143,7 +129,8 @@ class MoveChooser:
             if remaining == ctx.false:
                 break
         chosen.append(remaining)
-        return _or_all(ctx, chosen)
+        result: Node = union(ctx.false, chosen)
+        return result
 
     def choose(
         self,
@@ -211,7 +198,8 @@ class MoveChooser:
             if active == ctx.false:
                 break
         pieces.append(live)
-        return _or_all(ctx, pieces)
+        result: Node = union(ctx.false, pieces)
+        return result
 
     def _keep_then_smallest(
         self, moves: Node, cube: Node | None, current: Mapping[str, int] | None

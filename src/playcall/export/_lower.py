@@ -225,12 +225,6 @@ def bits_literal(bits: Sequence[str], offset: int, primed: bool) -> Formula:
     return conj(parts)
 
 
-def bit_width(var: Variable) -> int:
-    """slugs' number of bits for an integer range: ``ceil(log2(high - low + 1))``
-    (:attr:`Variable.bit_width <playcall.spec.model.Variable.bit_width>`)."""
-    return var.bit_width
-
-
 class _EnumPropositions(Transformer):
     def __init__(self, spec: GR1Spec) -> None:
         self.spec = spec

@@ -31,6 +31,7 @@ from typing import Literal, TypeAlias
 from playcall.controller.model import Controller
 from playcall.export.ltlmop import SCHEME
 from playcall.export.names import NameTable, header_lines
+from playcall.spec.bits import BitLayout
 from playcall.spec.model import Variable
 
 __all__ = ["AutState", "RegionEncoding", "parse_aut", "to_aut"]
@@ -47,22 +48,20 @@ def _columns(controller: Controller, encoding: RegionEncoding) -> list[tuple[str
     """``(proposition, variable position, how, parameter)`` for every column."""
     region = _region_variable(controller)
     cols: list[tuple[str, int, str, int]] = []
-    variables = controller.spec.variables
-    order = [i for i, v in enumerate(variables) if v.owner == "env"]
-    order += [i for i, v in enumerate(variables) if v.owner == "sys"]
-    for i in order:
-        var = variables[i]
+    layout = BitLayout.of(controller.spec)
+    for placed in (*layout.inputs, *layout.outputs):
+        var, i = placed.variable, placed.position
         if var.kind == "bool":
             cols.append((var.name, i, "bool", 0))
         elif var is region and encoding == "bits":
-            width = (len(var.values) - 1).bit_length()  # LTLMoP: ceil(log2(#regions))
+            width = placed.width  # LTLMoP: ceil(log2(#regions))
             for k in range(width):
                 cols.append((f"bit{k}", i, "msb", width - 1 - k))
         elif var.kind == "enum":
             for index, value in enumerate(var.values):
                 cols.append((value, i, "value", index))
         else:
-            for k, name in enumerate(var.bit_names):
+            for k, name in enumerate(placed.names):
                 cols.append((name, i, "bit", k))
     return cols
 

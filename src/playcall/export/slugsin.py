@@ -29,6 +29,7 @@ from playcall.export._slugs import SlugsLayout
 from playcall.export.contract import Entry, ExportOptions, Job, Lowering, Printer, export_with
 from playcall.export.names import NameScheme, NameTable, header_lines
 from playcall.ltl.ast import And, Const, Formula, Iff, Implies, Next, Not, Or, Var, conj, neg
+from playcall.spec.bits import BitLayout
 from playcall.spec.model import GR1Spec, Variable
 
 __all__ = ["SCHEME", "SLUGSIN", "Slugsin", "bit_names", "to_slugsin"]
@@ -39,14 +40,22 @@ SCHEME = NameScheme("slugsin", re.compile(r"[A-Za-z_.][A-Za-z0-9_.@\-]*"))
 def bit_names(var: Variable) -> tuple[str, ...]:
     """slugs' names of the bits of an integer or enum variable, least significant first
     (``x@0.low.high``, ``x@1``, ...); empty for a single-value range."""
-    names = var.bit_names
+    return _ranged(var, var.bit_names)
+
+
+def _ranged(var: Variable, names: tuple[str, ...]) -> tuple[str, ...]:
+    """The layout's bit names with slugs' range on the first bit."""
     return tuple(f"{n}.{var.low}.{var.high}" if k == 0 else n for k, n in enumerate(names))
 
 
 class _Bits:
     def __init__(self, spec: GR1Spec) -> None:
         self.spec = spec
-        self.bits = {v.name: bit_names(v) for v in spec.variables if v.kind != "bool"}
+        self.bits = {
+            b.name: _ranged(b.variable, b.names)
+            for b in BitLayout.of(spec)
+            if b.variable.kind != "bool"
+        }
 
     def literal(self, var: Variable, primed: bool, value: int) -> Formula:
         if var.kind == "bool":

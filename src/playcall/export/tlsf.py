@@ -52,9 +52,10 @@ from playcall.export.names import NameScheme, NameTable, header_lines, words
 from playcall.ltl.ast import Const, ExactlyOne, Formula, Next, Not, Var, conj, neg
 from playcall.ltl.printers import ASCII
 from playcall.ltl.rewrite import expand_exactly_one, push_next
+from playcall.spec.bits import BitLayout
 from playcall.spec.model import GR1Spec, Variable
 
-__all__ = ["KEYWORDS", "SCHEME", "TLSF", "Tlsf", "int_bit_names", "to_tlsf"]
+__all__ = ["KEYWORDS", "SCHEME", "TLSF", "Tlsf", "to_tlsf"]
 
 KEYWORDS = words(
     """
@@ -69,30 +70,27 @@ SCHEME = NameScheme("TLSF", re.compile(r"[A-Za-z_][A-Za-z0-9_]*"), KEYWORDS)
 TLSF_STYLE = replace(ASCII, and_=" && ", or_=" || ", eq=" == ", one="")
 
 
-def int_bit_names(var: Variable) -> tuple[str, ...]:
-    """The (unescaped) bit names of an integer variable, least significant first."""
-    return var.bit_names
-
-
 class _Signals:
-    """The boolean signals of the spec's variables."""
+    """The boolean signals of the spec's variables (an integer's are its layout's bits,
+    unescaped, least significant first)."""
 
     def __init__(self, spec: GR1Spec) -> None:
         self.spec = spec
+        self.layout = BitLayout.of(spec)
 
     def signals(self, var: Variable) -> tuple[str, ...]:
         if var.kind == "bool":
             return (var.name,)
         if var.kind == "enum":
             return var.values
-        return int_bit_names(var)
+        return self.layout.names(var.name)
 
     def literal(self, var: Variable, primed: bool, value: int) -> Formula:
         if var.kind == "bool":
             return bool_literal(var.name, primed, value)
         if var.kind == "enum":
             return push_next(Var(var.values[value]), primed)
-        return bits_literal(int_bit_names(var), value - var.low, primed)
+        return bits_literal(self.layout.names(var.name), value - var.low, primed)
 
     def domain(self, var: Variable) -> Formula | None:
         if var.kind == "enum":
@@ -100,7 +98,7 @@ class _Signals:
                 return Var(var.values[0])
             return expand_exactly_one(ExactlyOne(tuple(Var(v) for v in var.values)))
         if var.kind == "int":
-            bits = int_bit_names(var)
+            bits = self.layout.names(var.name)
             size = var.domain_size
             if size == 1 << len(bits):
                 return None

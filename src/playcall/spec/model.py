@@ -29,6 +29,7 @@ from typing import Literal, TypeAlias
 
 from playcall.errors import SourceLocation
 from playcall.ltl.ast import Formula
+from playcall.spec.bits import bit_name, width_for
 
 Owner: TypeAlias = Literal["env", "sys"]
 VarKind: TypeAlias = Literal["bool", "int", "enum"]
@@ -80,19 +81,21 @@ class Variable:
 
     @property
     def bit_width(self) -> int:
-        """The bits that encode the variable, the one width every encoder, exporter and
-        summary uses: 1 for a boolean, ``ceil(log2(domain_size))`` otherwise (as slugs'
-        bit vectors; 0 for a variable with a single value, which is a constant)."""
-        return 1 if self.kind == "bool" else (self.domain_size - 1).bit_length()
+        """The bits that encode the variable: 1 for a boolean, ``ceil(log2(domain_size))``
+        otherwise (0 for a single value, a constant). The primitive that
+        :class:`~playcall.spec.bits.BitLayout` builds on; offsets and totals come from
+        ``BitLayout.of(spec)``."""
+        return 1 if self.kind == "bool" else width_for(self.domain_size)
 
     @property
     def bit_names(self) -> tuple[str, ...]:
         """The names of its bits, least significant first: the variable's own name for a
         boolean, ``name@0``, ``name@1``, ... otherwise (slugs' names, without the range
-        slugsin gives its first bit)."""
+        slugsin gives its first bit). The primitive that
+        :class:`~playcall.spec.bits.BitLayout` builds on."""
         if self.kind == "bool":
             return (self.name,)
-        return tuple(f"{self.name}@{k}" for k in range(self.bit_width))
+        return tuple(bit_name(self.name, k) for k in range(self.bit_width))
 
 
 @dataclass(frozen=True, slots=True)

@@ -99,9 +99,7 @@ def _release_unused() -> None:
     _MANAGERS[:] = keep
 
 
-def new_manager(
-    memory_bytes: int | None = None, cache_slots: int | None = None
-) -> Any:
+def new_manager(memory_bytes: int | None = None, cache_slots: int | None = None) -> Any:
     """A new ``dd.cudd.BDD`` manager, registered so that it outlives its nodes."""
     cudd = load_cudd()
     _release_unused()
@@ -113,6 +111,21 @@ def new_manager(
     bdd = cudd.BDD(**kwargs)
     _MANAGERS.append(bdd)
     return bdd
+
+
+def union(false: Any, items: Any) -> Any:
+    """The disjunction of the BDDs ``items`` (``false``: the manager's false), pairwise: a
+    balanced tree of disjunctions keeps the operands of each step alike in size, which is
+    cheaper than a chain when there are many."""
+    layer = [u for u in items if u != false]
+    if not layer:
+        return false
+    while len(layer) > 1:
+        nxt = [layer[k] | layer[k + 1] for k in range(0, len(layer) - 1, 2)]
+        if len(layer) % 2:
+            nxt.append(layer[-1])
+        layer = nxt
+    return layer[0]
 
 
 def manager_statistics(bdd: Any) -> dict[str, Any]:

@@ -7,6 +7,8 @@ Encoding
 * An ``int`` or ``enum`` variable ``v`` with domain ``[low, high]`` (size
   ``n = high - low + 1``) is ``w = ceil(log2 n)`` bits ``v@k`` (``k`` the bit's weight
   ``2**k``) holding the unsigned *offset* ``value - low``; the primed copies are ``v@k'``.
+  Widths and names are the spec's :class:`~playcall.spec.bits.BitLayout`
+  (``SymbolicContext.layout``), shared with the exporters and the code generator.
   A playbook's region is therefore one integer of ``ceil(log2 K)`` bits, not K booleans.
   A variable with a single value has no bits. Bit patterns with ``offset >= n`` are out of
   range; :meth:`SymbolicContext.range_constraint` states that they are not taken (the game
@@ -30,6 +32,9 @@ grouped with its primed copy, so reordering moves the pair as a block and never 
 ``x@k`` from ``x@k'`` (renaming between current and next values stays cheap and
 transition relations stay small). The reordering policy (:data:`Reordering`) decides when
 CUDD may reorder; see :meth:`SymbolicContext.enter_fixpoint_phase`.
+
+Why one module of this size: the encoding, the reordering policy and the valuation ↔ BDD
+conversions all work on one CUDD manager and its cached maps.
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, TypeAlias
 
+from playcall.spec.bits import BitLayout
 from playcall.spec.model import Variable
 from playcall.symbolic.backend import Node, load_cudd, manager_statistics, new_manager
 
@@ -149,10 +155,6 @@ class VarEncoding:
         return tuple(bool((offset >> (w - 1 - k)) & 1) for k in range(w))
 
 
-def _width(var: Variable) -> int:
-    return var.bit_width
-
-
 SMALL_BITS = 64
 """A specification with at most this many state bits (inputs and outputs, current values
 only) gets a small CUDD manager unless its options say otherwise: :data:`SMALL_MEMORY_BYTES`
@@ -173,11 +175,6 @@ class SymbolicContext:
     value itself.
     """
 
-    @staticmethod
-    def bit_count_of(variables: Sequence[Variable]) -> int:
-        """The state bits (current values) that ``variables`` take."""
-        return sum(_width(v) for v in variables)
-
     def __init__(
         self,
         variables: Sequence[Variable],
@@ -191,8 +188,9 @@ class SymbolicContext:
         self.options = options if options is not None else ContextOptions()
         self._cudd = load_cudd()
         self.variables: tuple[Variable, ...] = tuple(variables)
+        self.layout = BitLayout.of_variables(self.variables)
         memory, cache = self.options.memory_bytes, self.options.cache_slots
-        if memory is None and cache is None and self.bit_count_of(self.variables) <= SMALL_BITS:
+        if memory is None and cache is None and self.layout.state_bits <= SMALL_BITS:
             memory, cache = SMALL_MEMORY_BYTES, SMALL_CACHE_SLOTS
         self.bdd: Any = new_manager(memory, cache)
         self.bdd.configure(reordering=False)
@@ -202,9 +200,11 @@ class SymbolicContext:
         if len(set(names)) != len(names):
             raise ValueError("duplicate variable names")
         self._enc: dict[str, VarEncoding] = {}
-        for position, var in enumerate(self.variables):
-            bits = tuple(reversed(var.bit_names))  # most significant first
-            self._enc[var.name] = VarEncoding(var, position, bits, tuple(b + "'" for b in bits))
+        for placed in self.layout:
+            bits = placed.msb_first
+            self._enc[placed.name] = VarEncoding(
+                placed.variable, placed.position, bits, tuple(b + "'" for b in bits)
+            )
         if levels is None:
             for bit, nbit in self._declaration_order():
                 self.bdd.declare(bit, nbit)

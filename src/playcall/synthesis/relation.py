@@ -42,7 +42,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from playcall.errors import UnrealizableError
-from playcall.symbolic.backend import Node
+from playcall.symbolic.backend import Node, union
 from playcall.symbolic.context import SymbolicContext
 
 if TYPE_CHECKING:
@@ -76,20 +76,6 @@ class StrategyRelation:
     initial: Node
     env_safety: Node
     seconds: float
-
-
-def _union(ctx: SymbolicContext, terms: list[Node]) -> Node:
-    """The disjunction of ``terms``, pairwise (a balanced tree keeps the operands of each
-    step alike in size)."""
-    layer = [t for t in terms if t != ctx.false]
-    if not layer:
-        return ctx.false
-    while len(layer) > 1:
-        layer = [
-            layer[k] | layer[k + 1] if k + 1 < len(layer) else layer[k]
-            for k in range(0, len(layer), 2)
-        ]
-    return layer[0]
 
 
 PRODUCT_LIMIT = 2
@@ -192,7 +178,7 @@ def build_strategy_relation(
                         continue
                     builder.add(rank & not_assumptions[i], layer)  # stay
                 below = ring
-            moves.append(_union(ctx, builder.finish()))
+            moves.append(union(ctx.false, builder.finish()))
         theta = game.env_init_node & game.sys_init_node
         initial = theta if solution.semantics == "robotics" else theta & winning
     except BaseException:

@@ -108,6 +108,7 @@ from playcall.ltl.ast import (
     neg,
 )
 from playcall.ltl.printers import to_unicode
+from playcall.spec.bits import BitLayout
 from playcall.spec.model import PARTS, GR1Spec, Part, Provenance, SpecFormula, Variable
 from playcall.symbolic.backend import Node
 from playcall.team.compile import compile_constraint
@@ -273,7 +274,7 @@ class ContractDecomposition:
 
 def joint_state_bits(product: TeamProduct) -> int:
     """The product's state bits (inputs and outputs)."""
-    return sum(v.bit_width for v in product.spec.variables)
+    return BitLayout.of(product.spec).state_bits
 
 
 def choose_mode(product: TeamProduct, requested: str | None) -> tuple[str, str]:
@@ -900,7 +901,7 @@ def discharge(decomposition: ContractDecomposition, *, max_iterations: int = 100
                     constraint.summary(),
                 )
             )
-    bits = SymbolicContext.bit_count_of(variables)
+    bits = ctx.layout.state_bits
     reachable = ctx.count(reach, everything)
     return Discharge(tuple(obligations), bits, reachable, time.perf_counter() - t0)
 
