@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import sys
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 from playcall.controller.model import Controller, ControllerState
@@ -517,16 +517,7 @@ def _state_by_state(
     finally:
         ctx.set_dynamic_reordering(previous)
     states = tuple(ControllerState(i, key[0], key[1]) for i, key in enumerate(order))
-    return Controller(
-        name=controller.name,
-        spec=spec,
-        states=states,
-        initial=initial_ids,
-        successors=tuple(successors),
-        vehicles=controller.vehicles,
-        goals=controller.goal_labels,
-        metadata=controller.metadata,
-    )
+    return _machine(controller, states, initial_ids, successors)
 
 
 def _all_at_once(
@@ -707,11 +698,21 @@ def _all_at_once(
         ControllerState(i, tuple(row), int(g))
         for i, (row, g) in enumerate(zip(values_rows, goals_col.tolist(), strict=True))
     )
+    return _machine(controller, machine_states, initial_ids, successors)
+
+
+def _machine(
+    controller: SymbolicController,
+    states: tuple[ControllerState, ...],
+    initial: tuple[int, ...],
+    successors: Sequence[tuple[int, ...]],
+) -> Controller:
+    """The explicit machine of ``controller`` with these states and transitions."""
     return Controller(
         name=controller.name,
-        spec=spec,
-        states=machine_states,
-        initial=initial_ids,
+        spec=controller.spec,
+        states=states,
+        initial=initial,
         successors=tuple(successors),
         vehicles=controller.vehicles,
         goals=controller.goal_labels,

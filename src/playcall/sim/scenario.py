@@ -31,6 +31,9 @@ the others alone, so setting a second play on while one is called breaks assumpt
 
 :func:`dump_scenario` writes a scenario back as text that :func:`parse_scenario` reads
 as the same scenario (``playcall explain --scenario`` and the stepper's ``save`` use it).
+
+Why one module of this size: a scenario file's reader, its validation against the
+controller's vocabulary and its writer (``dump_scenario``) share the event types.
 """
 
 from __future__ import annotations
