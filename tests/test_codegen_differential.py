@@ -25,7 +25,7 @@ from playcall.controller.model import Controller
 from playcall.pipeline import load_spec, synthesize
 from playcall.playbook import parse_playbook
 from playcall.runtime.executor import (
-    AssumptionViolation,
+    AssumptionBroken,
     Executor,
     Fallback,
     Resynchronized,
@@ -232,7 +232,7 @@ def _named(controller: Controller, values: tuple[int, ...]) -> dict[str, int]:
     return {v.name: x for v, x in zip(controller.spec.inputs, values, strict=True)}
 
 
-_CODES = {AssumptionViolation: 1, Fallback: 2, UnsafeFallback: 4, Resynchronized: 8}
+_CODES = {AssumptionBroken: 1, Fallback: 2, UnsafeFallback: 4, Resynchronized: 8}
 
 
 def _record(controller: Controller, cmd: str, result: StepResult) -> Record:
@@ -240,7 +240,7 @@ def _record(controller: Controller, cmd: str, result: StepResult) -> Record:
     violated: tuple[str, ...] = ()
     for event in result.events:
         code |= _CODES[type(event)]
-        if isinstance(event, AssumptionViolation) and cmd == "s":
+        if isinstance(event, AssumptionBroken) and cmd == "s":
             violated = event.labels
     state = result.state if result.state is not None else -1
     goal = result.goal if result.goal is not None else -1

@@ -29,7 +29,7 @@ from playcall.ltl.ast import Compare, Implies, IntConst, IntVar, Next, Not, Or, 
 from playcall.pipeline import load_spec, synthesize
 from playcall.playbook import parse_playbook
 from playcall.runtime.executor import (
-    AssumptionViolation,
+    AssumptionBroken,
     Fallback,
     Resynchronized,
     StepResult,
@@ -203,7 +203,7 @@ class _Inputs:
         return self._random(rng, ctx.exist(ctx.sys_bits, self.c.initial), next=False)
 
 
-_CODES = {AssumptionViolation: 1, Fallback: 2, UnsafeFallback: 4, Resynchronized: 8}
+_CODES = {AssumptionBroken: 1, Fallback: 2, UnsafeFallback: 4, Resynchronized: 8}
 
 
 def _record(controller: SymbolicController, cmd: str, result: StepResult) -> Record:
@@ -211,7 +211,7 @@ def _record(controller: SymbolicController, cmd: str, result: StepResult) -> Rec
     violated: tuple[str, ...] = ()
     for event in result.events:
         code |= _CODES[type(event)]
-        if isinstance(event, AssumptionViolation) and cmd == "s":
+        if isinstance(event, AssumptionBroken) and cmd == "s":
             violated = event.labels
     state = -1 if result.state is None else 0  # the symbolic mode has no state ids
     goal = -1 if result.goal is None else result.goal

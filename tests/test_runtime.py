@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from playcall.runtime.executor import (
-    AssumptionViolation,
+    AssumptionBroken,
     Executor,
     ExecutorError,
     Fallback,
@@ -62,8 +62,8 @@ def test_two_plays_at_once_is_detected_and_falls_back_safely() -> None:
     before = ex.values
     result = ex.step(inputs(TrackTargetBC=True, SearchForest=True))
     kinds = [type(e) for e in result.events]
-    assert AssumptionViolation in kinds and Fallback in kinds
-    violation = next(e for e in result.events if isinstance(e, AssumptionViolation))
+    assert AssumptionBroken in kinds and Fallback in kinds
+    violation = next(e for e in result.events if isinstance(e, AssumptionBroken))
     assert any(label.startswith("mutex:") for label in violation.labels)
     assert any("(5)" in d for d in violation.descriptions)
     assert result.state is None
@@ -86,14 +86,14 @@ def test_dropping_data_out_before_delivery_breaks_the_user_assumption() -> None:
     ex.step(inputs(SearchForest=True, DataOut=True))  # storage full, far from R_CS
     assert "DeliverData" not in ex.view().behaviors
     result = ex.step(inputs(SearchForest=True, DataOut=False))
-    violation = next(e for e in result.events if isinstance(e, AssumptionViolation))
+    violation = next(e for e in result.events if isinstance(e, AssumptionBroken))
     assert violation.labels == ("assumption:1:safety",)
 
 
 def test_initial_inputs_outside_theta_e_fall_back() -> None:
     ex = Executor(isr_controller())
     result = ex.reset(inputs(TrackTargetBC=True))
-    assert any(isinstance(e, AssumptionViolation) for e in result.events)
+    assert any(isinstance(e, AssumptionBroken) for e in result.events)
     assert result.state is None
 
 

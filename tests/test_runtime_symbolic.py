@@ -5,7 +5,7 @@ from __future__ import annotations
 import random
 
 from playcall.pipeline import load_spec, synthesize
-from playcall.runtime.executor import AssumptionViolation, Executor, Fallback, Resynchronized
+from playcall.runtime.executor import AssumptionBroken, Executor, Fallback, Resynchronized
 from playcall.runtime.symbolic import SymbolicExecutor
 from playcall.spec.evaluate import holds_safety
 
@@ -62,7 +62,7 @@ def test_symbolic_executor_detects_violations_and_falls_back_safely() -> None:
     before = symbolic.values
     result = symbolic.step({**base, "TrackTargetBC": 1, "SearchForest": 1})
     kinds = {type(e) for e in result.events}
-    assert {AssumptionViolation, Fallback} <= kinds and result.state is None
+    assert {AssumptionBroken, Fallback} <= kinds and result.state is None
     after = symbolic.values
     assert all(
         holds_safety(f.formula, before, after, symbolic.enums) for f in symbolic.spec.sys_safety

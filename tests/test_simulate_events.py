@@ -20,7 +20,7 @@ from playcall.cli import main
 from playcall.controller.jsonio import save_controller
 from playcall.controller.symbolic import SymbolicController
 from playcall.pipeline import load_spec, synthesize
-from playcall.runtime.executor import AssumptionViolation, Executor
+from playcall.runtime.executor import AssumptionBroken, Executor
 from playcall.runtime.symbolic import SymbolicExecutor, make_executor
 from playcall.sim.discrete import simulate
 from playcall.sim.scenario import load_scenario
@@ -120,7 +120,7 @@ def test_initial_inputs_outside_theta_e_name_the_initial_condition(kind: str) ->
     executor = make_executor(controllers()[kind])
     base = {v.name: 0 for v in executor.spec.variables if v.owner == "env"}
     result = executor.reset({**base, "Fuel": 1, "Sensor": 1, "TrackTargetBC": 1})
-    violation = next(e for e in result.events if isinstance(e, AssumptionViolation))
+    violation = next(e for e in result.events if isinstance(e, AssumptionBroken))
     assert violation.labels == ("init:env",)
     assert violation.descriptions == (f"initial R_o (6) @ {ISR}:{provenance('start: ', 'R_o')}",)
     assert [f.label for f in violation.formulas] == ["init:env"]

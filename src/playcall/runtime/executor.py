@@ -6,7 +6,7 @@ the environment assumptions do not allow are detected and reported as typed even
 the executor then applies its documented safe fallback instead of crashing:
 
 Fallback (docs/runtime.md)
-    1. Report :class:`AssumptionViolation` naming the assumptions the inputs broke (by
+    1. Report :class:`AssumptionBroken` naming the assumptions the inputs broke (by
        label and provenance, e.g. "mutex TrackTargetBC (5)").
     2. Choose outputs that satisfy every system safety formula for these inputs, preferring
        to hold the current region and to turn behaviors off: candidates are tried in that
@@ -51,7 +51,7 @@ class RuntimeEvent:
 
 
 @dataclass(frozen=True, slots=True)
-class AssumptionViolation(RuntimeEvent):
+class AssumptionBroken(RuntimeEvent):
     """The inputs broke environment assumptions (or the initial condition).
 
     ``formulas`` are the broken formulas of the specification (environment initial
@@ -139,9 +139,9 @@ def _describe(item: SpecFormula) -> str:
     return item.label or "assumption"
 
 
-def violation(step: int, broken: list[SpecFormula]) -> AssumptionViolation:
+def violation(step: int, broken: list[SpecFormula]) -> AssumptionBroken:
     """The event naming the broken formulas ``broken``."""
-    return AssumptionViolation(
+    return AssumptionBroken(
         step, tuple(f.label for f in broken), tuple(_describe(f) for f in broken), tuple(broken)
     )
 
@@ -245,7 +245,7 @@ class Executor:
         goal = self.controller.states[self._state].goal if self._state is not None else None
         return StepResult(self._step, dict(self._values), self._state, goal, events)
 
-    def _initial_violation(self, given: dict[str, int]) -> AssumptionViolation:
+    def _initial_violation(self, given: dict[str, int]) -> AssumptionBroken:
         """The event for initial inputs that the controller has no initial state for:
         names the formulas of θe the inputs break (a formula of θe that mentions outputs,
         which only imported specifications can have, is not decided by the inputs and

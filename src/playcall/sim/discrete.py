@@ -10,7 +10,7 @@ from __future__ import annotations
 from playcall.controller.model import view_valuation
 from playcall.controller.symbolic import AnyController
 from playcall.ltl.printers import to_ascii
-from playcall.runtime.executor import AssumptionViolation, Fallback, RuntimeEvent, StepResult
+from playcall.runtime.executor import AssumptionBroken, Fallback, RuntimeEvent, StepResult
 from playcall.runtime.symbolic import make_executor
 from playcall.sim.classifier import Classifier
 from playcall.sim.scenario import Scenario
@@ -43,7 +43,7 @@ def trace_event(spec: GR1Spec, event: RuntimeEvent) -> TraceEvent:
     """An executor's event in the trace's terms (its message without the executor's own
     step number, which counts from the reset, not from the scenario's first step)."""
     message = event.describe().removeprefix(f"step {event.step}: ")
-    if isinstance(event, AssumptionViolation):
+    if isinstance(event, AssumptionBroken):
         formulas = tuple(
             to_ascii(full_formula("env_init" if f in spec.env_init else "env_safety", f.formula))
             for f in event.formulas

@@ -32,7 +32,7 @@ from typing import Any
 
 from playcall.controller.model import StateView
 from playcall.ltl.printers import to_ascii
-from playcall.runtime.executor import AssumptionViolation, Fallback, RuntimeEvent
+from playcall.runtime.executor import AssumptionBroken, Fallback, RuntimeEvent
 from playcall.runtime.stepper import (
     MAX_STEPS,
     FormulaRef,
@@ -352,7 +352,7 @@ class _Columns:
 
 def _event_lines(spec: GR1Spec, event: RuntimeEvent) -> list[str]:
     """An executor event as ``simulate`` shows it under its step."""
-    if isinstance(event, AssumptionViolation) and event.labels:
+    if isinstance(event, AssumptionBroken) and event.labels:
         out: list[str] = []
         for formula, label, where in zip(
             event.formulas, event.labels, event.descriptions, strict=True

@@ -16,7 +16,7 @@ class InadmissibleInputs(StrategyError):
     """The given inputs violate the environment assumptions (initial condition or
     safety) in the current state: the controller's guarantees no longer apply. (The
     reference strategy raises it; the executors report the same situation as the event
-    :class:`playcall.runtime.executor.AssumptionViolation` and go on with a fallback.)"""
+    :class:`playcall.runtime.executor.AssumptionBroken` and go on with a fallback.)"""
 
 
 class StateLimitExceeded(PlaycallError):
