@@ -38,7 +38,7 @@ from playcall.ltl.ast import (
     has_next,
     walk,
 )
-from playcall.spec.model import GR1Spec, Part, SpecFormula
+from playcall.spec.model import GR1Spec, Part, SpecFormula, part_body
 
 __all__ = [
     "ExportError",
@@ -100,18 +100,6 @@ def diagnostic(spec: GR1Spec, item: Item, err: ExportError, target: str) -> Diag
     )
 
 
-def _strip(formula: Formula, part: Part) -> Formula:
-    if part.endswith("safety") and isinstance(formula, Always):
-        return formula.arg
-    if (
-        part.endswith("liveness")
-        and isinstance(formula, Always)
-        and isinstance(formula.arg, Eventually)
-    ):
-        return formula.arg.arg
-    return formula
-
-
 def classify(spec: GR1Spec, target: str) -> list[Item]:
     """Every formula of ``spec`` as an :class:`Item`, in part order. Raises
     :class:`InputError` for formulas outside GR(1) (nested temporal operators, next
@@ -120,7 +108,7 @@ def classify(spec: GR1Spec, target: str) -> list[Item]:
     problems: list[Diagnostic] = []
     for part, formulas in spec.parts():
         for sf in formulas:
-            body = _strip(sf.formula, part)
+            body = part_body(sf.formula, part)
             kind: ItemKind
             if part.endswith("init"):
                 kind = "init"

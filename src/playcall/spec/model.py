@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from typing import Literal, TypeAlias
 
 from playcall.errors import SourceLocation
-from playcall.ltl.ast import Formula
+from playcall.ltl.ast import Always, Eventually, Formula
 from playcall.spec.bits import bit_name, width_for
 
 Owner: TypeAlias = Literal["env", "sys"]
@@ -44,6 +44,22 @@ PARTS: tuple[Part, ...] = (
     "sys_safety",
     "sys_liveness",
 )
+
+
+def part_body(formula: Formula, part: Part) -> Formula:
+    """The body a part stores: ρ of a safety formula written □ρ, J of a liveness formula
+    written □◇J; any other formula as it is (the parts store bodies, and a formula given
+    with its temporal wrapper means the same)."""
+    if part.endswith("safety") and isinstance(formula, Always):
+        return formula.arg
+    if (
+        part.endswith("liveness")
+        and isinstance(formula, Always)
+        and isinstance(formula.arg, Eventually)
+    ):
+        return formula.arg.arg
+    return formula
+
 
 # What a variable stands for in the playbook (None for imported specs).
 Role: TypeAlias = Literal["command", "mission", "health", "behavior", "region", "other"]

@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 from typing import Literal, TypeAlias
 
 from playcall.errors import Diagnostic, InputError, SourceLocation
-from playcall.ltl.ast import Always, Eventually, Formula, has_next
-from playcall.spec.model import GR1Spec, Part, SpecFormula
+from playcall.ltl.ast import Formula, has_next
+from playcall.spec.model import GR1Spec, Part, SpecFormula, part_body
 from playcall.symbolic.backend import Node
 from playcall.symbolic.context import ContextOptions, SymbolicContext
 from playcall.symbolic.encode import FormulaEncoder, FormulaError
@@ -129,18 +129,6 @@ def _location(spec: GR1Spec, sf: SpecFormula, part: Part) -> SourceLocation:
     return SourceLocation(spec.source or spec.name, field=sf.label or part)
 
 
-def _strip(formula: Formula, part: Part) -> Formula:
-    if part.endswith("safety") and isinstance(formula, Always):
-        return formula.arg
-    if (
-        part.endswith("liveness")
-        and isinstance(formula, Always)
-        and isinstance(formula.arg, Eventually)
-    ):
-        return formula.arg.arg
-    return formula
-
-
 def build_game(
     spec: GR1Spec,
     options: ContextOptions | None = None,
@@ -165,7 +153,7 @@ def build_game(
         owner = part.split("_")[0]
         for sf in formulas:
             label = sf.label
-            body = _strip(sf.formula, part)
+            body = part_body(sf.formula, part)
             try:
                 nxt = has_next(body)
                 if part.endswith("init"):
@@ -175,9 +163,7 @@ def build_game(
                             fix="initial conditions are state formulas; drop X / primes",
                             code="next-in-init",
                         )
-                    parts[part].append(
-                        Conjunct(encoder.encode(body), part, "formula", label, sf)
-                    )
+                    parts[part].append(Conjunct(encoder.encode(body), part, "formula", label, sf))
                 elif part.endswith("safety"):
                     if nxt:
                         parts[part].append(
@@ -187,8 +173,13 @@ def build_game(
                         init_part: Part = "env_init" if owner == "env" else "sys_init"
                         parts[part].append(
                             Conjunct(
-                                encoder.encode(body, next=True), part, "formula", label, sf,
-                                "", True,
+                                encoder.encode(body, next=True),
+                                part,
+                                "formula",
+                                label,
+                                sf,
+                                "",
+                                True,
                             )
                         )
                         parts[init_part].append(

@@ -509,6 +509,8 @@ def _describe(item: SpecFormula) -> str:
 
 
 def _strip(formula: Formula, part: Part) -> Formula:
+    """The body of a part's formula, read by the verifier itself (it shares no formula
+    handling with the synthesis side: ``spec.model.part_body`` is the same rule)."""
     if part.endswith("safety") and isinstance(formula, Always):
         return formula.arg
     if (
