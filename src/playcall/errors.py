@@ -22,6 +22,10 @@ class SourceLocation:
     column: int = 0
     field: str = ""
 
+    def to_json(self) -> dict[str, Any]:
+        """``{"file", "line", "column", "field"}``, as the JSON outputs write a place."""
+        return {"file": self.file, "line": self.line, "column": self.column, "field": self.field}
+
     def __str__(self) -> str:
         where = self.file
         if self.line:

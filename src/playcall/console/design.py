@@ -51,14 +51,7 @@ CONTINGENCY_COLUMNS = ("Name", "Health False", "Health True", "Contingency Behav
 
 
 def _location(location: SourceLocation | None) -> dict[str, Any] | None:
-    if location is None:
-        return None
-    return {
-        "file": location.file,
-        "line": location.line,
-        "column": location.column,
-        "field": location.field,
-    }
+    return None if location is None else location.to_json()
 
 
 def diagnostic_json(diagnostic: Diagnostic) -> dict[str, Any]:

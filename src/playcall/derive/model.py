@@ -292,14 +292,7 @@ class Problem:
             "region": self.region,
             "message": self.message,
             "fix": self.fix,
-            "location": None
-            if self.location is None
-            else {
-                "file": self.location.file,
-                "line": self.location.line,
-                "column": self.location.column,
-                "field": self.location.field,
-            },
+            "location": None if self.location is None else self.location.to_json(),
         }
 
     @classmethod

@@ -110,14 +110,7 @@ class Explanation:
 
     def to_json(self) -> dict[str, Any]:
         def loc(location: SourceLocation | None) -> dict[str, Any] | None:
-            if location is None:
-                return None
-            return {
-                "file": location.file,
-                "line": location.line,
-                "column": location.column,
-                "field": location.field,
-            }
+            return None if location is None else location.to_json()
 
         def view(v: StateView) -> dict[str, Any]:
             return {
@@ -584,18 +577,12 @@ class _EagerVehicle:
         self.safe = _safe_region(solution)
         self.safe_next = ctx.prime(self.safe)
         self.goals = tuple(game.sys_liveness[j] for j in goal_order)
-        self.goals_next = tuple(
-            c.node if c.has_next else ctx.prime(c.node) for c in self.goals
-        )
+        self.goals_next = tuple(c.node if c.has_next else ctx.prime(c.node) for c in self.goals)
         spec = solution.spec
         self.outputs = tuple(v.name for v in spec.variables if v.owner == "sys")
-        region = next(
-            (v for v in spec.variables if v.owner == "sys" and v.role == "region"), None
-        )
+        region = next((v for v in spec.variables if v.owner == "sys" and v.role == "region"), None)
         self.region = region.name if region is not None else None
-        self.region_values = (
-            tuple(range(region.low, region.high + 1)) if region is not None else ()
-        )
+        self.region_values = tuple(range(region.low, region.high + 1)) if region is not None else ()
         self.last_seen: dict[int, int] = {}
         self.time = 0
 

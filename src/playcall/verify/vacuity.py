@@ -61,8 +61,7 @@ ENV_PARTS = ("env_init", "env_safety", "env_liveness")
 _REASONS = {
     "no-initial-input": "no initial input satisfies the environment's initial condition",
     "unsatisfiable": "no run of the environment satisfies them all, whatever the vehicle does",
-    "forced": "the vehicle, keeping its own rules, can always make the environment break "
-    "them",
+    "forced": "the vehicle, keeping its own rules, can always make the environment break them",
     "no-initial-state": "no initial state satisfies both initial conditions",
 }
 
@@ -102,14 +101,7 @@ class Vacuity:
                     "kind": e.kind,
                     "name": e.name,
                     "description": e.description,
-                    "location": None
-                    if e.location is None
-                    else {
-                        "file": e.location.file,
-                        "line": e.location.line,
-                        "column": e.location.column,
-                        "field": e.location.field,
-                    },
+                    "location": None if e.location is None else e.location.to_json(),
                 }
                 for e in self.core
             ],
@@ -168,9 +160,7 @@ def _satisfiable(game: SymbolicGame) -> bool:
         new = region
         for conjunct in game.env_liveness:
             goal = conjunct.node
-            target = (
-                region & ex(goal & ctx.prime(region)) if conjunct.has_next else region & goal
-            )
+            target = region & ex(goal & ctx.prime(region)) if conjunct.has_next else region & goal
             reach = ctx.false
             while True:
                 grown = target | (region & ex(ctx.prime(reach)))
@@ -305,4 +295,3 @@ def find_vacuity(
     kind = vacuity_kind(solution.game, semantics)
     core, minimal, checks = vacuity_core(spec, kind, semantics, budget_seconds=budget_seconds)
     return Vacuity(kind, core, minimal, checks)
-
