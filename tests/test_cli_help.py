@@ -139,3 +139,42 @@ def test_the_docs_name_every_command() -> None:
     docs = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
     for name in _commands():
         assert f"`playcall {name}" in docs, name
+
+
+def test_the_module_entry_points_run_the_command(tmp_path: Path) -> None:
+    """`python -m playcall` is the `playcall` command; `python -m playcall.cli.vehicle`,
+    what the fleet spawns, is `playcall vehicle` on its own, with the same exit codes."""
+    version = subprocess.run(
+        [sys.executable, "-m", "playcall", "--version"], capture_output=True, text=True
+    )
+    assert version.returncode == 0 and version.stdout.startswith("playcall, version")
+    helped = subprocess.run(
+        [sys.executable, "-m", "playcall.cli.vehicle", "--help"], capture_output=True, text=True
+    )
+    assert helped.returncode == 0
+    assert helped.stdout.startswith("Usage: python -m playcall.cli.vehicle [OPTIONS]")
+    missing = subprocess.run(
+        [sys.executable, "-m", "playcall.cli.vehicle", "--id", "uav-1", "--fleet", "nope.yaml"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert missing.returncode == 2, missing.stderr
+    assert "nope.yaml" in missing.stderr and "Traceback" not in missing.stderr
+
+
+def test_every_command_loads_only_when_asked() -> None:
+    """`playcall --help` lists every command without importing any command module."""
+    probe = (
+        "import sys\n"
+        "from playcall.cli import main\n"
+        "try:\n"
+        "    main(['--help'])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "loaded = sorted(m for m in sys.modules if m.startswith('playcall.cli.'))\n"
+        "print(loaded)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]"
