@@ -26,6 +26,7 @@ from playcall.controller.jsonio import explicit_of
 
 pytest.importorskip("zenoh")
 
+from playcall.cli.fleet import EXIT_GRACE_S
 from playcall.fleet.loader import load_fleet
 from playcall.fleet.messages import Keys, canonical, sign
 from playcall.fleet.missionlog import read_records, replay
@@ -354,6 +355,7 @@ def test_standalone_vehicle_with_status_serving_as_the_hub(tmp_path: Path) -> No
         stderr=subprocess.PIPE,
         text=True,
     )
+
     def listening() -> bool:
         with socket.socket() as probe:
             return probe.connect_ex(("127.0.0.1", port)) == 0
@@ -468,7 +470,10 @@ def test_agents_die_with_the_fleet_process(tmp_path: Path, how: signal.Signals) 
                     continue
             return True
 
-        assert eventually(all_gone, 3.0), [c.pid for c in children]  # type: ignore[attr-defined]
+        # each agent gets SIGTERM from the kernel and leaves cleanly, or exits anyway
+        # EXIT_GRACE_S later; on a loaded machine the clean leave can take all of it
+        deadline = EXIT_GRACE_S + 3.0
+        assert eventually(all_gone, deadline), [c.pid for c in children]  # type: ignore[attr-defined]
     finally:
         if runner.poll() is None:
             runner.kill()
@@ -530,9 +535,7 @@ def test_operators_sign_with_their_own_keys_across_processes(
         Operator(fleet, runner.bus, key=KEY.encode()).call(None, vehicle="uav-1")
 
         def refused() -> bool:
-            return any(
-                r["reason"] == "unknown-operator" for r in _log(runner, "rejected", "uav-1")
-            )
+            return any(r["reason"] == "unknown-operator" for r in _log(runner, "rejected", "uav-1"))
 
         assert eventually(refused, WAIT)
         assert monitor.status("uav-1").play == "TrackTargetBC"
