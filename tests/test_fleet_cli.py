@@ -109,3 +109,25 @@ def test_replay_json_output(tmp_path: Path) -> None:
     result = runner.invoke(main, ["replay", str(log), "--format", "json"])
     data = json.loads(result.output)
     assert data["ok"] is True and data["boots"] == 3 and data["divergence"] is None
+
+
+def test_an_agent_whose_parent_is_gone_before_it_starts_stops(tmp_path: Path) -> None:
+    """The fleet runner passes its pid: an agent started by a runner that died meanwhile
+    (here: a pid that is not its parent) stops at once instead of running as an orphan,
+    whoever adopted it."""
+    import subprocess
+    import sys
+
+    fleet = write_fleet(tmp_path)
+    done = subprocess.run(
+        [
+            *(sys.executable, "-m", "playcall.cli.vehicle", "--id", "uav-1"),
+            *("--fleet", str(fleet), "--simulate", "--exit-with-parent"),
+            *("--parent-pid", str(2**22 + 12345)),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "up (boot" not in done.stderr  # it never came up on the bus

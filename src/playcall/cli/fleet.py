@@ -72,10 +72,16 @@ def _refuse_a_second_agent(fleet: Any, vehicle: str, connect: tuple[str, ...] | 
         )
 
 
-def _die_with_parent() -> None:
+def _die_with_parent(expected: int | None = None) -> int:
     """Linux: ask the kernel for SIGTERM when the parent process dies (prctl
-    PR_SET_PDEATHSIG), then make sure it has not died already. Elsewhere the agent's
-    watchdog (``VehicleAgent(exit_with_parent=True)``) notices the new parent."""
+    PR_SET_PDEATHSIG), then make sure it has not died already: the parent is ``expected``
+    (the pid the fleet runner passed) and not init. Returns the parent's pid, for the
+    agent's watchdog (``VehicleAgent(exit_with_parent=True, parent_pid=...)``), which
+    notices a new parent everywhere, also when the parent died while this process was
+    still starting (before the kernel was asked; an orphan may be adopted by a subreaper
+    rather than init)."""
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_IGN:  # inherited: the agent must die
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
     parent = os.getppid()
     if sys.platform.startswith("linux"):
         import ctypes
@@ -85,8 +91,9 @@ def _die_with_parent() -> None:
             libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
         except (OSError, AttributeError):  # pragma: no cover - no usable libc
             pass
-    if parent == 1:
+    if parent == 1 or (expected is not None and parent != expected):
         raise SystemExit(0)  # the parent is already gone
+    return parent
 
 
 def _endpoints(values: tuple[str, ...]) -> tuple[str, ...] | None:
@@ -137,6 +144,12 @@ CONNECT_OPTION = click.option(
     help="Stop when the process that started this agent ends (a fleet runner passes it): "
     "the parent-death signal on Linux, a watchdog on the parent elsewhere.",
 )
+@click.option(
+    "--parent-pid",
+    type=click.IntRange(min=1),
+    help="With --exit-with-parent: the pid of that process (a fleet runner passes its own), "
+    "so that an agent whose parent died while it was still starting stops too.",
+)
 def vehicle_command(
     vehicle_id: str,
     fleet_file: str,
@@ -149,6 +162,7 @@ def vehicle_command(
     rate: float | None,
     no_log_feed: bool,
     exit_with_parent: bool,
+    parent_pid: int | None,
 ) -> None:
     """Run the agent of vehicle ID: its controller on the fleet's Zenoh bus.
 
@@ -162,8 +176,7 @@ def vehicle_command(
     from playcall.fleet.missionlog import MissionLog
     from playcall.fleet.zenohbus import ZenohBus
 
-    if exit_with_parent:
-        _die_with_parent()
+    parent = _die_with_parent(parent_pid) if exit_with_parent else None
     fleet = load_fleet(fleet_file)
     key = fleet.key()
     _refuse_a_second_agent(fleet, vehicle_id, _endpoints(connect))
@@ -184,6 +197,7 @@ def vehicle_command(
             state_rate=rate,
             publish_log=not no_log_feed,
             exit_with_parent=exit_with_parent,
+            parent_pid=parent,
         )
 
         def stop(signum: int, frame: Any) -> None:

@@ -163,6 +163,7 @@ class VehicleAgent:
         close_bus: bool = False,
         exit_with_parent: bool = False,
         operator_keys: Mapping[str, bytes] | None = None,
+        parent_pid: int | None = None,
     ) -> None:
         self.fleet = fleet
         self.vehicle = vehicle
@@ -188,7 +189,9 @@ class VehicleAgent:
         # a vehicle agent started by a fleet runner stops when the runner is gone (see
         # run(); on Linux also by the parent-death signal set in vehicle_command)
         self.exit_with_parent = exit_with_parent
-        self._parent = os.getppid()
+        # the process to outlive no longer than: the one that started this process (given
+        # by the command, which knows it from its first moment), else the current parent
+        self._parent = parent_pid if parent_pid is not None else os.getppid()
         self.parent_gone = False
         self.boot = new_id(f"{vehicle}-")
         self.playbook = fleet.playbook_of(vehicle)

@@ -279,6 +279,8 @@ class ProcessFleet:
             "--controller",
             str(self.controller_file(vehicle)),
             "--exit-with-parent",
+            "--parent-pid",
+            str(os.getpid()),
         ]
         for endpoint in self.listen:
             args += ["--connect", endpoint]
