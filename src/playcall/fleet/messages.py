@@ -226,8 +226,36 @@ def _envelope(data: Mapping[str, Any], *, vehicle: bool = False) -> dict[str, An
     return fields
 
 
+class _Signed:
+    """What every signed message has: the envelope's fields, and a signed body."""
+
+    __slots__ = ()
+    fleet: str
+    sender: str
+    seq: int
+    ts_ms: int
+    nonce: str
+
+    def body(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def head(self, kind: str) -> dict[str, Any]:
+        """The start of the body: the message type and the envelope's fields."""
+        return {
+            "type": kind,
+            "fleet": self.fleet,
+            "sender": self.sender,
+            "seq": self.seq,
+            "ts_ms": self.ts_ms,
+            "nonce": self.nonce,
+        }
+
+    def signed(self, key: bytes) -> dict[str, Any]:
+        return sign(key, self.body())
+
+
 @dataclass(frozen=True, slots=True)
-class Call:
+class Call(_Signed):
     """An operator's play call (``play`` None cancels the play), signed with the key of
     ``operator``, the name it is attributed to."""
 
@@ -248,20 +276,12 @@ class Call:
 
     def body(self) -> dict[str, Any]:
         return {
-            "type": "call",
-            "fleet": self.fleet,
+            **self.head("call"),
             "call_id": self.call_id,
-            "sender": self.sender,
-            "seq": self.seq,
-            "ts_ms": self.ts_ms,
-            "nonce": self.nonce,
             "target": self.target,
             "play": self.play,
             "operator": self.operator,
         }
-
-    def signed(self, key: bytes) -> dict[str, Any]:
-        return sign(key, self.body())
 
 
 def parse_call(data: Mapping[str, Any]) -> Call:
@@ -289,7 +309,7 @@ def parse_call(data: Mapping[str, Any]) -> Call:
 
 
 @dataclass(frozen=True, slots=True)
-class SensorUpdate:
+class SensorUpdate(_Signed):
     """Sensor readings (or a fault injection) for one vehicle; ``region`` optionally
     reports the region a real vehicle is in. An injection by an operator names it
     (``operator``) and is signed with its key; readings of the vehicle's own hardware
@@ -307,13 +327,8 @@ class SensorUpdate:
 
     def body(self) -> dict[str, Any]:
         out: dict[str, Any] = {
-            "type": "sensors",
-            "fleet": self.fleet,
+            **self.head("sensors"),
             "vehicle": self.vehicle,
-            "sender": self.sender,
-            "seq": self.seq,
-            "ts_ms": self.ts_ms,
-            "nonce": self.nonce,
             "values": dict(self.values),
         }
         if self.region is not None:
@@ -321,9 +336,6 @@ class SensorUpdate:
         if self.operator is not None:
             out["operator"] = self.operator
         return out
-
-    def signed(self, key: bytes) -> dict[str, Any]:
-        return sign(key, self.body())
 
 
 def parse_sensors(data: Mapping[str, Any]) -> SensorUpdate:
@@ -351,7 +363,7 @@ def parse_sensors(data: Mapping[str, Any]) -> SensorUpdate:
 
 
 @dataclass(frozen=True, slots=True)
-class Directive:
+class Directive(_Signed):
     """A coordinator's answer for one directed vehicle (docs/team.md, "In the fleet"):
     the values of the vehicle's outputs (its own names: ``region``, its behaviors) that
     the joint controller chose at joint ``step`` (controller ``state``, None in the joint
@@ -374,13 +386,8 @@ class Directive:
 
     def body(self) -> dict[str, Any]:
         return {
-            "type": "directive",
-            "fleet": self.fleet,
+            **self.head("directive"),
             "vehicle": self.vehicle,
-            "sender": self.sender,
-            "seq": self.seq,
-            "ts_ms": self.ts_ms,
-            "nonce": self.nonce,
             "step": self.step,
             "state": self.state,
             "values": dict(self.values),
@@ -388,9 +395,6 @@ class Directive:
             "reason": self.reason,
             "events": list(self.events),
         }
-
-    def signed(self, key: bytes) -> dict[str, Any]:
-        return sign(key, self.body())
 
 
 def parse_directive(data: Mapping[str, Any]) -> Directive:
@@ -463,7 +467,7 @@ ALERT_LEVELS = ("info", "warning", "danger")
 
 
 @dataclass(frozen=True, slots=True)
-class TeamStatus:
+class TeamStatus(_Signed):
     """A team coordinator's picture of its constraints (docs/team.md, "In the fleet"):
     :meth:`playcall.fleet.teamrun.TeamRuntime.status` (the team, its joint step, the
     safe fallback, every constraint with its holders or its coverage indicator, the last
@@ -479,17 +483,9 @@ class TeamStatus:
 
     def body(self) -> dict[str, Any]:
         return {
-            "type": "team-status",
-            "fleet": self.fleet,
-            "sender": self.sender,
-            "seq": self.seq,
-            "ts_ms": self.ts_ms,
-            "nonce": self.nonce,
+            **self.head("team-status"),
             "status": self.status,
         }
-
-    def signed(self, key: bytes) -> dict[str, Any]:
-        return sign(key, self.body())
 
 
 def _field(data: Mapping[str, Any], name: str, where: str) -> Any:
