@@ -423,15 +423,7 @@ def _simulate_contracts(
             "steps": [
                 {
                     "step": s.step,
-                    "vehicles": {
-                        v: {
-                            "play": s.views[v].play,
-                            "region": s.views[v].region,
-                            "behaviors": list(s.views[v].behaviors),
-                            "sensors": dict(s.views[v].sensors),
-                        }
-                        for v in product.vehicles
-                    },
+                    "vehicles": {v: _view_json(s.views[v]) for v in product.vehicles},
                     "tokens": {k: list(h) for k, h in tokens.items()},
                 }
                 for s, tokens in zip(run.steps, result.tokens, strict=True)  # type: ignore[attr-defined]
@@ -660,15 +652,7 @@ def simulate_command(
                 {
                     "step": s.step,
                     "state": s.state,
-                    "vehicles": {
-                        v: {
-                            "play": s.views[v].play,
-                            "region": s.views[v].region,
-                            "behaviors": list(s.views[v].behaviors),
-                            "sensors": dict(s.views[v].sensors),
-                        }
-                        for v in product.vehicles
-                    },
+                    "vehicles": {v: _view_json(s.views[v]) for v in product.vehicles},
                     "events": [e.describe() for e in s.events],
                 }
                 for s in run.steps
@@ -743,3 +727,13 @@ def _print_checks(checks: Any) -> None:
     for c in checks:
         state = "held at every step" if c.held else f"BROKEN at steps {list(c.violations)}"
         click.echo(f"  {c.constraint.name}: {state} ({c.constraint.summary()})")
+
+
+def _view_json(view: Any) -> dict[str, Any]:
+    """One vehicle's state at a step of a team simulation, in playbook terms."""
+    return {
+        "play": view.play,
+        "region": view.region,
+        "behaviors": list(view.behaviors),
+        "sensors": dict(view.sensors),
+    }
