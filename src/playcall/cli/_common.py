@@ -262,22 +262,31 @@ def is_controller_file(path: str) -> bool:
     return is_controller_path(path)
 
 
-def synthesized_for_codegen(path: str, *, explicit: bool) -> Any:
-    """The verified controller of the playbook (or slugs file) at ``path``, with its
-    explicit machine when ``explicit``; exit 1 when unrealizable or vacuous."""
+def synthesize_or_exit(
+    loaded: Any, path: str, *, err: bool = False, note: str = "", **options: Any
+) -> Any:
+    """:func:`playcall.pipeline.synthesize` of a loaded playbook or slugs file (its
+    vehicles, progress on stderr, ``options`` passed on); a vacuous one is reported (and
+    ``note`` after it) and exits 1."""
     from playcall.pipeline import VacuousSpecification, synthesize
 
-    loaded = load_input(path)
-    print_warnings(loaded)
     vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
     try:
         with progress_reporter("synthesizing") as progress:
-            result = synthesize(
-                loaded.spec, vehicles=vehicles, explicit=explicit, progress=progress
-            )
+            return synthesize(loaded.spec, vehicles=vehicles, progress=progress, **options)
     except VacuousSpecification as error:
-        print_vacuity(loaded.spec.name, path, error.vacuity, err=True)
+        print_vacuity(loaded.spec.name, path, error.vacuity, err=err)
+        if note:
+            click.echo(note, err=True)
         sys.exit(EXIT_UNREALIZABLE)
+
+
+def synthesized_for_codegen(path: str, *, explicit: bool) -> Any:
+    """The verified controller of the playbook (or slugs file) at ``path``, with its
+    explicit machine when ``explicit``; exit 1 when unrealizable or vacuous."""
+    loaded = load_input(path)
+    print_warnings(loaded)
+    result = synthesize_or_exit(loaded, path, err=True, explicit=explicit)
     if result.controller is None:
         click.echo(
             f"{loaded.spec.name}: UNREALIZABLE; no code generated. "

@@ -22,6 +22,7 @@ from playcall.cli._common import (
     print_vacuity,
     print_warnings,
     progress_reporter,
+    synthesize_or_exit,
     variables_line,
     write_atomic,
 )
@@ -164,7 +165,6 @@ def _check(
     load_seconds = time.perf_counter() - t0
     print_warnings(loaded)
     spec = loaded.spec
-    vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
     if realizability_only:
         from playcall.synthesis import SolverOptions, solve
 
@@ -191,24 +191,16 @@ def _check(
         if not solution.realizable:
             sys.exit(EXIT_UNREALIZABLE)
         return
-    from playcall.pipeline import VacuousSpecification, synthesize
-
-    try:
-        with progress_reporter("synthesizing") as progress:
-            result = synthesize(
-                spec,
-                semantics=semantics,
-                vehicles=vehicles,
-                verify=not no_verify,
-                explicit=explicit,
-                verify_explicit=explicit,
-                max_states=max_states,
-                allow_vacuous=allow_vacuous,
-                progress=progress,
-            )
-    except VacuousSpecification as error:
-        print_vacuity(spec.name, playbook, error.vacuity)
-        sys.exit(EXIT_UNREALIZABLE)
+    result = synthesize_or_exit(
+        loaded,
+        playbook,
+        semantics=semantics,
+        verify=not no_verify,
+        explicit=explicit,
+        verify_explicit=explicit,
+        max_states=max_states,
+        allow_vacuous=allow_vacuous,
+    )
     verdict = "REALIZABLE" if result.realizable else "UNREALIZABLE"
     click.echo(f"{spec.name} ({playbook}): {verdict}")
     click.echo(variables_line(spec))
@@ -328,32 +320,25 @@ def synth_command(
     """
     from playcall.controller.dot import render_dot, to_dot
     from playcall.controller.jsonio import save_controller
-    from playcall.pipeline import VacuousSpecification, synthesize
 
     for path in (output, dot_file, aut_file):
         check_output(path)  # before the synthesis, not after it
     loaded = load_input(playbook)
     print_warnings(loaded)
-    vehicles = loaded.playbook.vehicles if loaded.playbook is not None else ()
     want_explicit: bool | None = True if (explicit or dot_file or aut_file) else None
-    try:
-        with progress_reporter("synthesizing") as progress:
-            result = synthesize(
-                loaded.spec,
-                semantics=semantics,
-                vehicles=vehicles,
-                verify=not no_verify,
-                explicit=want_explicit,
-                auto_explicit_states=explicit_below,
-                max_states=max_states,
-                verify_explicit=verify_explicit,
-                allow_vacuous=allow_vacuous,
-                progress=progress,
-            )
-    except VacuousSpecification as error:
-        print_vacuity(loaded.spec.name, playbook, error.vacuity, err=True)
-        click.echo("  no controller written", err=True)
-        sys.exit(EXIT_UNREALIZABLE)
+    result = synthesize_or_exit(
+        loaded,
+        playbook,
+        err=True,
+        note="  no controller written",
+        semantics=semantics,
+        verify=not no_verify,
+        explicit=want_explicit,
+        auto_explicit_states=explicit_below,
+        max_states=max_states,
+        verify_explicit=verify_explicit,
+        allow_vacuous=allow_vacuous,
+    )
     if result.controller is None:
         click.echo(
             f"{loaded.spec.name}: UNREALIZABLE, no controller written. "
