@@ -421,7 +421,7 @@ def test_standalone_vehicle_with_status_serving_as_the_hub(tmp_path: Path) -> No
 @pytest.mark.parametrize("how", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
 def test_agents_die_with_the_fleet_process(tmp_path: Path, how: signal.Signals) -> None:
     """`playcall fleet --zenoh` killed (even with SIGKILL, which it cannot handle): no
-    vehicle agent of it is alive 3 s later."""
+    vehicle agent of it is alive once its exit grace (EXIT_GRACE_S, 3 s) is over."""
     psutil = pytest.importorskip("psutil")
     port = free_port()
     fleet_file = write_fleet(tmp_path, port=port)
@@ -471,8 +471,8 @@ def test_agents_die_with_the_fleet_process(tmp_path: Path, how: signal.Signals) 
             return True
 
         # each agent gets SIGTERM from the kernel and leaves cleanly, or exits anyway
-        # EXIT_GRACE_S later; on a loaded machine the clean leave can take all of it
-        deadline = EXIT_GRACE_S + 3.0
+        # EXIT_GRACE_S later (the promise); one second more for the scheduler
+        deadline = EXIT_GRACE_S + 1.0
         assert eventually(all_gone, deadline), [c.pid for c in children]  # type: ignore[attr-defined]
     finally:
         if runner.poll() is None:
