@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+import yaml
 
 from playcall.console.app import Console
 from playcall.console.backend import EmbeddedBackend
@@ -400,3 +401,66 @@ def test_the_team_panel_of_a_joined_console_shows_the_published_status(
             tab.close()
         feed.close()
         backend.close()
+
+
+# --- the Team panel in contracts mode (examples/isr/team-contracts.yaml) -----------------
+
+CONTRACTS = Path(__file__).resolve().parent.parent / "examples" / "isr" / "team-contracts.yaml"
+CONTRACTS_SCALE = 2.0
+
+
+@pytest.fixture
+def contracts_served(tmp_path: Path) -> Iterator[tuple[EmbeddedBackend, str]]:
+    """Three UAVs sharing R_CS in contracts mode (each its own contract controller, the
+    token passed on the bus), twice as fast as real time, with a slow refuel: a UAV low
+    on fuel holds R_CS for the agents' longest hold, 5 mission seconds (2.5 s here)."""
+    data = yaml.safe_load(CONTRACTS.read_text(encoding="utf-8"))
+    for spec in data["vehicles"].values():
+        spec["playbook"] = str(CONTRACTS.parent / spec["playbook"])
+    data["key"] = KEY
+    data["world"].pop("faults", None)
+    data.pop("script", None)
+    data["world"]["refuel_rate"] = 2.0
+    path = tmp_path / "contracts.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    backend = EmbeddedBackend(
+        load_fleet(path),
+        log_path=tmp_path / "contracts.db",
+        time_scale=CONTRACTS_SCALE,
+        team_mode="contracts",
+    )
+    backend.start()
+    try:
+        assert backend.wait_ready(WAIT)
+        console = Console(backend, allowed_hosts=["127.0.0.1"])
+        with ConsoleServer(console.app, "127.0.0.1", 0) as server:
+            yield backend, server.url
+    finally:
+        backend.close()
+
+
+def test_the_team_panel_in_contracts_mode(
+    browser: Any, contracts_served: tuple[EmbeddedBackend, str]
+) -> None:
+    backend, url = contracts_served
+    tab = Page(browser, url)
+    try:
+        page = tab.page
+        expect(page.locator("#constraints-panel")).to_be_visible()
+        expect(page.locator("#constraints-step")).to_contain_text("contracts")
+        holder = page.get_by_test_id("constraint-one-at-cs").locator(".holder")
+        tab.sign_in("operator", "tess")
+        # a fault sends uav-3 to refuel: it takes the token and holds the station
+        page.get_by_test_id("fault-uav-3-Fuel").click()
+        expect(holder).to_have_text(re.compile(r"^R_CS: uav-3"))
+        backend.runner.kill("uav-3")  # a crash while it holds the token
+        lost = page.locator("#alerts li[data-kind=team-lost]")
+        expect(lost).to_have_count(1)
+        expect(lost).to_have_class("danger")
+        expect(lost).to_contain_text("uav-3 lost while holding the token of R_CS")
+        banner = page.locator("#team-fallback")
+        expect(banner).to_have_text("SAFE FALLBACK: uav-3 lost, R_CS reserved")
+        expect(holder).to_contain_text("reserved for uav-3 (lost)")
+        tab.screenshot("team-contracts-lost.png")
+    finally:
+        tab.close()

@@ -162,6 +162,19 @@ SEMANTICS_OPTION = click.option(
 )
 """The ``--semantics`` option of the commands that solve a game."""
 
+TEAM_MODE_OPTION = click.option(
+    "--team",
+    "team_mode",
+    type=click.Choice(["joint", "contracts"]),
+    default=None,
+    help="How the fleet keeps its team constraints: joint (one controller for the team, "
+    "run by a coordinator here, which directs the vehicles) or contracts (every vehicle "
+    "runs its own contract controller and passes tokens for shared regions to its "
+    "neighbours over the bus). Default: joint up to 120 joint state bits, contracts "
+    "above (docs/team.md).",
+)
+"""The ``--team`` option of the commands that run a fleet with team constraints."""
+
 
 def format_option(
     help_text: str, *, choices: tuple[str, ...] = ("text", "json")

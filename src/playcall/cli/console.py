@@ -10,6 +10,8 @@ import sys
 
 import click
 
+from playcall.cli._common import TEAM_MODE_OPTION
+
 DEFAULT_PORT = 7480
 
 
@@ -78,6 +80,7 @@ DEFAULT_PORT = 7480
     is_flag=True,
     help="Give the session cookie the Secure attribute (behind a TLS proxy).",
 )
+@TEAM_MODE_OPTION
 def console_command(
     fleet_file: str,
     port: int,
@@ -91,6 +94,7 @@ def console_command(
     script: bool,
     trust_proxy: tuple[str, ...],
     cookie_secure: bool,
+    team_mode: str | None = None,
 ) -> None:
     """Serve the operator console of FLEET_FILE: call plays in a browser and watch the
     team react (map, vehicle cards, alerts, timelines), and read the playbooks'
@@ -144,6 +148,7 @@ def console_command(
                 log_path=log_path,
                 time_scale=time_scale,
                 operator_keys=operator_keys,
+                team_mode=team_mode,
             )
         else:
             backend = ZenohBackend(
@@ -153,6 +158,7 @@ def console_command(
                 connect=connect or None,
                 listen=listen or None,
                 operator_keys=operator_keys,
+                team_mode=team_mode,
             )
         backend.start()
         console = Console(

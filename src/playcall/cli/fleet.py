@@ -23,12 +23,13 @@ import signal
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import click
 
-from playcall.cli._common import format_option
+from playcall.cli._common import TEAM_MODE_OPTION, format_option
 
 EXIT_GRACE_S = 3.0
 """After a stop request, the agent leaves cleanly within this many seconds or exits
@@ -115,6 +116,21 @@ CONNECT_OPTION = click.option(
 )
 
 
+def _contract_controller(fleet: Any, vehicle: str, team_mode: str | None) -> Any:
+    """The vehicle's contract controller when its team runs in contracts mode (asked,
+    or the default for a large team), else None."""
+    from playcall.fleet.contractrun import contract_controllers, fleet_team_mode
+
+    if not any(vehicle in c.vehicles for c in fleet.constraints):
+        if team_mode is not None and not fleet.constraints:
+            fleet_team_mode(fleet, team_mode)  # the error: no team constraints
+        return None
+    mode, _why = fleet_team_mode(fleet, team_mode)
+    if mode != "contracts":
+        return None
+    return contract_controllers(fleet)[1].get(vehicle)
+
+
 @click.command("vehicle")
 @click.option("--id", "vehicle_id", required=True, help="The vehicle's ID in the fleet file.")
 @FLEET_OPTION
@@ -150,6 +166,7 @@ CONNECT_OPTION = click.option(
     help="With --exit-with-parent: the pid of that process (a fleet runner passes its own), "
     "so that an agent whose parent died while it was still starting stops too.",
 )
+@TEAM_MODE_OPTION
 def vehicle_command(
     vehicle_id: str,
     fleet_file: str,
@@ -163,12 +180,15 @@ def vehicle_command(
     no_log_feed: bool,
     exit_with_parent: bool,
     parent_pid: int | None,
+    team_mode: str | None = None,
 ) -> None:
     """Run the agent of vehicle ID: its controller on the fleet's Zenoh bus.
 
     It refuses a controller whose `vehicles` do not list ID. Stop it with Ctrl-C or
     SIGTERM (it cancels its tasks and leaves); a killed agent is reported lost, and
-    started again it resumes from the controller's initial state.
+    started again it resumes from the controller's initial state. A vehicle of a team
+    in contracts mode runs its contract controller and takes part in its token rings
+    (docs/team.md); it cannot be restarted into a running mission.
     """
     from playcall.controller.symbolic import describe
     from playcall.fleet.agent import VehicleAgent, load_vehicle_controller
@@ -180,11 +200,18 @@ def vehicle_command(
     fleet = load_fleet(fleet_file)
     key = fleet.key()
     _refuse_a_second_agent(fleet, vehicle_id, _endpoints(connect))
-    machine = load_vehicle_controller(fleet, vehicle_id, controller)
+    machine = _contract_controller(fleet, vehicle_id, team_mode) if controller is None else None
+    if machine is None:
+        machine = load_vehicle_controller(fleet, vehicle_id, controller)
     log = MissionLog(log_file, synchronous=fleet.log.synchronous) if log_file else None
-    bus = ZenohBus.open(
-        fleet.zenoh, "vehicle", connect=_endpoints(connect), listen=_endpoints(listen)
-    )
+    settings = fleet.zenoh
+    listening: Sequence[str] | None = _endpoints(listen)
+    if dict(machine.spec.options).get("team") == "contracts":
+        # contracts mode: the vehicles pass tokens to each other directly
+        from playcall.fleet.zenohbus import mesh
+
+        settings, listening = mesh(settings, "vehicle", listening)
+    bus = ZenohBus.open(settings, "vehicle", connect=_endpoints(connect), listen=listening)
     try:
         agent = VehicleAgent(
             fleet,
@@ -490,6 +517,7 @@ def status_command(
     "and take signed calls on /<vehicle>/playcall/call, over DDS on loopback "
     "(docs/ros2.md; needs playcall[ros2]).",
 )
+@TEAM_MODE_OPTION
 def fleet_command(
     fleet_file: str,
     embedded: bool,
@@ -501,14 +529,16 @@ def fleet_command(
     foxglove_port: int | None = None,
     ros2: bool = False,
     time_scale: float = 1.0,
+    team_mode: str | None = None,
 ) -> None:
     """Run the whole simulated fleet of FLEET_FILE on this machine.
 
     Plays the fleet file's `script` of calls; other terminals can call plays and watch
     with `playcall call` and `playcall status` when it runs with --zenoh. With team
-    `constraints:` the team's coordinator runs here too (docs/team.md): the status
-    shows who holds each shared region and whether each covered region is covered,
-    and every team alert is printed as it happens.
+    `constraints:` the team's coordinator runs here too (docs/team.md), or, with
+    `--team contracts`, every vehicle runs its own contract controller and passes
+    tokens to its neighbours: the status shows who holds each shared region and whether
+    each covered region is covered, and every team alert is printed as it happens.
     """
     from playcall.errors import plural
     from playcall.fleet.loader import load_fleet
@@ -524,23 +554,38 @@ def fleet_command(
     runner: EmbeddedFleet | ProcessFleet
     scratch: tempfile.TemporaryDirectory[str] | None = None
     if embedded:
-        runner = EmbeddedFleet(fleet, key=key, log_path=log_path, time_scale=time_scale)
+        runner = EmbeddedFleet(
+            fleet, key=key, log_path=log_path, time_scale=time_scale, team_mode=team_mode
+        )
     else:
         if workdir is None:
             scratch = tempfile.TemporaryDirectory(prefix="playcall-fleet-")
             workdir = scratch.name
         runner = ProcessFleet(
-            fleet, workdir=workdir, key=key, log_path=log_path, listen=_endpoints(listen)
+            fleet,
+            workdir=workdir,
+            key=key,
+            log_path=log_path,
+            listen=_endpoints(listen),
+            team_mode=team_mode,
         )
     mode = "embedded" if embedded else f"zenoh, listening on {', '.join(runner_listen(runner))}"
     count = plural(len(fleet.vehicles), "vehicle")
     click.echo(f"fleet {fleet.name}: {count} ({mode}); log {log_path}")
     team = runner.team
     if team is not None:
-        click.echo(
-            f"team coordinator: the joint controller of {', '.join(team.vehicles)} "
-            f"({plural(len(team.constraints), 'team constraint')}) directs them"
-        )
+        constraints = plural(len(team.constraints), "team constraint")
+        if runner.team_mode == "contracts":
+            click.echo(
+                f"team contracts ({runner.plan.why}): {', '.join(team.vehicles)} each run "
+                f"their own contract controller for {constraints} and pass tokens over "
+                "the bus"
+            )
+        else:
+            click.echo(
+                f"team coordinator: the joint controller of {', '.join(team.vehicles)} "
+                f"({constraints}) directs them"
+            )
     alerts_shown = 0
     interrupted = False
     views = None

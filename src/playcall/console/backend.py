@@ -123,6 +123,7 @@ class EmbeddedBackend(ConsoleBackend):
         time_scale: float = 1.0,
         state_rate: float | None = None,
         operator_keys: Mapping[str, bytes] | None = None,
+        team_mode: str | None = None,
     ) -> None:
         if not 0 < time_scale <= MAX_TIME_SCALE:
             raise FleetError(f"the time scale must be in (0, {MAX_TIME_SCALE:g}]; got {time_scale}")
@@ -144,6 +145,7 @@ class EmbeddedBackend(ConsoleBackend):
             state_rate=rate,
             time_scale=time_scale,
             operator_keys=self.operator_keys,
+            team_mode=team_mode,
         )
         self.log = self.runner.log
         self.monitor = self.runner.monitor
@@ -177,19 +179,25 @@ class ZenohBackend(ConsoleBackend):
         connect: Sequence[str] | None = None,
         listen: Sequence[str] | None = None,
         operator_keys: Mapping[str, bytes] | None = None,
+        team_mode: str | None = None,
     ) -> None:
-        from playcall.fleet.zenohbus import ZenohBus
+        from playcall.fleet.contractrun import ContractsRuntime, fleet_team_mode
+        from playcall.fleet.zenohbus import ZenohBus, mesh
 
         super().__init__(fleet, key if key is not None else fleet.key(), operator_keys)
+        mode = fleet_team_mode(fleet, team_mode)[0] if fleet.constraints else None
+        settings = fleet.zenoh
+        if mode == "contracts":  # the vehicles hear each other: gossip (fleet.zenohbus)
+            settings, _ = mesh(settings, "operator", None)
         self.connect = tuple(connect) if connect else ()
         if self.connect:
             self.role = "tool"
             self.endpoints = self.connect
-            bus = ZenohBus.open(fleet.zenoh, "tool", connect=self.connect)
+            bus = ZenohBus.open(settings, "tool", connect=self.connect)
         else:
             self.role = "operator"
             self.endpoints = tuple(listen) if listen else fleet.zenoh.listen
-            bus = ZenohBus.open(fleet.zenoh, "operator", listen=self.endpoints)
+            bus = ZenohBus.open(settings, "operator", listen=self.endpoints)
         self.bus = bus
         self.log = MissionLog(log_path, synchronous=fleet.log.synchronous) if log_path else None
         self.monitor = FleetMonitor(
@@ -198,7 +206,10 @@ class ZenohBackend(ConsoleBackend):
         self.operator = self._make_operator(bus)
         # as the fleet's operator the console directs a constrained team; joined to
         # another operator's fleet, that operator does and publishes its status
-        if self.role == "operator" and fleet.constraints:
+        if self.role == "operator" and mode == "contracts":
+            # the vehicles run their own contract controllers: the console only watches
+            self.team = ContractsRuntime(fleet, bus, self.monitor, key=self.key, log=self.log)
+        elif self.role == "operator" and fleet.constraints:
             self.team = TeamRuntime(fleet, bus, self.monitor, key=self.key, log=self.log)
         elif fleet.constraints:
             self.team = TeamStatusFeed(fleet, bus, self.monitor, key=self.key)

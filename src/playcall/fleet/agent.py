@@ -18,6 +18,11 @@ call ID unseen) and in order; anything else is ignored and logged with the reaso
 A restarted agent starts again from the controller's initial state (and, simulated,
 from the vehicle's start position).
 
+In contracts mode (its controller is a contract controller, docs/team.md) the agent also
+takes part in its token rings: it reads its predecessors' state messages and liveliness,
+feeds the controller's ring inputs and publishes its tokens
+(:mod:`playcall.fleet.rings`); it is never directed.
+
 Run as a process: ``playcall vehicle --id ID --fleet FLEET [--simulate]`` (what the fleet
 spawns is ``python -m playcall.cli.vehicle``, the same command).
 
@@ -53,12 +58,14 @@ from playcall.fleet.messages import (
     parse_call,
     parse_directive,
     parse_sensors,
+    parse_state,
     sign,
     verify,
 )
 from playcall.fleet.missionlog import MissionLog, Record, controller_json
 from playcall.fleet.model import Fleet, FleetError
 from playcall.fleet.rejections import RejectionLog
+from playcall.fleet.rings import RingLink
 from playcall.playbook.model import Playbook
 from playcall.sim.continuous import (
     ContinuousVehicle,
@@ -68,6 +75,12 @@ from playcall.sim.continuous import (
 )
 
 MAX_RAW = 512
+RING_HOLD_S = 5.0
+"""Contracts mode: a vehicle that holds a token with its body in the token's region
+waits up to this many mission seconds before its next step in place (a new input, say
+its tank full, still steps at once), so that what it came for can happen (a refuel
+takes about 3 s of the ISR UAV's model). Its release stays bounded: at most
+``hold_bound`` steps with the token, each at most this long (docs/team.md)."""
 FALLBACK_KINDS = ("assumption-violation", "fallback", "unsafe-fallback", "resynchronized")
 
 
@@ -204,9 +217,17 @@ class VehicleAgent:
         self._calls: Freshness | None = None
         self._sensors: Freshness | None = None
         self._directives: Freshness | None = None
-        # a vehicle named by a team constraint answers with the coordinator's directives
-        # (the joint controller's outputs for it) instead of its own controller's
-        self.directed = vehicle in directed_vehicles(fleet)
+        # contracts mode: the controller is this vehicle's contract controller, and the
+        # agent takes part in its token rings (never directed)
+        from playcall.team.contracts import ring_ends
+
+        self.contracts = dict(controller.spec.options).get("team") == "contracts"
+        ends = ring_ends(controller.spec) if self.contracts else ()
+        self.ring: RingLink | None = RingLink(vehicle, ends) if ends else None
+        # joint mode: a vehicle named by a team constraint answers with the
+        # coordinator's directives (the joint controller's outputs for it) instead of
+        # its own controller's
+        self.directed = vehicle in directed_vehicles(fleet) and not self.contracts
         self._last_call: str | None = None
         self._physical: str | None = None
         self._dirty = True
@@ -245,6 +266,7 @@ class VehicleAgent:
         self._controller_text = ""
         self._feed_seq = 0
         self.rejections = RejectionLog(self._record_rejection)
+        self._settle_after: float | None = None
 
     # --- life cycle ---------------------------------------------------------------
 
@@ -285,12 +307,17 @@ class VehicleAgent:
                 "start": list(self.spec.start) if self.spec.start else None,
                 "teams": list(self.teams),
                 "directed": self.directed,
+                "contracts": self.contracts,
                 "pid": os.getpid(),
                 "host": socket.gethostname(),
             },
         )
-        record = self.sim.reset() if self.sim is not None else self.stepper.reset()
+        self._refuse_a_rejoin()
+        initial = self.ring.initial_inputs() if self.ring is not None else {}
+        record = self.sim.reset(initial) if self.sim is not None else self.stepper.reset(initial)
         self._physical = self.sim.region if self.sim is not None else None
+        if self.ring is not None:
+            self.ring.publish(dict(record.values), self._physical)
         self._on_step(record)
         keys = self.keys
         self._handles.append(self.bus.subscribe(keys.call(self.vehicle), self._queue("call")))
@@ -301,6 +328,12 @@ class VehicleAgent:
             self._handles.append(
                 self.bus.subscribe(keys.directive(self.vehicle), self._queue("directive"))
             )
+        if self.ring is not None:
+            for pred in self.ring.predecessors:
+                self._handles.append(self.bus.subscribe(keys.state(pred), self._queue("ring")))
+                self._handles.append(
+                    self.bus.watch_tokens(keys.alive(pred), self._queue_neighbour(pred))
+                )
         self._handles.append(self.bus.declare_queryable(keys.state(self.vehicle), self._answer))
         self._publish_state("start")
         self._handles.append(self.bus.declare_token(keys.alive(self.vehicle)))
@@ -308,6 +341,27 @@ class VehicleAgent:
         watch_links = getattr(self.bus, "watch_links", None)
         if callable(watch_links):  # Zenoh: log every connection that opens or closes
             self._handles.append(watch_links(self._queue_link))
+
+    def _refuse_a_rejoin(self) -> None:
+        """Contracts mode: refuse (:class:`FleetError`) to start into a running mission
+        (:meth:`~playcall.fleet.rings.RingLink.rejoin_refusal`): a ring peer that answers
+        has heard from an earlier boot of this vehicle."""
+        if self.ring is None:
+            return
+        states: dict[str, dict[str, Any]] = {}
+        for peer in self.ring.peers:
+            for _key, payload in self.bus.query(self.keys.state(peer), timeout=0.5):
+                try:
+                    data = decode(payload)
+                    verify(self.key, data)
+                    state = parse_state(data)
+                except Rejected:
+                    continue
+                if state.get("vehicle") == peer and state.get("fleet") == self.fleet.name:
+                    states[peer] = state
+        why = self.ring.rejoin_refusal(self.boot, states)
+        if why is not None:
+            raise FleetError(why)
 
     def _remember_calls(self, window_ms: int) -> None:
         """Calls accepted by earlier runs of this vehicle (from its mission log) stay
@@ -351,12 +405,9 @@ class VehicleAgent:
                 item = self._inbox.get(timeout=min(wait, 0.25))
             except queue.Empty:
                 item = None
-            while item is not None:
+            if item is not None:
                 self.handle(*item)
-                try:
-                    item = self._inbox.get_nowait()
-                except queue.Empty:
-                    item = None
+                self.process_messages()
             now = time.monotonic()
             ticks = 0
             while now >= next_tick and ticks < self.catch_up_ticks:
@@ -378,6 +429,25 @@ class VehicleAgent:
                 if now - next_state > period:
                     next_state = now + period
 
+    def process_messages(self) -> int:
+        """Handle every message received so far; how many."""
+        count = 0
+        while True:
+            try:
+                item = self._inbox.get_nowait()
+            except queue.Empty:
+                return count
+            self.handle(*item)
+            count += 1
+
+    def step_once(self) -> None:
+        """One turn of :meth:`run` without its clock: the messages received so far, one
+        tick, the state published if it changed (tests drive agents with it)."""
+        self.process_messages()
+        self.tick()
+        if self._dirty:
+            self._publish_state("change")
+
     def request_stop(self) -> None:
         self._stop.set()
 
@@ -386,6 +456,8 @@ class VehicleAgent:
         for message in self._emitter.cancel_all():
             self._emit_task(message, None)
         self.rejections.flush()
+        if self.ring is not None and self.last is not None:
+            self._publish_state("stop")  # ring neighbours: a clean leave, not a loss
         self._record("stop", {"boot": self.boot, "counters": dict(self.counters)})
         for handle in reversed(self._handles):
             handle.close()
@@ -404,6 +476,16 @@ class VehicleAgent:
 
         return put
 
+    def _queue_neighbour(self, vehicle: str) -> Callable[[str, bool], None]:
+        def put(key: str, alive: bool) -> None:
+            del key
+            try:
+                self._inbox.put_nowait(("neighbour", vehicle, b"1" if alive else b"0"))
+            except queue.Full:
+                self._count("inbox-full")
+
+        return put
+
     def _queue_link(self, peer: str, up: bool) -> None:
         try:
             self._inbox.put_nowait(("link", peer, b"1" if up else b"0"))
@@ -417,6 +499,9 @@ class VehicleAgent:
             event = "link-up" if payload == b"1" else "link-down"
             self._record("connection", {"event": event, "peer": zid, "whatami": whatami})
             return
+        if kind == "neighbour":
+            self._on_neighbour(key, payload == b"1")
+            return
         data: dict[str, Any] | None = None
         try:
             data = decode(payload)
@@ -425,6 +510,8 @@ class VehicleAgent:
                 self._on_call(key, data)
             elif kind == "directive":
                 self._on_directive(key, data)
+            elif kind == "ring":
+                self._on_ring(key, data)
             else:
                 self._on_sensors(key, data)
         except Rejected as rejected:
@@ -547,9 +634,149 @@ class VehicleAgent:
                 self._on_step(record)
         self._dirty = True
 
+    def _on_ring(self, key: str, data: Mapping[str, Any]) -> None:
+        """A predecessor's state (signed with the fleet key: checked by :meth:`handle`):
+        its tokens and passes, for the ring inputs of the next steps."""
+        assert self.ring is not None
+        state = parse_state(data)
+        sender = self.keys.vehicle_of(key)
+        if state.get("fleet") != self.fleet.name:
+            raise Rejected("wrong-fleet", f"state for fleet {state.get('fleet')!r}")
+        if sender is None or sender != state["vehicle"] or sender not in self.ring.predecessors:
+            raise Rejected("wrong-target", f"state of {state['vehicle']} on {key}")
+        for event in self.ring.receive(sender, state):
+            self._ring_alert("neighbour-restarted", sender, event)
+        self._feed_ring()
+
+    def _on_neighbour(self, vehicle: str, alive: bool) -> None:
+        """A predecessor's liveliness token came or went."""
+        assert self.ring is not None
+        if not alive:
+            for ring in self.ring.lose(vehicle):
+                end = ring.end
+                held = ring.pred_tok == 1
+                if ring.left:  # it stopped and said so: no loss, but its token stays
+                    self._ring_alert(
+                        "neighbour-left",
+                        vehicle,
+                        f"{vehicle} left the mission"
+                        + (
+                            f" holding the token of {end.region} ({end.constraint}): "
+                            f"{end.region} stays closed to {self.vehicle}"
+                            if held
+                            else ""
+                        ),
+                        level="warning" if held else "info",
+                    )
+                    continue
+                what = (
+                    f"it holds the token of {end.region} ({end.constraint}) and may still be "
+                    f"there, so {end.region} stays reserved for it"
+                    if held
+                    else f"a token of {end.region} ({end.constraint}) passed to it would "
+                    f"stay with it, so {end.region} may stay closed"
+                )
+                self._ring_alert(
+                    "neighbour-lost",
+                    vehicle,
+                    f"{self.vehicle}'s assumption about {vehicle} is broken: {vehicle} is "
+                    f"lost; {what}. Safe fallback: {self.vehicle} takes no token from it "
+                    f"and keeps out of {end.region} until it is back; the rest of its "
+                    "mission runs on",
+                    start=True,
+                )
+        else:
+            for ring in self.ring.find(vehicle):
+                self._ring_alert(
+                    "neighbour-found",
+                    vehicle,
+                    f"{vehicle} is back: {self.vehicle} takes the token of "
+                    f"{ring.end.region} from it again",
+                    level="info",
+                    start=False,
+                )
+        self._dirty = True
+
+    def _ring_alert(
+        self,
+        kind: str,
+        neighbour: str,
+        message: str,
+        *,
+        level: str = "danger",
+        start: bool | None = None,
+    ) -> None:
+        self._count(kind)
+        self._record(
+            "team-alert",
+            {"kind": kind, "level": level, "vehicle": neighbour, "message": message},
+        )
+        if start is not None:
+            self._record(
+                "team-fallback",
+                {
+                    "event": "start" if start else "end",
+                    "vehicle": neighbour,
+                    "by": self.vehicle,
+                    "description": message,
+                },
+            )
+        self._dirty = True
+
+    def _feed_ring(self) -> None:
+        """Give the controller its next ring inputs, once its last input change has
+        been stepped (a pass is shown as 1, then 0, in two steps)."""
+        if self.ring is None or self.stepper.inputs_pending:
+            return
+        values = self.ring.advance()
+        if self.stepper.set_sensors(values):
+            self._dirty = True
+            if self.sim is None:
+                record = self._step_if_due("ring")
+                if record is not None:
+                    self._on_step(record)
+
+    def _holding_in_place(self, record: StepRecord) -> bool:
+        """Whether ``record`` keeps a ring token with the body in the token's region."""
+        if self.ring is None:
+            return False
+        values = dict(record.values)
+        return any(
+            values.get(ring.end.token) and self._physical == ring.end.region
+            for ring in self.ring.rings.values()
+        )
+
+    def _hold_step(self) -> StepRecord | None:
+        """Contracts mode: a step in place of a controller that holds a token while no
+        other step is due (its release is bounded in its own steps, so a holder must
+        keep stepping): at once away from the token's region, after
+        :data:`RING_HOLD_S` in it. None when not due."""
+        last = self.last
+        if self.ring is None or last is None or self.stepper.flying:
+            return None
+        if self.stepper.inputs_pending or self.stepper.due(self._physical) is not None:
+            return None
+        values = dict(last.values)
+        if not any(values.get(r.end.token) for r in self.ring.rings.values()):
+            return None
+        wait = self._settle_after
+        if wait is not None and self._mission_time() < wait:
+            return None
+        if self.sim is not None:
+            return self.sim.step_in_place("hold")
+        return self.stepper.step("hold", physical=self._physical)
+
+    def _mission_time(self) -> float:
+        if self.sim is not None:
+            return self.sim.time
+        return (self.now_ms() - self._started_ms) / 1000.0 * self.time_scale
+
     def _step_if_due(self, reason: str) -> StepRecord | None:
         due = self.stepper.due(self._physical)
         if due is None:
+            return None
+        wait = self._settle_after
+        if due == "settle" and wait is not None and self._mission_time() < wait:
             return None
         return self.stepper.step(reason if due == "inputs" else due, physical=self._physical)
 
@@ -563,17 +790,19 @@ class VehicleAgent:
         """One time step: the simulated world moves, the controller steps if due (and
         the counts of rejected messages due for the log are written)."""
         self.rejections.flush_due()
+        self._feed_ring()
         if self.sim is None:
-            record = self._step_if_due("arrival")
+            record = self._step_if_due("arrival") or self._hold_step()
             if record is not None:
                 self._on_step(record)
             return
         before = self._physical
         result = self.sim.tick()
+        # where the body is now, before the steps of this tick are published: a token is
+        # published as held while the body is in its region (docs/team.md)
+        self._physical = result.region
         if result.region_changed:  # where the body is: what team constraints are about
-            self._record(
-                "region", {"from": before, "to": result.region}, sim_time=result.time
-            )
+            self._record("region", {"from": before, "to": result.region}, sim_time=result.time)
         for fault in result.faults:
             self._record("fault", {"fault": fault}, sim_time=result.time)
         if result.sensor_changes:
@@ -585,14 +814,26 @@ class VehicleAgent:
         for record in result.steps:
             self._on_step(record)
         if result.region_changed or result.sensor_changes:
-            self._physical = result.region
             self._dirty = True
+        if not result.steps:
+            record = self._hold_step()
+            if record is not None:
+                self._on_step(record)
+        last = self.last
+        if self.ring is not None and last is not None:
+            self._dirty |= self.ring.publish(dict(last.values), self._physical)
 
     # --- outgoing -----------------------------------------------------------------
 
     def _on_step(self, record: StepRecord) -> None:
         with self._lock:
             self.last = record
+        if self.ring is not None:
+            self.ring.publish(dict(record.values), self._physical)
+            hold = self._holding_in_place(record)
+            self._settle_after = self._mission_time() + RING_HOLD_S if hold else None
+            if self.sim is not None:
+                self.sim.settle_not_before = self._settle_after
         self._count("steps")
         data = record.to_json()
         if record.reason == "reset":
@@ -649,7 +890,12 @@ class VehicleAgent:
     def state(self, reason: str = "query") -> dict[str, Any]:
         record = self.last
         assert record is not None
-        sensors = {k: bool(v) for k, v in record.inputs if k not in self.stepper.commands}
+        ring_inputs = self.ring.initial_inputs() if self.ring is not None else {}
+        sensors = {
+            k: bool(v)
+            for k, v in record.inputs
+            if k not in self.stepper.commands and k not in ring_inputs
+        }
         return {
             "type": "state",
             "fleet": self.fleet.name,
@@ -670,6 +916,7 @@ class VehicleAgent:
             "physical_region": self._physical,
             "sim": self.sim.snapshot() if self.sim is not None else None,
             "directed": self.directed,
+            "ring": self.ring.section() if self.ring is not None else None,
             "directive": (
                 _directive_json(self.stepper.applied)
                 if isinstance(self.stepper, DirectedStepper)

@@ -103,6 +103,7 @@ KINDS = (
     "team-hold",  # the coordinator holds a directive back until a constraint allows it
     "team-alert",  # a team alert: a vehicle the coordinator relies on lost, a cover lost
     "team-fallback",  # the team's safe fallback starts or ends
+    "team-contracts",  # the contracts station starts: the rings and the hold bound
 )
 
 

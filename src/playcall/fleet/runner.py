@@ -9,9 +9,13 @@
 Both give an :class:`~playcall.fleet.operator.Operator` and a
 :class:`~playcall.fleet.operator.FleetMonitor`, can kill and restart a vehicle, play the
 fleet file's ``script`` of calls, and write one mission log. When the fleet file has
-team ``constraints:``, both also run the team's coordinator
-(:class:`~playcall.fleet.teamrun.TeamRuntime`, ``team``): the vehicles the constraints
-name are directed by the joint controller (docs/team.md, "In the fleet").
+team ``constraints:``, both also run the team's operator-side station (``team``): in
+joint mode the coordinator (:class:`~playcall.fleet.teamrun.TeamRuntime`), which directs
+the vehicles the constraints name with the joint controller; in contracts mode
+(``team_mode="contracts"``, or by default for a large team) every such vehicle runs its
+own contract controller and passes tokens over the bus, and
+:class:`~playcall.fleet.contractrun.ContractsRuntime` only watches (docs/team.md, "In the
+fleet").
 """
 
 from __future__ import annotations
@@ -35,11 +39,13 @@ from playcall.fleet.agent import (
     load_vehicle_controller,
 )
 from playcall.fleet.bus import EmbeddedBus, EmbeddedNetwork
+from playcall.fleet.contractrun import ContractsRuntime, contract_controllers, fleet_team_mode
 from playcall.fleet.missionlog import MissionLog
 from playcall.fleet.model import Fleet, FleetError, ScriptCall
 from playcall.fleet.operator import FleetMonitor, Operator
 from playcall.fleet.script import ScriptRunner
-from playcall.fleet.teamrun import TeamRuntime
+from playcall.fleet.teamrun import TeamRuntime, TeamStation
+from playcall.team.contracts import ContractDecomposition
 
 
 def fleet_controllers(
@@ -69,19 +75,54 @@ MAX_TIME_SCALE = 50.0
 """The embedded fleet's world runs at most this many times faster than the wall clock."""
 
 
-def _team_runtime(
-    fleet: Fleet,
-    bus: Any,
-    monitor: FleetMonitor,
-    key: bytes,
-    log: MissionLog | None,
-    controller: SymbolicController | None,
-) -> TeamRuntime | None:
-    """The fleet's team coordinator when its file has team constraints (its joint
-    controller synthesized and verified now, or from the controller cache)."""
-    if not fleet.constraints:
-        return None
-    return TeamRuntime(fleet, bus, monitor, key=key, log=log, controller=controller)
+class _TeamPlan:
+    """How a fleet runs its team constraints: the mode (None without constraints), why,
+    and in contracts mode the decomposition and the vehicles' contract controllers."""
+
+    def __init__(self, fleet: Fleet, requested: str | None) -> None:
+        self.mode, self.why = fleet_team_mode(fleet, requested)
+        self.decomposition: ContractDecomposition | None = None
+        self.controllers: dict[str, AnyController] = {}
+        if self.mode == "contracts":
+            self.decomposition, self.controllers = contract_controllers(fleet)
+
+    def controllers_with(
+        self, overrides: Mapping[str, AnyController] | None
+    ) -> dict[str, AnyController]:
+        """The caller's controllers, the contract controllers in contracts mode."""
+        return {**dict(overrides or {}), **self.controllers}
+
+    def station(
+        self,
+        fleet: Fleet,
+        bus: Any,
+        monitor: FleetMonitor,
+        key: bytes,
+        log: MissionLog | None,
+        controller: SymbolicController | None,
+    ) -> TeamStation | None:
+        """The operator-side team station: the joint coordinator (its joint controller
+        synthesized and verified now, or from the controller cache), or the contracts
+        watcher."""
+        if self.mode is None:
+            return None
+        if self.mode == "contracts":
+            return ContractsRuntime(
+                fleet, bus, monitor, key=key, log=log, decomposition=self.decomposition
+            )
+        return TeamRuntime(fleet, bus, monitor, key=key, log=log, controller=controller)
+
+    def refuse_restart(self, vehicle: str) -> None:
+        """Contracts mode: a vehicle of a token ring cannot be restarted into the
+        running mission (:class:`FleetError`)."""
+        decomposition = self.decomposition
+        if decomposition is not None and any(vehicle in r.vehicles for r in decomposition.rings):
+            raise FleetError(
+                f"vehicle {vehicle} cannot be restarted into a running contracts-mode "
+                "team: its contract controller starts with its initial token, which could "
+                "duplicate or lose one. Restart the whole fleet, or run the team in joint "
+                "mode (--team joint), where the coordinator takes a vehicle back"
+            )
 
 
 class EmbeddedFleet:
@@ -100,17 +141,21 @@ class EmbeddedFleet:
         team_controller: SymbolicController | None = None,
         agent_class: type[VehicleAgent] | None = None,
         operator_keys: Mapping[str, bytes] | None = None,
+        team_mode: str | None = None,
     ) -> None:
         """``agent_class``: the agents' class (default :class:`VehicleAgent`, or
         :class:`ScaledAgent` when ``time_scale`` is not 1); ``operator_keys``: the
-        operators' keys the agents accept calls from (default: the fleet file's)."""
+        operators' keys the agents accept calls from (default: the fleet file's);
+        ``team_mode``: joint or contracts (default: joint up to the size bound)."""
         if not 0 < time_scale <= MAX_TIME_SCALE:
             raise FleetError(
                 f"the time scale must be in (0, {MAX_TIME_SCALE:g}]; got {time_scale:g}"
             )
         self.fleet = fleet
         self.key = key if key is not None else fleet.key()
-        self.controllers = fleet_controllers(fleet, controllers)
+        self.plan = _TeamPlan(fleet, team_mode)
+        self.team_mode = self.plan.mode
+        self.controllers = fleet_controllers(fleet, self.plan.controllers_with(controllers))
         self.time_scale = time_scale
         self.agent_class = agent_class or (VehicleAgent if time_scale == 1.0 else ScaledAgent)
         self.operator_keys = operator_keys
@@ -128,7 +173,7 @@ class EmbeddedFleet:
         self.script = ScriptRunner(
             fleet, self.operator, self.monitor, clock=lambda: time.monotonic() * scale
         )
-        self.team = _team_runtime(
+        self.team = self.plan.station(
             fleet, self.bus, self.monitor, self.key, self.log, team_controller
         )
 
@@ -181,6 +226,7 @@ class EmbeddedFleet:
             agent.stop()
 
     def restart(self, vehicle: str) -> VehicleAgent:
+        self.plan.refuse_restart(vehicle)
         return self.start_vehicle(vehicle)
 
     def step_script(self) -> list[ScriptCall]:
@@ -223,6 +269,7 @@ class ProcessFleet:
         record_feed: bool = False,
         extra_args: Sequence[str] = (),
         team_controller: SymbolicController | None = None,
+        team_mode: str | None = None,
     ) -> None:
         from playcall.fleet.zenohbus import ZenohBus
 
@@ -230,7 +277,9 @@ class ProcessFleet:
         self.key = key if key is not None else fleet.key()
         self.workdir = Path(workdir)
         self.workdir.mkdir(parents=True, exist_ok=True)
-        self.controllers = fleet_controllers(fleet, controllers)
+        self.plan = _TeamPlan(fleet, team_mode)
+        self.team_mode = self.plan.mode
+        self.controllers = fleet_controllers(fleet, self.plan.controllers_with(controllers))
         self.log_path = Path(log_path) if log_path else None
         self.log = (
             MissionLog(self.log_path, synchronous=fleet.log.synchronous) if self.log_path else None
@@ -239,7 +288,12 @@ class ProcessFleet:
         self.python = python
         self.state_rate = state_rate
         self.extra_args = tuple(extra_args)
-        self.bus = ZenohBus.open(fleet.zenoh, "operator", listen=self.listen)
+        settings = fleet.zenoh
+        if self.team_mode == "contracts":  # the vehicles hear each other: gossip
+            from playcall.fleet.zenohbus import mesh
+
+            settings, _ = mesh(settings, "operator", self.listen)
+        self.bus = ZenohBus.open(settings, "operator", listen=self.listen)
         self.monitor = FleetMonitor(
             fleet, self.bus, key=self.key, log=self.log, record_feed=record_feed
         )
@@ -248,7 +302,7 @@ class ProcessFleet:
         self._stderr: dict[str, IO[bytes]] = {}
         self._controller_files: dict[str, Path] = {}
         self.script = ScriptRunner(fleet, self.operator, self.monitor)
-        self.team = _team_runtime(
+        self.team = self.plan.station(
             fleet, self.bus, self.monitor, self.key, self.log, team_controller
         )
         self._closed = False
@@ -336,6 +390,7 @@ class ProcessFleet:
         return process.returncode
 
     def restart(self, vehicle: str) -> subprocess.Popen[bytes]:
+        self.plan.refuse_restart(vehicle)
         return self.start_vehicle(vehicle)
 
     def stderr_of(self, vehicle: str) -> str:

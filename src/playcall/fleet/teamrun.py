@@ -84,6 +84,7 @@ __all__ = [
     "STATUS_EVERY_S",
     "STATUS_STALE_S",
     "TeamRuntime",
+    "TeamStation",
     "TeamView",
     "joint_controller",
     "render_team",
@@ -195,22 +196,23 @@ class _Status:
     alert_count: int = 0
 
 
-class TeamRuntime:
-    """Runs the joint controller of a fleet's directed vehicles (see the module
-    docstring). :meth:`start` runs it in a thread of its own; tests may call
-    :meth:`tick` instead."""
+class TeamStation:
+    """What every operator-side team runtime shares: the thread that looks at the
+    vehicles' states on every change, the signed status it publishes (and answers
+    queries with), its alerts, listeners and mission-log records. Subclasses give
+    :meth:`tick`, :meth:`status` and their boot record (:meth:`_boot_record`)."""
 
     def __init__(
         self,
         fleet: Fleet,
         bus: Bus,
         monitor: FleetMonitor,
+        product: TeamProduct,
         *,
         key: bytes,
-        log: MissionLog | None = None,
-        controller: SymbolicController | None = None,
-        clock: Callable[[], float] = time.monotonic,
-        resend_every: float = RESEND_S,
+        log: MissionLog | None,
+        clock: Callable[[], float],
+        role: str,
     ) -> None:
         self.fleet = fleet
         self.bus = bus
@@ -218,37 +220,20 @@ class TeamRuntime:
         self.key = key
         self.log = log
         self.clock = clock
-        self.resend_every = resend_every
-        self.product = team_product(fleet)
-        self.controller = controller if controller is not None else joint_controller(self.product)
-        self.coordinator = Coordinator(self.product, self.controller)
-        self.vehicles = self.product.vehicles
-        self.constraints: tuple[TeamConstraint, ...] = self.product.constraints
+        self.product = product
+        self.vehicles = product.vehicles
+        self.constraints: tuple[TeamConstraint, ...] = product.constraints
         self.keys = Keys(fleet.name)
-        self.sender = new_id("coordinator-")
-        self.source = f"coordinator:{fleet.name}"
+        self.sender = new_id(f"{role}-")
+        self.source = f"{role}:{fleet.name}"
         self.boot = self.sender
         self.started = clock()
-        self._inputs_order = tuple(v.name for v in self.product.spec.inputs)
         self._lock = threading.RLock()
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self._seq = 0
-        self._stepped: dict[str, int] | None = None
-        self._pending_arrival = False
-        self._settle_due = False
-        self._visited: set[tuple[Any, ...]] = set()
-        self._released: dict[str, _Released] = {}
-        self._holds: dict[str, str] = {}
-        self._lost: dict[str, _Lost] = {}
-        self._seen: set[str] = set()
-        self._coverage: dict[str, _Coverage] = {
-            c.name: _Coverage() for c in self.constraints if isinstance(c, Coverage)
-        }
         self._status = _Status()
         self._listeners: list[Callable[[dict[str, Any] | None], None]] = []
-        self.steps = 0
         self._status_lock = threading.Lock()
         self._status_seq = 0
         self._published: dict[str, Any] | None = None
@@ -258,29 +243,23 @@ class TeamRuntime:
 
     # --- life cycle -----------------------------------------------------------------
 
-    def start(self) -> TeamRuntime:
-        """Write the boot record and start the coordinator's thread."""
+    def _boot_record(self) -> None:
+        """Write this station's boot record (and its controller) to the log."""
+
+    def tick(self) -> None:
+        raise NotImplementedError
+
+    def status(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def start(self) -> TeamStation:
+        """Write the boot record and start the station's thread."""
         if self.log is not None:
-            text, digest = controller_json(self.controller)
-            self.log.add_controller_json(text, digest)
-            self._record(
-                "boot",
-                {
-                    "team": self.product.name,
-                    "fleet": self.fleet.name,
-                    "vehicles": list(self.vehicles),
-                    "controller": digest,
-                    "controller_name": self.controller.name,
-                    "constraints": [
-                        {"name": c.name, "kind": c.kind, "summary": c.summary()}
-                        for c in self.constraints
-                    ],
-                },
-            )
+            self._boot_record()
         self._queryable = self.bus.declare_queryable(
             self.keys.team_status, lambda key: self.status_message()
         )
-        self._thread = threading.Thread(target=self._run, name="team-coordinator", daemon=True)
+        self._thread = threading.Thread(target=self._run, name=self.source, daemon=True)
         self._thread.start()
         return self
 
@@ -296,7 +275,7 @@ class TeamRuntime:
 
     def on_change(self, listener: Callable[[dict[str, Any] | None], None]) -> None:
         """``listener(alert)`` after every change of :meth:`status`; ``alert`` is the new
-        alert, if the change raised one (called on the coordinator's thread)."""
+        alert, if the change raised one (called on the station's thread)."""
         self._listeners.append(listener)
 
     def _on_change(self, status: VehicleStatus) -> None:
@@ -338,8 +317,8 @@ class TeamRuntime:
 
     def publish_status(self) -> bool:
         """Publish the status if it changed (at most every :data:`STATUS_MIN_S`) or was
-        last published :data:`STATUS_EVERY_S` ago; whether it did (the coordinator's
-        thread calls it after every round)."""
+        last published :data:`STATUS_EVERY_S` ago; whether it did (the station's thread
+        calls it after every round)."""
         now = self.clock()
         last = self._published_at
         status = self.status()
@@ -351,6 +330,114 @@ class TeamRuntime:
         self._published = status
         self._published_at = now
         return True
+
+    # --- alerts, log and listeners ----------------------------------------------------------
+
+    @property
+    def alerts(self) -> list[dict[str, Any]]:
+        with self._lock:
+            return list(self._status.alerts)
+
+    def _alert(
+        self,
+        kind: str,
+        level: str,
+        vehicle: str | None,
+        constraints: Sequence[str],
+        message: str,
+    ) -> None:
+        alert = {
+            "id": self._status.alert_count,
+            "t": round(self.clock() - self.started, 3),
+            "ts_ms": int(time.time() * 1000),
+            "kind": kind,
+            "level": level,
+            "vehicle": vehicle,
+            "constraints": list(constraints),
+            "message": message,
+        }
+        self._status.alert_count += 1
+        self._status.alerts.append(alert)
+        del self._status.alerts[:-200]
+        self._record("team-alert", dict(alert), vehicle=vehicle)
+        self._changed(alert)
+
+    def _changed(self, alert: dict[str, Any] | None = None) -> None:
+        self._status.version += 1
+        for listener in list(self._listeners):
+            listener(alert)
+
+    def _record(
+        self,
+        kind: str,
+        data: Mapping[str, Any],
+        *,
+        vehicle: str | None = None,
+        step: int | None = None,
+    ) -> None:
+        if self.log is not None:
+            self.log.write(self.source, self.boot, kind, data, vehicle=vehicle, step=step)
+
+
+class TeamRuntime(TeamStation):
+    """Runs the joint controller of a fleet's directed vehicles (see the module
+    docstring). :meth:`start` runs it in a thread of its own; tests may call
+    :meth:`tick` instead."""
+
+    def __init__(
+        self,
+        fleet: Fleet,
+        bus: Bus,
+        monitor: FleetMonitor,
+        *,
+        key: bytes,
+        log: MissionLog | None = None,
+        controller: SymbolicController | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        resend_every: float = RESEND_S,
+    ) -> None:
+        product = team_product(fleet)
+        super().__init__(
+            fleet, bus, monitor, product, key=key, log=log, clock=clock, role="coordinator"
+        )
+        self.resend_every = resend_every
+        self.controller = controller if controller is not None else joint_controller(self.product)
+        self.coordinator = Coordinator(self.product, self.controller)
+        self._inputs_order = tuple(v.name for v in self.product.spec.inputs)
+        self._seq = 0
+        self._stepped: dict[str, int] | None = None
+        self._pending_arrival = False
+        self._settle_due = False
+        self._visited: set[tuple[Any, ...]] = set()
+        self._released: dict[str, _Released] = {}
+        self._holds: dict[str, str] = {}
+        self._lost: dict[str, _Lost] = {}
+        self._seen: set[str] = set()
+        self._coverage: dict[str, _Coverage] = {
+            c.name: _Coverage() for c in self.constraints if isinstance(c, Coverage)
+        }
+        self.steps = 0
+
+    # --- life cycle -----------------------------------------------------------------
+
+    def _boot_record(self) -> None:
+        assert self.log is not None
+        text, digest = controller_json(self.controller)
+        self.log.add_controller_json(text, digest)
+        self._record(
+            "boot",
+            {
+                "team": self.product.name,
+                "fleet": self.fleet.name,
+                "vehicles": list(self.vehicles),
+                "controller": digest,
+                "controller_name": self.controller.name,
+                "constraints": [
+                    {"name": c.name, "kind": c.kind, "summary": c.summary()}
+                    for c in self.constraints
+                ],
+            },
+        )
 
     # --- one round --------------------------------------------------------------------
 
@@ -789,9 +876,7 @@ class TeamRuntime:
         return [
             v
             for v in c.vehicles
-            if v not in self._lost
-            and statuses[v].alive
-            and self._physical(statuses[v]) == c.region
+            if v not in self._lost and statuses[v].alive and self._physical(statuses[v]) == c.region
         ]
 
     def status(self) -> dict[str, Any]:
@@ -887,41 +972,7 @@ class TeamRuntime:
         lost = self._lost.get(vehicle)
         return lost.regions if lost is not None else ()
 
-    @property
-    def alerts(self) -> list[dict[str, Any]]:
-        with self._lock:
-            return list(self._status.alerts)
-
-    # --- log and listeners ----------------------------------------------------------------
-
-    def _alert(
-        self,
-        kind: str,
-        level: str,
-        vehicle: str | None,
-        constraints: Sequence[str],
-        message: str,
-    ) -> None:
-        alert = {
-            "id": self._status.alert_count,
-            "t": round(self.clock() - self.started, 3),
-            "ts_ms": int(time.time() * 1000),
-            "kind": kind,
-            "level": level,
-            "vehicle": vehicle,
-            "constraints": list(constraints),
-            "message": message,
-        }
-        self._status.alert_count += 1
-        self._status.alerts.append(alert)
-        del self._status.alerts[:-200]
-        self._record("team-alert", dict(alert), vehicle=vehicle)
-        self._changed(alert)
-
-    def _changed(self, alert: dict[str, Any] | None = None) -> None:
-        self._status.version += 1
-        for listener in list(self._listeners):
-            listener(alert)
+    # --- log ------------------------------------------------------------------------------
 
     def _write_step(self, kind: str, step: TeamStep, reason: str) -> None:
         inputs = {n: int(step.values[n]) for n in self._inputs_order}
@@ -936,17 +987,6 @@ class TeamRuntime:
         }
         self._record(kind, data, step=step.step)
 
-    def _record(
-        self,
-        kind: str,
-        data: Mapping[str, Any],
-        *,
-        vehicle: str | None = None,
-        step: int | None = None,
-    ) -> None:
-        if self.log is not None:
-            self.log.write(self.source, self.boot, kind, data, vehicle=vehicle, step=step)
-
 
 _NO_RELEASE = _Released({}, None, (), -1, -1, 0.0, None, None)
 
@@ -954,7 +994,10 @@ _NO_RELEASE = _Released({}, None, (), -1, -1, 0.0, None, None)
 def render_team(status: Mapping[str, Any]) -> str:
     """The team lines of the status table (``playcall fleet``)."""
     lines = []
-    head = f"team {status['team']}: joint controller of {', '.join(status['vehicles'])}"
+    if status.get("mode") == "contracts":
+        head = f"team {status['team']}: contracts of {', '.join(status['vehicles'])}"
+    else:
+        head = f"team {status['team']}: joint controller of {', '.join(status['vehicles'])}"
     if status.get("step") is not None:
         head += f", step {status['step']}"
     if status.get("joint_fallback"):
@@ -974,7 +1017,8 @@ def render_team(status: Mapping[str, Any]) -> str:
                 if r["reserved"]:
                     text += f", reserved for {', '.join(r['reserved'])} (lost)"
                 if r["arriving"]:
-                    text += f", {', '.join(r['arriving'])} arriving"
+                    verb = "has the token" if status.get("mode") == "contracts" else "arriving"
+                    text += f", {', '.join(r['arriving'])} {verb}"
                 if r["waiting"]:
                     text += f", {', '.join(r['waiting'])} waiting"
                 if not r["ok"]:

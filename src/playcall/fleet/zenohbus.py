@@ -15,6 +15,11 @@ reconnection. Roles:
 With ``zenoh.mode: client`` everybody is a client of the Zenoh router(s) at
 ``zenoh.connect`` (``zenohd``), for deployments over several networks.
 
+In contracts mode (docs/team.md) the vehicles must hear each other, not only the
+operator: :func:`mesh` turns gossip scouting on and gives each vehicle an ephemeral
+listening endpoint on the address it reaches the operator by, so the peers learn each
+other's locators from the operator and connect directly (the operator is not a relay).
+
 With ``zenoh.tls`` (:mod:`playcall.fleet.tls`) every link is TLS with mutual
 authentication: the endpoints must be ``tls/`` (also those given on the command line),
 each participant presents the fleet's certificate, and Zenoh may open links of no other
@@ -27,6 +32,7 @@ import contextlib
 import json
 import threading
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any, Literal
 
 from playcall.errors import PlaycallError
@@ -50,6 +56,29 @@ def _zenoh() -> Any:
             "--embedded, which needs no Zenoh)"
         ) from None
     return zenoh
+
+
+def mesh(
+    settings: ZenohSettings, role: Role, listen: Sequence[str] | None
+) -> tuple[ZenohSettings, Sequence[str] | None]:
+    """The settings and listening endpoints of a contracts-mode participant: gossip on,
+    and for a vehicle without ``listen`` an ephemeral endpoint (port 0) on the host of
+    its first connect endpoint. With ``zenoh.mode: client`` the routers route: nothing
+    changes."""
+    if settings.mode == "client":
+        return settings, listen
+    meshed = replace(settings, gossip=True)
+    if role != "vehicle" or listen:
+        return meshed, listen
+    proto, host = "tcp", "127.0.0.1"
+    if settings.connect:
+        head, _, rest = settings.connect[0].partition("/")
+        address = rest.split("#")[0]
+        if rest and ":" in address:
+            proto, host = head, address.rsplit(":", 1)[0]
+    if settings.tls is not None:
+        proto = PROTOCOL
+    return meshed, (f"{proto}/{host}:0",)
 
 
 def config_json(
@@ -288,4 +317,4 @@ class ZenohBus:
         self.last_error = f"{type(error).__name__}: {error}"
 
 
-__all__ = ["ZenohBus", "ZenohUnavailable", "config_json", "zenoh_config"]
+__all__ = ["ZenohBus", "ZenohUnavailable", "config_json", "mesh", "zenoh_config"]

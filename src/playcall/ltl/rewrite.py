@@ -18,12 +18,13 @@ adds its own: :mod:`playcall.export._lower`):
 * :func:`expand_exactly_one` -- ``one(a1, ..., an)`` as a disjunction of conjunctions;
 * :func:`push_next` / :func:`make_next` -- next operators moved down to the variables;
 * :func:`map_compares` -- every comparison replaced by a function of it;
-* :func:`prime_term` -- an integer term over next values.
+* :func:`prime_term` -- an integer term over next values;
+* :func:`rename` -- every proposition and integer variable renamed by a mapping.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 from playcall.ltl.ast import (
     Always,
@@ -55,6 +56,7 @@ __all__ = [
     "map_compares",
     "prime_term",
     "push_next",
+    "rename",
 ]
 
 
@@ -231,3 +233,30 @@ class _MapCompares(Transformer):
 def map_compares(f: Formula, fn: Callable[[Compare], Formula]) -> Formula:
     """``f`` with every comparison ``c`` replaced by ``fn(c)``."""
     return _MapCompares(fn).transform(f)
+
+
+def _rename_term(t: Term, mapping: Mapping[str, str]) -> Term:
+    if isinstance(t, IntVar):
+        return IntVar(mapping.get(t.name, t.name), t.primed)
+    if isinstance(t, Arith):
+        return Arith(t.op, _rename_term(t.left, mapping), _rename_term(t.right, mapping))
+    return t
+
+
+class _Rename(Transformer):
+    def __init__(self, mapping: Mapping[str, str]) -> None:
+        self.mapping = mapping
+
+    def var(self, f: Var) -> Formula:
+        return Var(self.mapping.get(f.name, f.name))
+
+    def compare(self, f: Compare) -> Formula:
+        return Compare(
+            f.op, _rename_term(f.left, self.mapping), _rename_term(f.right, self.mapping)
+        )
+
+
+def rename(f: Formula, mapping: Mapping[str, str]) -> Formula:
+    """``f`` with every proposition and integer variable named in ``mapping`` renamed
+    (the others kept)."""
+    return _Rename(mapping).transform(f) if mapping else f

@@ -555,6 +555,11 @@ class Stepper:
         """Whether the vehicle is on its way to the goal region of the last step."""
         return self._pending_arrival
 
+    @property
+    def inputs_pending(self) -> bool:
+        """Whether the inputs changed since the last step (the next step is due)."""
+        return self._stepped_inputs is None or self._inputs != self._stepped_inputs
+
     def reset(
         self, sensors: Mapping[str, bool | int] | None = None, *, time: float = 0.0
     ) -> StepRecord:
@@ -754,10 +759,15 @@ class ContinuousVehicle:
         self.body = Body(position=start, fuel=chosen.fuel_capacity)
         self.region: str | None = regions.region_at(start)
         self._readings: dict[str, bool] = {}
+        # no step in place before this mission time (a contracts-mode agent holding a
+        # token in its region waits there: fleet.agent.RING_HOLD_S); new inputs still step
+        self.settle_not_before: float | None = None
 
     # --- public -------------------------------------------------------------------
 
-    def reset(self) -> StepRecord:
+    def reset(self, inputs: Mapping[str, int] | None = None) -> StepRecord:
+        """Back to the start; ``inputs``: initial values of inputs the simulation does
+        not sense (a contracts-mode vehicle's ring inputs)."""
         self.time = 0.0
         self._ticks = 0
         self._fault_index = 0
@@ -767,12 +777,13 @@ class ContinuousVehicle:
         self._readings = {n: bool(defaults[n]) for n in self.stepper.sensor_names if n in defaults}
         self._readings.update(self._sense())
         self._truth = dict(self._readings)
+        extra = {n: bool(v) for n, v in (inputs or {}).items() if n in defaults}
         if self.classifier_model is not None:
             # the first sample comes one period in: the mission starts in its initial
             # state (6), which the controller knows, not reads
             self.classifier = Classifier(self.classifier_model, self._classifier_seed)
             self._next_sample = self.classifier_model.period
-        record = self.stepper.reset(self._readings, time=self.time)
+        record = self.stepper.reset({**self._readings, **extra}, time=self.time)
         self._plan()
         if self.region == self.stepper.goal:
             self.body.route = []  # at the start: hold the start position
@@ -847,6 +858,9 @@ class ContinuousVehicle:
         if changes:
             self.stepper.set_sensors(readings)
         reason = self.stepper.due(self.region)
+        wait = self.settle_not_before
+        if reason == "settle" and wait is not None and self.time < wait - 1e-9:
+            reason = None
         if self.classifier is not None:
             if reason == "settle":
                 reason = None
@@ -871,6 +885,11 @@ class ContinuousVehicle:
         }
 
     # --- internals ------------------------------------------------------------------
+
+    def step_in_place(self, reason: str) -> StepRecord:
+        """Step the controller now with the inputs it has (a step in place its agent
+        asks for, e.g. a contracts-mode holder that must keep stepping to let go)."""
+        return self._step(reason)
 
     def _refresh(self, reason: str) -> StepRecord | None:
         readings = self._sense()

@@ -82,6 +82,7 @@ ring encoding: the check must read exactly the contracts that synthesis made.
 
 from __future__ import annotations
 
+import json
 import random
 import time
 from collections.abc import Mapping, Sequence
@@ -135,11 +136,13 @@ __all__ = [
     "Discharge",
     "Obligation",
     "Ring",
+    "RingEnd",
     "Wire",
     "choose_mode",
     "decompose",
     "discharge",
     "joint_state_bits",
+    "ring_ends",
     "simulate_contracts",
     "synthesize_contracts",
 ]
@@ -208,6 +211,91 @@ class Wire:
     source: str
     output: str
     initial: int
+
+
+@dataclass(frozen=True, slots=True)
+class RingEnd:
+    """One vehicle's end of a token ring, as its contract controller carries it (the
+    spec option ``rings``): what a vehicle agent needs to take part in the ring over the
+    bus (:mod:`playcall.fleet.rings`), with no decomposition at hand."""
+
+    key: str
+    constraint: str
+    region: str
+    vehicles: tuple[str, ...]
+    holder: str
+    vehicle: str
+
+    @property
+    def predecessor(self) -> str:
+        return self.vehicles[self.vehicles.index(self.vehicle) - 1]
+
+    @property
+    def successor(self) -> str:
+        return self.vehicles[(self.vehicles.index(self.vehicle) + 1) % len(self.vehicles)]
+
+    @property
+    def token(self) -> str:
+        """The output: this vehicle holds the token (its predecessor's has the same name)."""
+        return f"{self.key}.tok"
+
+    @property
+    def seen(self) -> str:
+        """The input: the predecessor's token as published, one step late."""
+        return qualify(self.predecessor, self.token)
+
+    @property
+    def initial(self) -> int:
+        """The input's value before the predecessor is heard from (its initial token)."""
+        return int(self.holder == self.predecessor)
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "key": self.key,
+            "constraint": self.constraint,
+            "region": self.region,
+            "vehicles": list(self.vehicles),
+            "holder": self.holder,
+        }
+
+
+RINGS_OPTION = "rings"
+"""The spec option of a contract specification that lists its vehicle's ring ends (JSON)."""
+
+
+def ring_ends(spec: GR1Spec) -> tuple[RingEnd, ...]:
+    """The ring ends a contract specification (or a controller's) carries; () for any
+    other specification. Raises :class:`TeamError` when the option is malformed."""
+    options = dict(spec.options)
+    text = options.get(RINGS_OPTION)
+    if text is None or options.get("team") != "contracts":
+        return ()
+    vehicle = options.get("vehicle", "")
+    try:
+        items = json.loads(text)
+        ends = tuple(
+            RingEnd(
+                str(item["key"]),
+                str(item["constraint"]),
+                str(item["region"]),
+                tuple(str(v) for v in item["vehicles"]),
+                str(item["holder"]),
+                vehicle,
+            )
+            for item in items
+        )
+    except (ValueError, KeyError, TypeError) as error:
+        raise TeamError(
+            f"the contract specification {spec.name!r} has a malformed {RINGS_OPTION!r} "
+            f"option ({error}); synthesize its controller again"
+        ) from None
+    for end in ends:
+        if vehicle not in end.vehicles or end.holder not in end.vehicles:
+            raise TeamError(
+                f"the contract specification {spec.name!r} names ring {end.key} of "
+                f"{', '.join(end.vehicles)} for vehicle {vehicle!r}; synthesize it again"
+            )
+    return ends
 
 
 @dataclass(frozen=True)
@@ -480,7 +568,8 @@ def _refuse(constraint: Coverage) -> ContractError:
         f"coverage {constraint.name}{_where(constraint)} ({constraint.summary()}) cannot be "
         "decomposed into contracts: keeping a region covered needs a hand-over between "
         "vehicles whose timing rests on the others' liveness, and contracts mode has no "
-        "sound rule for it; use --mode joint (one controller for the team)"
+        "sound rule for it; use --mode joint (one controller for the team; `playcall "
+        "fleet` and `console`: --team joint)"
     )
 
 
@@ -563,7 +652,22 @@ def decompose(product: TeamProduct, *, hold_bound: int = HOLD_BOUND) -> Contract
             sys_init=tuple(parts["sys_init"]),
             sys_safety=tuple(parts["sys_safety"]),
             sys_liveness=tuple(parts["sys_liveness"]),
-            options=(*member.spec.options, ("team", "contracts"), ("vehicle", vid)),
+            options=(
+                *member.spec.options,
+                ("team", "contracts"),
+                ("vehicle", vid),
+                (
+                    RINGS_OPTION,
+                    json.dumps(
+                        [
+                            RingEnd(
+                                r.key, r.constraint.name, r.region, r.vehicles, r.holder, vid
+                            ).to_json()
+                            for r in mine
+                        ]
+                    ),
+                ),
+            ),
             source=member.spec.source,
         )
         contracts.append(

@@ -661,7 +661,7 @@
 
   // --- team constraints (the team coordinator, docs/team.md) -----------------------------
 
-  function constraintRow(c, live) {
+  function constraintRow(c, live, contracts) {
     const li = el("li", { class: `constraint ${c.kind}`, "data-testid": `constraint-${c.name}` });
     li.appendChild(el("span", { class: "constraint-name", text: c.name, title: c.summary }));
     if (!live && (c.kind === "at_most" || c.kind === "separation" || c.kind === "coverage")) {
@@ -672,7 +672,7 @@
         const cls = r.ok ? (r.holders.length || r.reserved.length ? "held" : "free") : "broken";
         const parts = [`${r.region}: ${who}`];
         if (r.reserved.length) parts.push(`reserved for ${r.reserved.join(", ")} (lost)`);
-        if (r.arriving.length) parts.push(`${r.arriving.join(", ")} arriving`);
+        if (r.arriving.length) parts.push(`${r.arriving.join(", ")} ${contracts ? "has the token" : "arriving"}`);
         if (r.waiting.length) parts.push(`${r.waiting.join(", ")} waiting`);
         li.appendChild(el("span", { class: `holder ${cls}`, text: parts.join(" · ") }));
       }
@@ -699,7 +699,10 @@
     const t = state.team;
     panel.hidden = !t;
     if (!t) return;
-    $("constraints-step").textContent = t.step === null ? "starting" : `joint step ${t.step}`;
+    const contracts = t.mode === "contracts";
+    $("constraints-step").textContent = contracts
+      ? "contracts: every vehicle its own controller, tokens on the bus"
+      : (t.step === null ? "starting" : `joint step ${t.step}`);
     // a console joined to another operator's fleet shows the status that coordinator publishes
     const remote = t.remote || null;
     const live = !remote || remote.received;
@@ -725,7 +728,7 @@
       : (t.joint_fallback ? "the joint controller runs in fallback" : "");
     const list = $("constraints");
     clear(list);
-    for (const c of t.constraints) list.appendChild(constraintRow(c, live));
+    for (const c of t.constraints) list.appendChild(constraintRow(c, live, contracts));
   }
 
   // --- alerts and activity ---------------------------------------------------------------
