@@ -10,6 +10,7 @@ commands, by openssl itself).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shutil
@@ -416,3 +417,34 @@ def test_playcall_call_and_status_run_over_tls(field: ProcessFleet) -> None:
     )
     assert status.returncode == 0, status.stdout + status.stderr
     assert '"alive": true' in status.stdout and "TrackTargetBC" in status.stdout
+
+
+def test_contracts_mode_vehicles_mesh_over_tls_only(tmp_path: Path, pki: Pki) -> None:
+    """In contracts mode the vehicles hear each other directly (fleet.zenohbus.mesh): each
+    listens on an ephemeral port, over TLS like everything else, and a message of one
+    reaches the other through no relay but the gossip the operator spreads."""
+    from playcall.fleet.zenohbus import mesh
+
+    directory = _with_certs(tmp_path, pki)
+    settings = load_fleet(write_tls_fleet(directory, free_port())).zenoh
+    hub_settings, _ = mesh(settings, "operator", None)
+    vehicle_settings, listen = mesh(settings, "vehicle", None)
+    assert hub_settings.gossip and vehicle_settings.gossip
+    assert listen is not None and [e.split(":")[0] for e in listen] == ["tls/127.0.0.1"]
+    assert config_json(vehicle_settings, "vehicle", listen=listen)["transport/link/protocols"] == [
+        "tls"
+    ]
+    hub = ZenohBus.open(hub_settings, "operator")
+    a = ZenohBus.open(vehicle_settings, "vehicle", listen=listen)
+    b = ZenohBus.open(vehicle_settings, "vehicle", listen=listen)
+    got: list[bytes] = []
+    try:
+        b.subscribe("mesh-test/**", lambda key, payload: got.append(payload))
+        assert eventually(lambda: (a.publish("mesh-test/x", b"token"), bool(got))[1], 10.0)
+        hub.close()  # the operator gone: the vehicles still hear each other
+        got.clear()
+        assert eventually(lambda: (a.publish("mesh-test/x", b"token"), bool(got))[1], 10.0)
+    finally:
+        for bus in (a, b, hub):
+            with contextlib.suppress(Exception):
+                bus.close()
