@@ -349,16 +349,19 @@ class VehicleAgent:
         if self.ring is None:
             return
         states: dict[str, dict[str, Any]] = {}
-        for peer in self.ring.peers:
-            for _key, payload in self.bus.query(self.keys.state(peer), timeout=0.5):
-                try:
-                    data = decode(payload)
-                    verify(self.key, data)
-                    state = parse_state(data)
-                except Rejected:
-                    continue
-                if state.get("vehicle") == peer and state.get("fleet") == self.fleet.name:
-                    states[peer] = state
+        peers = set(self.ring.peers)
+        for key, payload in self.bus.query(self.keys.all_states, timeout=0.5):
+            peer = self.keys.vehicle_of(key)
+            if peer not in peers:
+                continue
+            try:
+                data = decode(payload)
+                verify(self.key, data)
+                state = parse_state(data)
+            except Rejected:
+                continue
+            if state.get("vehicle") == peer and state.get("fleet") == self.fleet.name:
+                states[peer] = state
         why = self.ring.rejoin_refusal(self.boot, states)
         if why is not None:
             raise FleetError(why)
