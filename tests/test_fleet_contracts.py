@@ -506,3 +506,43 @@ def test_contracts_over_zenoh(tmp_path: Path) -> None:
     assert _most_in(db, "R_CS")[0] <= 1
     own = [d for v, k, d in _events(db, ("team-alert",)) if v == "uav-1"]
     assert any(d.get("kind") == "neighbour-lost" and d.get("vehicle") == "uav-3" for d in own)
+
+
+def test_the_station_tells_a_late_state_from_two_holders(
+    fleet_path: Path, contracts: tuple[object, dict[str, object]], tmp_path: Path
+) -> None:
+    """States of two vehicles reach the operator in no particular order: a holder's old
+    state next to its successor's new one is not two holders (the successor has taken
+    more passes than the old state made); the same state with the pass count it would
+    need to be current is, and raises team-broken."""
+    team = _Team(fleet_path, contracts[1], tmp_path / "late.db")
+    try:
+        for _ in range(400):
+            team.turn()
+        taken = team.agents["uav-2"].ring.rings[RING].taken  # type: ignore[union-attr]
+        assert taken >= 1
+        current = team.monitor.status("uav-1")
+        keys = Keys("isr-contracts")
+
+        def claim(made: int, seq: int) -> None:
+            state = dict(current.state or {})
+            state.update(seq=seq, physical_region="R_CS", ring={RING: {"tok": 1, "made": made}})
+            team.operator_bus.publish(keys.state("uav-1"), encode(sign(team.key, state)))
+            team.station.tick()
+
+        def broken() -> list[dict]:
+            return [a for a in team.station.alerts if a["kind"] == "team-broken"]
+
+        # make uav-2 hold the token, so that a claim by uav-1 is a double holding
+        for _ in range(2000):
+            team.turn(skip=("uav-1",))
+            if team.agents["uav-2"].ring.rings[RING].published == 1:  # type: ignore[union-attr]
+                break
+        assert team.agents["uav-2"].ring.rings[RING].published == 1  # type: ignore[union-attr]
+        taken = team.agents["uav-2"].ring.rings[RING].taken  # type: ignore[union-attr]
+        claim(made=taken - 1, seq=current.seq + 1000)  # older than what uav-2 took
+        assert broken() == []
+        claim(made=taken, seq=current.seq + 2000)  # current: two holders
+        assert broken() and "uav-1, uav-2 all publish the token of R_CS" in broken()[0]["message"]
+    finally:
+        team.close()

@@ -234,9 +234,27 @@ class ContractsRuntime(TeamStation):
                 track.broken = track.broken | {key}
                 self._alert("neighbour-restarted", "danger", vid, (), f"{vid}: {broken}")
 
+    def _stale(self, vehicle: str, statuses: Mapping[str, VehicleStatus]) -> bool:
+        """Whether the state heard from ``vehicle`` is older than what its successor has
+        already taken from it (the states of two vehicles reach this station in no
+        particular order: a pass can be seen taken before it is seen made)."""
+        for ring in self.rings:
+            if vehicle not in ring.vehicles:
+                continue
+            own = ring_section(statuses[vehicle].state or {}).get(ring.key, {})
+            after = ring_section(statuses[ring.successor(vehicle)].state or {}).get(ring.key, {})
+            made, taken = own.get("made"), after.get("taken")
+            if isinstance(made, int) and isinstance(taken, int) and taken > made:
+                return True
+        return False
+
     def _check_tokens(self, statuses: Mapping[str, VehicleStatus]) -> None:
         for ring in self.rings:
-            holders = [v for v in ring.vehicles if self._tokens(statuses[v]).get(ring.key) == 1]
+            holders = [
+                v
+                for v in ring.vehicles
+                if self._tokens(statuses[v]).get(ring.key) == 1 and not self._stale(v, statuses)
+            ]
             key = f"token:{ring.key}"
             if len(holders) > 1 and key not in self._broken:
                 self._broken.add(key)
@@ -256,7 +274,11 @@ class ContractsRuntime(TeamStation):
             regions = (c.region,) if isinstance(c, AtMost) else c.regions
             limit = c.count if isinstance(c, AtMost) else 1
             for region in regions:
-                inside = [v for v in c.vehicles if self._physical(statuses[v]) == region]
+                inside = [
+                    v
+                    for v in c.vehicles
+                    if self._physical(statuses[v]) == region and not self._stale(v, statuses)
+                ]
                 key = f"region:{c.name}:{region}"
                 if len(inside) > limit and key not in self._broken:
                     self._broken.add(key)
