@@ -26,8 +26,18 @@ The goal counter moves by rule 1 of :mod:`playcall.synthesis.strategy`: after a 
 counter passes every goal (over current values) the new state satisfies, at most once
 around; a step goal is passed by a step that satisfies it.
 
-Construction cost. The terms are built by :class:`_TermBuilder`, with ρs first or with
-the state sets first, whichever keeps the products small. CUDD's dynamic reordering is
+Construction cost. The union is taken over the rank cells (:func:`_cells`): the term of
+P_{r,i} is P_{r,i}(s) ∧ (Y^{r-1}' ∨ ¬J_i^e(s) ∧ X_{r,i}'). This is the relation above
+regrouped by cells. The cells partition W, so the terms are disjoint in s; a term per
+ring for the moves to a lower ring and a term per cell for the moves that stay would
+overlap on every state of the ring. The disjoint terms are smaller and cheaper to unite
+(the same BDDs; `check`'s strategy phase, old and new code in turn, medians of 7 on
+a slow day of the shared machine: AMBA 4 1.50 → 1.21 s, AMBA 3 0.94 → 0.65 s; the
+controller files of ISR, grid 10×10/32 and AMBA 3 are byte-identical). The goal-reached
+moves join the last states-first product (:meth:`_TermBuilder.finish`; grid 10×10/32
+0.45 → 0.20 s), or, relation first, ρs ∧ adm ∧ W ∧ W' is built once and cut down to each goal. The
+terms are built by :class:`_TermBuilder`, with ρs first or with the state sets first,
+whichever keeps the products small. CUDD's dynamic reordering is
 paused while the relations are built: the order found by the fixpoint suits them, and
 sifting these intermediate relations cost more than building them (measured: AMBA 3,
 5.97 s with reordering against 0.49 s without). It stays paused afterwards, for the
@@ -37,7 +47,7 @@ controller's steps.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -46,7 +56,7 @@ from playcall.symbolic.backend import Node, union
 from playcall.symbolic.context import SymbolicContext
 
 if TYPE_CHECKING:
-    from playcall.synthesis.gr1 import Solution
+    from playcall.synthesis.gr1 import GoalRings, Solution
 
 __all__ = ["StrategyRelation", "build_strategy_relation"]
 
@@ -84,37 +94,54 @@ conjoined with ρs (see :class:`_TermBuilder`)."""
 
 
 class _TermBuilder:
-    """The terms of one goal's moves, pursue ∧ now(s) ∧ next(s)'.
+    """The terms of one goal's moves, pursue ∧ now(s) ∧ target(s, s').
 
-    Two ways to build them, both giving the same relation. *Relation first*: each term is
-    conjoined with ``pursue`` (ρs ∧ adm ∧ ¬J_j) as it is made; this keeps every product
-    small when the state sets are complex (AMBA: now ∧ next' alone is tens of thousands
-    of nodes). *States first*: the products now ∧ next' are united first and conjoined
-    with ``pursue`` once per ``limit`` nodes; on playbooks, whose state sets are a
-    region and a few sensors, this is several times faster (grid 10×10 with 32 plays:
-    0.19 s against 0.03 s). The builder starts states first and switches to relation first,
-    for the rest of the strategy, on the first product larger than ``limit``."""
+    Each term is a *cell* of the rank partition with the moves it may take (see
+    :func:`_cells`), so the terms are disjoint in their current states. Two ways to
+    build them, both giving the same relation. *Relation first*: each term is
+    (pursue ∧ now) ∧ target as it is made, where pursue is ρs ∧ adm ∧ W (∧ ¬J_j); this
+    keeps every product small when the state sets are complex (AMBA: now ∧ target alone
+    is tens of thousands of nodes, pursue ∧ now a few thousand). *States first*: the
+    products now ∧ target are united first and conjoined with ``pursue`` once per
+    ``limit`` nodes; on playbooks, whose state sets are a region and a few sensors, this
+    is several times faster (grid 10×10 with 32 plays: 0.19 s against 0.03 s). The
+    builder starts states first and switches to relation first, for the rest of the
+    strategy, on the first product larger than ``limit``."""
 
-    def __init__(self, ctx: SymbolicContext, *, limit: int) -> None:
+    def __init__(self, ctx: SymbolicContext, base: Node, *, limit: int) -> None:
         self.ctx = ctx
+        self.base = base  # ρs ∧ adm ∧ W
         self.limit = limit
         self.states_first = True
-        self.pursue = ctx.false
+        self.avoid = ctx.true
+        self.reached = ctx.false
+        self._pursue: Node | None = None
         self.pending = ctx.false
         self.terms: list[Node] = []
 
-    def start(self, pursue: Node) -> None:
-        self.pursue = pursue
+    def start(self, avoid: Node, reached: Node) -> None:
+        """A goal's terms: ``avoid`` is ¬J_j (``true`` for a step goal), the states whose
+        ranked moves pursue the goal; ``reached`` its goal-reached steps J_j ∧ W' (over
+        s and s')."""
+        self.avoid = avoid
+        self.reached = reached
+        self._pursue = None
         self.pending = self.ctx.false
         self.terms = []
 
+    @property
+    def pursue(self) -> Node:
+        """ρs ∧ adm ∧ W ∧ avoid, made when a term needs it."""
+        if self._pursue is None:
+            self._pursue = self.base & self.avoid
+        return self._pursue
+
     def add(self, now: Node, target: Node) -> None:
-        """Add the moves from the states ``now`` into ``target``."""
-        ctx = self.ctx
+        """Add the moves from the states ``now`` allowed by ``target`` (over s and s')."""
         if not self.states_first:
-            self.terms.append(self.pursue & now & ctx.prime(target))
+            self.terms.append((self.pursue & now) & target)
             return
-        product = now & ctx.prime(target)
+        product = now & target
         if len(product) > self.limit:
             self.states_first = False
             self.terms.append(self.pursue & product)
@@ -122,13 +149,50 @@ class _TermBuilder:
         self.pending = self.pending | product
         if len(self.pending) > self.limit:
             self.terms.append(self.pursue & self.pending)
-            self.pending = ctx.false
-
-    def finish(self) -> list[Node]:
-        if self.pending != self.ctx.false:
-            self.terms.append(self.pursue & self.pending)
             self.pending = self.ctx.false
+
+    def finish(self, reached_moves: Callable[[], Node]) -> list[Node]:
+        """The terms, with the goal-reached moves: states first, the goal-reached steps
+        join the last product, base ∧ (reached ∨ avoid ∧ pending), one conjunction for
+        what would be two and a union (grid 10×10/32: the relation in half the time);
+        relation first, ``reached_moves()``."""
+        if self.states_first or self.pending != self.ctx.false:
+            self.terms.append(self.base & (self.reached | (self.avoid & self.pending)))
+            self.pending = self.ctx.false
+        else:
+            self.terms.append(reached_moves())
         return self.terms
+
+
+def _cells(
+    ctx: SymbolicContext, rings: GoalRings, not_assumptions: tuple[Node, ...]
+) -> Iterator[tuple[Node, Node]]:
+    """The rank cells P_{r,i} of one goal with the moves each may take, (P_{r,i}(s),
+    target(s, s')): into a lower ring, Y^{r-1}', and where J_i^e is false also into the
+    layer, X_{r,i}' (the relation of the module docstring, regrouped by the cells: they
+    partition W, so the terms of the union are disjoint in s, which makes them smaller
+    and their union cheaper than one term per ring and one per cell)."""
+    below = ctx.false
+    below_next = ctx.false
+    for r, ring in enumerate(rings.rings):
+        exact = ring & ~below
+        taken = ctx.false
+        for i, layer in enumerate(rings.layers[r]):
+            rank = exact & layer & ~taken
+            taken = taken | layer
+            if rank == ctx.false:
+                continue
+            stay = not_assumptions[i]
+            if stay == ctx.false:
+                target = below_next
+            elif r == 0:
+                target = stay & ctx.prime(layer)
+            else:
+                target = ctx.ite(stay, ctx.prime(layer | below), below_next)
+            if target != ctx.false:
+                yield rank, target
+        below = ring
+        below_next = ctx.prime(ring)
 
 
 def build_strategy_relation(
@@ -155,30 +219,29 @@ def build_strategy_relation(
         not_assumptions = tuple(~g for g in game.env_goals)
         goals = game.sys_goals
         has_next = tuple(c.has_next for c in game.sys_liveness)
-        builder = _TermBuilder(ctx, limit=PRODUCT_LIMIT * len(base))
+        builder = _TermBuilder(ctx, base, limit=PRODUCT_LIMIT * len(base))
+        # the goal-reached moves of every goal, relation first: from a goal state, anywhere
+        # in W (ρs ∧ adm ∧ W ∧ W', made once, when first needed, and cut down to each goal)
+        stay_winning: list[Node] = []
+
+        def reached_moves(goal: Node) -> Callable[[], Node]:
+            def moves() -> Node:
+                if not stay_winning:
+                    stay_winning.append(base & winning_next)
+                return stay_winning[0] & goal
+
+            return moves
+
         moves: list[Node] = []
         for j, goal_rings in enumerate(solution.rings):
             if progress is not None:
                 progress(f"strategy: goal {j + 1} of {len(goals)}")
             goal = goals[j]
             # the moves toward the goal: their current states are ranked, so inside W
-            pursue = base if has_next[j] else base & ~goal
-            builder.start(pursue)
-            builder.terms.append(base & goal & winning_next)
-            below = ctx.false
-            for r, ring in enumerate(goal_rings.rings):
-                exact = ring & ~below
-                if r > 0:
-                    builder.add(exact, below)  # a lower ring
-                taken = ctx.false
-                for i, layer in enumerate(goal_rings.layers[r]):
-                    rank = exact & layer & ~taken
-                    taken = taken | layer
-                    if rank == ctx.false or not_assumptions[i] == ctx.false:
-                        continue
-                    builder.add(rank & not_assumptions[i], layer)  # stay
-                below = ring
-            moves.append(union(ctx.false, builder.finish()))
+            builder.start(ctx.true if has_next[j] else ~goal, goal & winning_next)
+            for now, target in _cells(ctx, goal_rings, not_assumptions):
+                builder.add(now, target)
+            moves.append(union(ctx.false, builder.finish(reached_moves(goal))))
         theta = game.env_init_node & game.sys_init_node
         initial = theta if solution.semantics == "robotics" else theta & winning
     except BaseException:

@@ -90,11 +90,13 @@ Cost
 CUDD's dynamic reordering is off while checking: the controller's order is the solver's
 final one, which suits the relations, and sifting intermediate products costs more than
 it saves. The Emerson–Lei iteration is chaotic (Z is narrowed by each environment goal's
-μY as soon as it is computed, until a whole round leaves it unchanged); E_j is restricted
-on both ends to D_j ∧ ¬J_j, which makes it a small fraction of M_j for playbooks, and the
-pre-image over a small relation is the product followed by one quantification with a
-cached cube (``and_exists`` of ``dd.cudd`` builds the cube at every call, which dominates
-for small operands); large relations use ``and_exists`` (``Cudd_bddAndAbstract``).
+μY as soon as it is computed, until a whole round leaves it unchanged; a μY whose layer
+is already all of Z stops without the pre-image that would only confirm it); E_j is
+restricted on both ends to D_j ∧ ¬J_j, which makes it a small fraction of M_j for
+playbooks, and the pre-image over a small relation is the product followed by one
+quantification with a cached cube (``and_exists`` of ``dd.cudd`` builds the cube at every
+call, which dominates for small operands); large relations use ``and_exists``
+(``Cudd_bddAndAbstract``).
 Emptiness tests u ∧ v ≠ false use the product for small operands and ``and_exists``
 over every bit otherwise; safety is tested against clusters of ρs formulas first and
 split into single formulas only when a cluster is broken. Measured (CPU seconds, best of
@@ -1090,11 +1092,14 @@ class _Verifier:
         layers = [z & self.pre_goal(edges, goal, z)]
         if goal == (None, None):  # pre_E(Y) ⊆ pre_E(Z): nothing to add
             return layers
-        while True:
+        # every layer is inside Z: a layer that is all of Z is the fixpoint (early exit,
+        # which spares the pre-image that would only confirm it)
+        while layers[-1] != z:
             grown = layers[-1] | (z & self.pre(edges, layers[-1]))
             if grown == layers[-1]:
-                return layers
+                break
             layers.append(grown)
+        return layers
 
     def fair_set(
         self, edges: Node, domain: Node, fair: list[tuple[Node | None, Node | None]]
