@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import yaml
 
 from playcall.console.app import Console
 from playcall.console.backend import EmbeddedBackend
@@ -414,15 +413,7 @@ def contracts_served(tmp_path: Path) -> Iterator[tuple[EmbeddedBackend, str]]:
     """Three UAVs sharing R_CS in contracts mode (each its own contract controller, the
     token passed on the bus), twice as fast as real time, with a slow refuel: a UAV low
     on fuel holds R_CS for the agents' longest hold, 5 mission seconds (2.5 s here)."""
-    data = yaml.safe_load(CONTRACTS.read_text(encoding="utf-8"))
-    for spec in data["vehicles"].values():
-        spec["playbook"] = str(CONTRACTS.parent / spec["playbook"])
-    data["key"] = KEY
-    data["world"].pop("faults", None)
-    data.pop("script", None)
-    data["world"]["refuel_rate"] = 2.0
-    path = tmp_path / "contracts.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    path = team_fleet(tmp_path, refuel_rate=2.0, source=CONTRACTS)
     backend = EmbeddedBackend(
         load_fleet(path),
         log_path=tmp_path / "contracts.db",

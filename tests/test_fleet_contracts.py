@@ -149,7 +149,7 @@ def test_a_contract_controller_file_carries_its_ring(
 def test_mode_choice_and_refusals(fleet_path: Path, tmp_path: Path) -> None:
     fleet = load_fleet(fleet_path)
     assert fleet_team_mode(fleet, None)[0] == "joint"  # three UAVs: joint by default
-    assert fleet_team_mode(fleet, "contracts") == ("contracts", "asked")
+    assert fleet_team_mode(fleet, "contracts")[:2] == ("contracts", "asked")
     with pytest.raises(ContractError, match="--team joint"):
         contract_controllers(load_fleet(_fleet_file(tmp_path, coverage=True)))
     plain = tmp_path / "plain.yaml"

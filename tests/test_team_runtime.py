@@ -194,15 +194,20 @@ def _lost_fleet(tmp_path: Path) -> Path:
 
 
 def team_fleet(
-    directory: Path, *, refuel_rate: float | None = None, port: int | None = None
+    directory: Path,
+    *,
+    refuel_rate: float | None = None,
+    port: int | None = None,
+    source: Path = TEAM,
 ) -> Path:
-    """examples/isr/team.yaml for the tests that make the calls and faults themselves:
+    """examples/isr/team.yaml (or ``source``) for the tests that make the calls and
+    faults themselves:
     its playbook by absolute path, the test key, no faults and no script; optionally a
     slow refuel (a UAV low on fuel holds R_CS for long) and a Zenoh endpoint on
     loopback (``port``: listen there, and connect there)."""
-    data = yaml.safe_load(TEAM.read_text(encoding="utf-8"))
+    data = yaml.safe_load(source.read_text(encoding="utf-8"))
     for spec in data["vehicles"].values():
-        spec["playbook"] = str(TEAM.parent / spec["playbook"])
+        spec["playbook"] = str(source.parent / spec["playbook"])
     data["key"] = KEY
     data["world"].pop("faults", None)
     data.pop("script", None)
@@ -211,7 +216,7 @@ def team_fleet(
     if port is not None:
         endpoint = f"tcp/127.0.0.1:{port}"
         data["zenoh"] = {"listen": [endpoint], "connect": [endpoint]}
-    path = directory / "team-test.yaml"
+    path = directory / f"{source.stem}-test.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
 

@@ -125,10 +125,10 @@ def _contract_controller(fleet: Any, vehicle: str, team_mode: str | None) -> Any
         if team_mode is not None and not fleet.constraints:
             fleet_team_mode(fleet, team_mode)  # the error: no team constraints
         return None
-    mode, _why = fleet_team_mode(fleet, team_mode)
+    mode, _why, product = fleet_team_mode(fleet, team_mode)
     if mode != "contracts":
         return None
-    return contract_controllers(fleet)[1].get(vehicle)
+    return contract_controllers(fleet, product)[1].get(vehicle)
 
 
 @click.command("vehicle")

@@ -51,17 +51,22 @@ from playcall.team.product import TeamError, TeamProduct
 __all__ = ["ContractsRuntime", "contract_controllers", "fleet_team_mode"]
 
 
-def fleet_team_mode(fleet: Fleet, requested: str | None) -> tuple[str | None, str]:
-    """The team mode of ``fleet`` (None when it has no team constraints) and why:
-    ``requested`` if given, else joint up to the joint-state-bits bound."""
+def fleet_team_mode(
+    fleet: Fleet, requested: str | None
+) -> tuple[str | None, str, TeamProduct | None]:
+    """The team mode of ``fleet`` (None when it has no team constraints), why, and the
+    team's product (built once here, for :func:`contract_controllers`): ``requested`` if
+    given, else joint up to the joint-state-bits bound."""
     if not fleet.constraints:
         if requested is not None:
             raise TeamError(
                 f"--team {requested}: fleet {fleet.name} ({fleet.source}) has no team "
                 "constraints"
             )
-        return None, "no team constraints"
-    return choose_mode(team_product(fleet), requested)
+        return None, "no team constraints", None
+    product = team_product(fleet)
+    mode, why = choose_mode(product, requested)
+    return mode, why, product
 
 
 def contract_controllers(

@@ -135,7 +135,8 @@ class RingLink:
             tok, made = item.get("tok"), item.get("made")
             if tok not in (0, 1) or not isinstance(made, int) or isinstance(made, bool) or made < 0:
                 raise Rejected("malformed", f"ring {ring.end.key!r} of {sender}: bad tok/made")
-            if ring.heard_boot is not None and ring.heard_boot != boot and ring.broken is None:
+            restarted = ring.heard_boot is not None and ring.heard_boot != boot
+            if restarted and ring.broken is None:
                 ring.broken = (
                     f"{sender} restarted (boot {boot}, was {ring.heard_boot}): it starts "
                     f"with its initial token of {ring.end.key}, which may duplicate or lose "
@@ -143,10 +144,9 @@ class RingLink:
                     f"{self.vehicle}"
                 )
                 events.append(ring.broken)
-            if ring.heard_boot != boot and ring.heard_boot is not None:
-                ring.heard_boot, ring.heard_seq = boot, seq
-                continue
             ring.heard_boot, ring.heard_seq = boot, seq
+            if restarted:
+                continue
             ring.pred_tok, ring.pred_made = int(tok), int(made)
             ring.lost = False
             ring.left = state.get("reason") == "stop"

@@ -80,11 +80,11 @@ class _TeamPlan:
     and in contracts mode the decomposition and the vehicles' contract controllers."""
 
     def __init__(self, fleet: Fleet, requested: str | None) -> None:
-        self.mode, self.why = fleet_team_mode(fleet, requested)
+        self.mode, self.why, product = fleet_team_mode(fleet, requested)
         self.decomposition: ContractDecomposition | None = None
         self.controllers: dict[str, AnyController] = {}
         if self.mode == "contracts":
-            self.decomposition, self.controllers = contract_controllers(fleet)
+            self.decomposition, self.controllers = contract_controllers(fleet, product)
 
     def controllers_with(
         self, overrides: Mapping[str, AnyController] | None
