@@ -675,8 +675,6 @@ _OPERATORS: tuple[tuple[str, str], ...] = (
     ("]", "_RBRACK"),
 )
 _WORD = re.compile(r"[A-Za-z_.@][A-Za-z0-9_.@]*'?")
-_NUMBER = re.compile(r"[0-9]+")
-_EMPTY_PAIR = re.compile(r"\(\s*\)|\[\s*\]")
 _KEYWORDS = {"TRUE": "TRUE", "FALSE": "FALSE", "X": "NEXT", "next": "NEXT"}
 _LTL_WORDS = frozenset({"F", "G", "U", "W"})
 RESERVED_NAMES = frozenset({"TRUE", "FALSE", "X", "next", "F", "G", "U", "W"})
@@ -692,71 +690,65 @@ def _ltl_error(col: int, op: str) -> _LineError:
     )
 
 
+_OPERATOR_KINDS: dict[str, str] = {"(": "_LPAR", "[": "_LBRACK", **dict(_OPERATORS)}
+_TOKEN = re.compile(
+    r"\s+|(?P<pair>\(\s*\)|\[\s*\])|(?P<op>[(\[])|(?P<word>"
+    + _WORD.pattern
+    + r")|(?P<number>[0-9]+)|(?P<op2>"
+    + "|".join(re.escape(op) for op, _ in _OPERATORS)
+    + ")"
+)
+"""One token at a time, the alternatives tried in the order of the rules: whitespace, an
+empty pair (slugs' next operator), a bracket, a word, a number, then the operators in the
+order of :data:`_OPERATORS` (longest spelling first)."""
+
+
 def _tokenize(text: str, column: int, reader: _Reader) -> list[Token]:
     tokens: list[Token] = []
     i = 0
-    while i < len(text):
-        ch = text[i]
+    end = len(text)
+    while i < end:
+        match = _TOKEN.match(text, i)
         col = column + i
-        if ch.isspace():
-            i += 1
-            continue
-        pair = _EMPTY_PAIR.match(text, i)
-        if pair:
-            if text[i] == "[":
-                raise _ltl_error(col, "[]")
-            tokens.append(Token("NEXT", pair.group(0), i, 1, col))
-            i = pair.end()
-            continue
-        if ch == "(":
-            tokens.append(Token("_LPAR", ch, i, 1, col))
-            i += 1
-            continue
-        if ch == "[":
-            tokens.append(Token("_LBRACK", ch, i, 1, col))
-            i += 1
-            continue
-        word = _WORD.match(text, i)
-        if word:
-            value = word.group(0)
-            tokens.append(_word_token(value, i, col, reader))
-            i = word.end()
-            continue
-        number = _NUMBER.match(text, i)
-        if number:
-            if long_digits(number.group(0)):
-                raise _LineError(
-                    col,
-                    f"a number of {len(number.group(0))} digits; playcall reads integers of "
-                    f"at most {MAX_INT_DIGITS} digits ({LIMITS_DOC})",
-                    "write a smaller number",
-                    LIMIT_CODE,
-                )
-            tokens.append(Token("NUMBER", number.group(0), i, 1, col))
-            i = number.end()
-            continue
-        for op, kind in _OPERATORS:
-            if text.startswith(op, i):
-                if kind == "LTL":
-                    raise _ltl_error(col, op)
-                if kind == "DIVIDE":
-                    raise _LineError(
-                        col,
-                        "division is not supported",
-                        "slugs supports + on integers; rewrite the comparison without '/'",
-                        "unsupported-operator",
-                    )
-                tokens.append(Token(kind, op, i, 1, col))
-                i += len(op)
-                break
-        else:
+        if match is None:
             raise _LineError(
                 col,
-                f"unexpected character {ch!r}",
+                f"unexpected character {text[i]!r}",
                 "formulas use ! & | ^ -> <-> ' ( ), TRUE, FALSE, variables, numbers and "
                 "= != < <= > >= + -",
                 "syntax",
             )
+        group = match.lastgroup
+        value = match.group(0)
+        if group == "word":
+            tokens.append(_word_token(value, i, col, reader))
+        elif group == "op" or group == "op2":
+            kind = _OPERATOR_KINDS[value]
+            if kind == "LTL":
+                raise _ltl_error(col, value)
+            if kind == "DIVIDE":
+                raise _LineError(
+                    col,
+                    "division is not supported",
+                    "slugs supports + on integers; rewrite the comparison without '/'",
+                    "unsupported-operator",
+                )
+            tokens.append(Token(kind, value, i, 1, col))
+        elif group == "number":
+            if long_digits(value):
+                raise _LineError(
+                    col,
+                    f"a number of {len(value)} digits; playcall reads integers of "
+                    f"at most {MAX_INT_DIGITS} digits ({LIMITS_DOC})",
+                    "write a smaller number",
+                    LIMIT_CODE,
+                )
+            tokens.append(Token("NUMBER", value, i, 1, col))
+        elif group == "pair":
+            if value[0] == "[":
+                raise _ltl_error(col, "[]")
+            tokens.append(Token("NEXT", value, i, 1, col))
+        i = match.end()
     return tokens
 
 
@@ -956,14 +948,89 @@ def _subtrees(tree: Tree[Token]) -> list[Tree[Token]]:
     return [c for c in tree.children if isinstance(c, Tree)]
 
 
+_BINARY: dict[str, tuple[int, str]] = {
+    "_IFF": (1, "iff"),
+    "_IMPLIES": (2, "implies"),
+    "_XOR": (3, "xor"),
+    "_OR": (4, "or_"),
+    "_AND": (5, "and_"),
+}
+_CLOSING = {"_LPAR": "_RPAR", "_LBRACK": "_RBRACK"}
+_CONSTANTS = {"TRUE": "true", "FALSE": "false", "BOOLVAR": "boolvar"}
+
+
+class _NotBoolean(Exception):
+    """The token list leaves the boolean subset that :func:`_boolean_tree` parses."""
+
+
+def _boolean_tree(tokens: list[Token]) -> Tree[Token] | None:
+    """The tree that :data:`_GRAMMAR`'s parser builds for a formula without integers, by
+    precedence climbing; ``None`` for anything else (integer terms, a syntax error, more
+    than :data:`MAX_FORMULA_DEPTH` nested brackets), which the LALR parser then handles.
+
+    Most lines of a specification are boolean, and Lark's LALR parser in Python costs about
+    as much per token as the rest of the import together; this builds the same trees (the
+    same rule names, children and tokens, every binary operator left-associative, from
+    ``<->`` binding loosest to ``&`` binding tightest, then ``!`` and ``X``), so
+    :class:`_Infix` reads both alike. The tests compare the two on random formulas."""
+    count = len(tokens)
+    position = 0
+
+    def expression(min_precedence: int, depth: int) -> Tree[Token]:
+        nonlocal position
+        left = unary(depth)
+        while position < count:
+            operator = _BINARY.get(tokens[position].type)
+            if operator is None or operator[0] < min_precedence:
+                break
+            position += 1
+            right = expression(operator[0] + 1, depth)
+            left = Tree(operator[1], [left, right])
+        return left
+
+    def unary(depth: int) -> Tree[Token]:
+        nonlocal position
+        prefixes: list[Token] = []
+        while position < count and tokens[position].type in ("_NOT", "NEXT"):
+            prefixes.append(tokens[position])
+            position += 1
+        if position >= count:
+            raise _NotBoolean
+        token = tokens[position]
+        position += 1
+        kind = _CONSTANTS.get(token.type)
+        if kind is not None:
+            tree = Tree(kind, [token])
+        elif token.type in _CLOSING:
+            if depth >= MAX_FORMULA_DEPTH:
+                raise _NotBoolean
+            tree = expression(1, depth + 1)
+            if position >= count or tokens[position].type != _CLOSING[token.type]:
+                raise _NotBoolean
+            position += 1
+        else:
+            raise _NotBoolean
+        for prefix in reversed(prefixes):
+            tree = Tree("not_", [tree]) if prefix.type == "_NOT" else Tree("next_", [prefix, tree])
+        return tree
+
+    try:
+        tree = expression(1, 0)
+    except _NotBoolean:
+        return None
+    return tree if position == count else None
+
+
 def _parse_infix(reader: _Reader, section: Section, text: str, column: int) -> Formula:
     tokens = _tokenize(text, column, reader)
     if not tokens:
         raise _LineError(column, "empty formula", "", "syntax")
-    try:
-        tree = _parser().parse(tokens)
-    except UnexpectedInput as exc:
-        raise _syntax_error(exc, tokens, text, column) from None
+    tree = _boolean_tree(tokens)
+    if tree is None:
+        try:
+            tree = _parser().parse(tokens)
+        except UnexpectedInput as exc:
+            raise _syntax_error(exc, tokens, text, column) from None
     if tree_depth(tree, _subtrees, MAX_FORMULA_DEPTH) is not None:
         raise _LineError(
             column,

@@ -1,0 +1,107 @@
+"""The precedence-climbing parser of boolean slugs formulas builds the LALR parser's trees.
+
+``_boolean_tree`` is the fast path of the slugs import; the Lark grammar stays the
+reference (and produces every error message). Random token sequences, valid or not, must
+give either no tree or exactly the tree the LALR parser gives.
+"""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from lark import Token, Tree
+from lark.exceptions import UnexpectedInput
+
+from playcall.export.slugs_import import (
+    _boolean_tree,
+    _LineError,
+    _parser,
+    _Reader,
+    _tokenize,
+)
+from playcall.spec.model import Variable
+
+WORDS = [
+    "a", "b'", "c", "TRUE", "FALSE", "X", "n", "n'", "3", "0",
+    "&", "|", "^", "->", "<->", "!", "(", ")", "[", "]", "()",
+    "=", "<", "+", "-", "!=",
+]  # fmt: skip
+
+
+def reader() -> _Reader:
+    r = _Reader("<test>", "structuredslugs")
+    for var in (
+        Variable("a", "env"),
+        Variable("b", "sys"),
+        Variable("c", "sys"),
+        Variable("n", "sys", "int", 0, 5),
+    ):
+        r.by_name[var.name] = var
+    return r
+
+
+def lalr(text: str) -> Tree[Token] | None:
+    try:
+        return _parser().parse(_tokenize(text, 1, reader()))
+    except UnexpectedInput:
+        return None
+
+
+def boolean_formulas() -> st.SearchStrategy[str]:
+    atoms = st.sampled_from(["a", "b'", "c", "TRUE", "FALSE"])
+    return st.recursive(
+        atoms,
+        lambda inner: st.one_of(
+            st.tuples(st.sampled_from(["!", "X ", "()"]), inner).map("".join),
+            inner.map(lambda f: f"X({f})"),
+            st.tuples(inner, st.sampled_from(["&", "|", "^", "->", "<->"]), inner).map(" ".join),
+            inner.map(lambda f: f"({f})"),
+            inner.map(lambda f: f"[{f}]"),
+        ),
+        max_leaves=12,
+    )
+
+
+@settings(max_examples=400, deadline=None)
+@given(boolean_formulas())
+def test_boolean_formulas_take_the_fast_path_and_get_the_lalr_tree(text: str) -> None:
+    tokens = _tokenize(text, 1, reader())
+    fast = _boolean_tree(tokens)
+    assert fast is not None, text
+    assert fast == _parser().parse(tokens), text
+
+
+@settings(max_examples=600, deadline=None)
+@given(st.lists(st.sampled_from(WORDS), min_size=1, max_size=12))
+def test_any_token_sequence_gets_no_tree_or_the_lalr_tree(words: list[str]) -> None:
+    text = " ".join(words)
+    try:
+        tokens = _tokenize(text, 1, reader())
+    except _LineError:  # '[ ]' (LTL's always) is refused before parsing
+        return
+    fast = _boolean_tree(tokens)
+    if fast is not None:
+        assert fast == lalr(text), text
+
+
+def test_left_grouping_and_precedence() -> None:
+    tree = _boolean_tree(_tokenize("a -> c -> !b' <-> a | c & X a", 1, reader()))
+    assert tree is not None
+    assert tree.data == "iff"
+    left, right = tree.children
+    assert isinstance(left, Tree) and left.data == "implies"
+    assert isinstance(left.children[0], Tree) and left.children[0].data == "implies"
+    assert isinstance(right, Tree) and right.data == "or_"
+    assert isinstance(right.children[1], Tree) and right.children[1].data == "and_"
+
+
+def test_integers_and_errors_leave_the_fast_path() -> None:
+    for text in ("n = 3", "a & (n' < n + 1)", "a &", "(a", "a b"):
+        assert _boolean_tree(_tokenize(text, 1, reader())) is None, text
+
+
+def test_brackets_deeper_than_the_limit_go_to_the_lalr_parser() -> None:
+    text = "(" * 150 + "a" + ")" * 150
+    tokens = _tokenize(text, 1, reader())
+    assert _boolean_tree(tokens) is None
+    assert _parser().parse(tokens) == Tree("boolvar", [tokens[150]])
