@@ -7,11 +7,14 @@ give either no tree or exactly the tree the LALR parser gives.
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from lark import Token, Tree
 from lark.exceptions import UnexpectedInput
 
+from playcall.errors import InputError
+from playcall.export import parse_structuredslugs
 from playcall.export.slugs_import import (
     _boolean_tree,
     _LineError,
@@ -47,6 +50,20 @@ def lalr(text: str) -> Tree[Token] | None:
         return None
 
 
+def depth(tree: Tree[Token]) -> int:
+    return 1 + max((depth(c) for c in tree.children if isinstance(c, Tree)), default=0)
+
+
+def fast_tree(text: str) -> Tree[Token] | None:
+    """The fast path's tree, after checking the depth it reports."""
+    parsed = _boolean_tree(_tokenize(text, 1, reader()))
+    if parsed is None:
+        return None
+    tree, reported = parsed
+    assert reported == depth(tree), text
+    return tree
+
+
 def boolean_formulas() -> st.SearchStrategy[str]:
     atoms = st.sampled_from(["a", "b'", "c", "TRUE", "FALSE"])
     return st.recursive(
@@ -65,10 +82,9 @@ def boolean_formulas() -> st.SearchStrategy[str]:
 @settings(max_examples=400, deadline=None)
 @given(boolean_formulas())
 def test_boolean_formulas_take_the_fast_path_and_get_the_lalr_tree(text: str) -> None:
-    tokens = _tokenize(text, 1, reader())
-    fast = _boolean_tree(tokens)
+    fast = fast_tree(text)
     assert fast is not None, text
-    assert fast == _parser().parse(tokens), text
+    assert fast == _parser().parse(_tokenize(text, 1, reader())), text
 
 
 @settings(max_examples=600, deadline=None)
@@ -76,16 +92,15 @@ def test_boolean_formulas_take_the_fast_path_and_get_the_lalr_tree(text: str) ->
 def test_any_token_sequence_gets_no_tree_or_the_lalr_tree(words: list[str]) -> None:
     text = " ".join(words)
     try:
-        tokens = _tokenize(text, 1, reader())
+        fast = fast_tree(text)
     except _LineError:  # '[ ]' (LTL's always) is refused before parsing
         return
-    fast = _boolean_tree(tokens)
     if fast is not None:
         assert fast == lalr(text), text
 
 
 def test_left_grouping_and_precedence() -> None:
-    tree = _boolean_tree(_tokenize("a -> c -> !b' <-> a | c & X a", 1, reader()))
+    tree = fast_tree("a -> c -> !b' <-> a | c & X a")
     assert tree is not None
     assert tree.data == "iff"
     left, right = tree.children
@@ -97,7 +112,7 @@ def test_left_grouping_and_precedence() -> None:
 
 def test_integers_and_errors_leave_the_fast_path() -> None:
     for text in ("n = 3", "a & (n' < n + 1)", "a &", "(a", "a b"):
-        assert _boolean_tree(_tokenize(text, 1, reader())) is None, text
+        assert fast_tree(text) is None, text
 
 
 def test_brackets_deeper_than_the_limit_go_to_the_lalr_parser() -> None:
@@ -105,3 +120,27 @@ def test_brackets_deeper_than_the_limit_go_to_the_lalr_parser() -> None:
     tokens = _tokenize(text, 1, reader())
     assert _boolean_tree(tokens) is None
     assert _parser().parse(tokens) == Tree("boolvar", [tokens[150]])
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        "!" * 120 + "b'",
+        " & ".join(["b'"] + ["a"] * 120),
+        "(" * 120 + "b'" + " & a)" * 120,
+        "!" * 120 + "(n' = 1)",
+    ],
+    ids=["not-chain", "and-chain", "bracketed-and-chain", "integer-line"],
+)
+def test_the_depth_limit_holds_on_both_paths(line: str) -> None:
+    text = f"[INPUT]\na\n[OUTPUT]\nb\nn:0...3\n[SYS_TRANS]\n{line}\n"
+    with pytest.raises(InputError, match="nests operators more than 100 deep") as caught:
+        parse_structuredslugs(text, "deep.structuredslugs")
+    assert "deep.structuredslugs:7" in str(caught.value)
+
+
+def test_the_worst_nesting_of_precedence_levels_does_not_recurse_too_deep() -> None:
+    line = "a <-> b' -> c ^ a | b' & (" * 31 + "a" + ")" * 31
+    assert fast_tree(line) is not None
+    deeper = "a <-> b' -> c ^ a | b' & (" * 400 + "a" + ")" * 400
+    assert fast_tree(deeper) is None  # the LALR parser takes it

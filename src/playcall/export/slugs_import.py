@@ -959,14 +959,20 @@ _CLOSING = {"_LPAR": "_RPAR", "_LBRACK": "_RBRACK"}
 _CONSTANTS = {"TRUE": "true", "FALSE": "false", "BOOLVAR": "boolvar"}
 
 
+_FAST_BRACKETS = 32
+"""Brackets nested deeper go to the LALR parser: it needs no recursion, and precedence
+climbing needs up to seven Python frames per bracket."""
+
+
 class _NotBoolean(Exception):
     """The token list leaves the boolean subset that :func:`_boolean_tree` parses."""
 
 
-def _boolean_tree(tokens: list[Token]) -> Tree[Token] | None:
+def _boolean_tree(tokens: list[Token]) -> tuple[Tree[Token], int] | None:
     """The tree that :data:`_GRAMMAR`'s parser builds for a formula without integers, by
-    precedence climbing; ``None`` for anything else (integer terms, a syntax error, more
-    than :data:`MAX_FORMULA_DEPTH` nested brackets), which the LALR parser then handles.
+    precedence climbing, with its depth (a leaf is at depth 1); ``None`` for anything else
+    (integer terms, a syntax error, brackets nested more than :data:`_FAST_BRACKETS` deep),
+    which the LALR parser then handles.
 
     Most lines of a specification are boolean, and Lark's LALR parser in Python costs about
     as much per token as the rest of the import together; this builds the same trees (the
@@ -976,19 +982,19 @@ def _boolean_tree(tokens: list[Token]) -> Tree[Token] | None:
     count = len(tokens)
     position = 0
 
-    def expression(min_precedence: int, depth: int) -> Tree[Token]:
+    def expression(min_precedence: int, brackets: int) -> tuple[Tree[Token], int]:
         nonlocal position
-        left = unary(depth)
+        left, depth = unary(brackets)
         while position < count:
             operator = _BINARY.get(tokens[position].type)
             if operator is None or operator[0] < min_precedence:
                 break
             position += 1
-            right = expression(operator[0] + 1, depth)
-            left = Tree(operator[1], [left, right])
-        return left
+            right, right_depth = expression(operator[0] + 1, brackets)
+            left, depth = Tree(operator[1], [left, right]), 1 + max(depth, right_depth)
+        return left, depth
 
-    def unary(depth: int) -> Tree[Token]:
+    def unary(brackets: int) -> tuple[Tree[Token], int]:
         nonlocal position
         prefixes: list[Token] = []
         while position < count and tokens[position].type in ("_NOT", "NEXT"):
@@ -1000,11 +1006,11 @@ def _boolean_tree(tokens: list[Token]) -> Tree[Token] | None:
         position += 1
         kind = _CONSTANTS.get(token.type)
         if kind is not None:
-            tree = Tree(kind, [token])
+            tree, depth = Tree(kind, [token]), 1
         elif token.type in _CLOSING:
-            if depth >= MAX_FORMULA_DEPTH:
+            if brackets >= _FAST_BRACKETS:
                 raise _NotBoolean
-            tree = expression(1, depth + 1)
+            tree, depth = expression(1, brackets + 1)
             if position >= count or tokens[position].type != _CLOSING[token.type]:
                 raise _NotBoolean
             position += 1
@@ -1012,26 +1018,30 @@ def _boolean_tree(tokens: list[Token]) -> Tree[Token] | None:
             raise _NotBoolean
         for prefix in reversed(prefixes):
             tree = Tree("not_", [tree]) if prefix.type == "_NOT" else Tree("next_", [prefix, tree])
-        return tree
+        return tree, depth + len(prefixes)
 
     try:
-        tree = expression(1, 0)
+        parsed = expression(1, 0)
     except _NotBoolean:
         return None
-    return tree if position == count else None
+    return parsed if position == count else None
 
 
 def _parse_infix(reader: _Reader, section: Section, text: str, column: int) -> Formula:
     tokens = _tokenize(text, column, reader)
     if not tokens:
         raise _LineError(column, "empty formula", "", "syntax")
-    tree = _boolean_tree(tokens)
-    if tree is None:
+    parsed = _boolean_tree(tokens)
+    if parsed is None:
         try:
             tree = _parser().parse(tokens)
         except UnexpectedInput as exc:
             raise _syntax_error(exc, tokens, text, column) from None
-    if tree_depth(tree, _subtrees, MAX_FORMULA_DEPTH) is not None:
+        too_deep = tree_depth(tree, _subtrees, MAX_FORMULA_DEPTH) is not None
+    else:
+        tree, depth = parsed
+        too_deep = depth > MAX_FORMULA_DEPTH
+    if too_deep:
         raise _LineError(
             column,
             f"the formula nests operators more than {MAX_FORMULA_DEPTH} deep, the limit "
