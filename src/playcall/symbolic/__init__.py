@@ -9,10 +9,13 @@
 
 from playcall.symbolic.backend import (
     INSTALL_HINT,
+    Aggregation,
     Node,
+    aggregation_of,
     load_cudd,
     manager_statistics,
     new_manager,
+    set_aggregation,
 )
 from playcall.symbolic.context import (
     ContextOptions,
@@ -27,6 +30,7 @@ from playcall.symbolic.game import Conjunct, ConjunctKind, SymbolicGame, build_g
 
 __all__ = [
     "INSTALL_HINT",
+    "Aggregation",
     "Conjunct",
     "ConjunctKind",
     "ContextOptions",
@@ -38,9 +42,11 @@ __all__ = [
     "SymbolicGame",
     "VarEncoding",
     "VariableOrder",
+    "aggregation_of",
     "build_game",
     "load_cudd",
     "manager_statistics",
     "new_manager",
+    "set_aggregation",
     "unsigned_less_than",
 ]

@@ -14,14 +14,24 @@ by the small structural :class:`Node` protocol: the operators the engine uses on
 
 from __future__ import annotations
 
+import ctypes
 import sys
 import warnings
 from types import ModuleType
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol, TypeAlias
 
 from playcall.errors import BackendError
 
-__all__ = ["INSTALL_HINT", "Node", "load_cudd", "manager_statistics", "new_manager"]
+__all__ = [
+    "INSTALL_HINT",
+    "Aggregation",
+    "Node",
+    "aggregation_of",
+    "load_cudd",
+    "manager_statistics",
+    "new_manager",
+    "set_aggregation",
+]
 
 INSTALL_HINT = (
     "playcall needs the CUDD binding of the `dd` package (module `dd.cudd`). "
@@ -135,3 +145,80 @@ def manager_statistics(bdd: Any) -> dict[str, Any]:
         warnings.simplefilter("ignore", UserWarning)
         stats: dict[str, Any] = bdd.statistics()
     return stats
+
+
+# --- CUDD's aggregation during group sifting --------------------------------------------
+
+Aggregation: TypeAlias = Literal["none", "symmetry"]
+"""Whether CUDD's group sifting may fuse variables into new groups while it sifts.
+
+* ``"none"`` (``CUDD_NO_CHECK``): only the groups the context made (a bit and its primed
+  copy) move as blocks; inside a pair, sifting puts whichever copy is cheaper on top. This
+  is how slugs reorders (plain sifting over the same pairs).
+* ``"symmetry"`` (``CUDD_GROUP_CHECK7``, CUDD's default): a variable found (extended-)
+  symmetric with its neighbour, or whose second difference of level sizes says they
+  interact, is fused with it for the rest of that sifting pass.
+
+``dd.cudd`` 0.6 has no call for this manager parameter, so :func:`set_aggregation` calls
+``Cudd_SetGroupcheck`` of the CUDD that ``dd.cudd`` carries, through :mod:`ctypes`.
+"""
+
+_GROUPCHECK: dict[Aggregation, int] = {"none": 0, "symmetry": 7}  # Cudd_AggregationType
+_NATIVE: Any = None
+
+
+def _native() -> Any:
+    """The CUDD library inside ``dd.cudd``'s extension module (its ``Cudd_*`` symbols are
+    exported), with the prototypes used here."""
+    global _NATIVE
+    if _NATIVE is None:
+        lib = ctypes.CDLL(load_cudd().__file__)
+        lib.Cudd_SetGroupcheck.argtypes = [ctypes.c_void_p, ctypes.c_int]
+        lib.Cudd_SetGroupcheck.restype = None
+        lib.Cudd_ReadGroupcheck.argtypes = [ctypes.c_void_p]
+        lib.Cudd_ReadGroupcheck.restype = ctypes.c_int
+        lib.Cudd_ReadSize.argtypes = [ctypes.c_void_p]
+        lib.Cudd_ReadSize.restype = ctypes.c_int
+        _NATIVE = lib
+    return _NATIVE
+
+
+def _manager_address(bdd: Any) -> int:
+    """The ``DdManager *`` of a ``dd.cudd.BDD``, read from the object's C layout.
+
+    Cython lays out ``cdef class BDD`` as the object header (reference count, type), the
+    virtual-method table, then ``DdManager *manager`` and ``object vars``. The layout is
+    checked, not assumed: the word after the manager must be the address of ``bdd.vars``,
+    and CUDD must report as many variables as ``bdd.vars`` holds. Raises
+    :class:`BackendError` if either check fails (a ``dd`` whose layout differs)."""
+    word = ctypes.sizeof(ctypes.c_void_p)
+    base = id(bdd)
+    manager = ctypes.c_void_p.from_address(base + 3 * word).value
+    vars_address = ctypes.c_void_p.from_address(base + 4 * word).value
+    if not manager or vars_address != id(bdd.vars):
+        raise BackendError(
+            "this version of dd.cudd lays out its BDD manager differently from dd 0.6, so "
+            "playcall cannot set CUDD's aggregation; use ContextOptions(aggregation=None) "
+            f"or install dd 0.6. {INSTALL_HINT}"
+        )
+    if _native().Cudd_ReadSize(manager) != len(bdd.vars):
+        raise BackendError(
+            "dd.cudd's BDD manager does not match the CUDD found in its module; use "
+            f"ContextOptions(aggregation=None). {INSTALL_HINT}"
+        )
+    return int(manager)
+
+
+def set_aggregation(bdd: Any, aggregation: Aggregation) -> None:
+    """Set how CUDD's group sifting aggregates variables in the manager ``bdd`` (see
+    :data:`Aggregation`)."""
+    _native().Cudd_SetGroupcheck(_manager_address(bdd), _GROUPCHECK[aggregation])
+
+
+def aggregation_of(bdd: Any) -> Aggregation | None:
+    """The manager's aggregation setting, or ``None`` for one of CUDD's other settings."""
+    value = _native().Cudd_ReadGroupcheck(_manager_address(bdd))
+    for name, code in _GROUPCHECK.items():
+        if code == value:
+            return name
+    return None

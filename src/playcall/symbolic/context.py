@@ -32,6 +32,9 @@ grouped with its primed copy, so reordering moves the pair as a block and never 
 ``x@k`` from ``x@k'`` (renaming between current and next values stays cheap and
 transition relations stay small). The reordering policy (:data:`Reordering`) decides when
 CUDD may reorder; see :meth:`SymbolicContext.enter_fixpoint_phase`.
+``ContextOptions.aggregation`` decides whether group sifting may also fuse neighbouring
+variables into new groups (:data:`~playcall.symbolic.backend.Aggregation`); by default
+CUDD's own setting is kept, which does (see :data:`AGGREGATION`).
 
 Why one module of this size: the encoding, the reordering policy and the valuation ↔ BDD
 conversions all work on one CUDD manager and its cached maps.
@@ -46,7 +49,14 @@ from typing import Any, Literal, TypeAlias
 
 from playcall.spec.bits import BitLayout
 from playcall.spec.model import Variable
-from playcall.symbolic.backend import Node, load_cudd, manager_statistics, new_manager
+from playcall.symbolic.backend import (
+    Aggregation,
+    Node,
+    load_cudd,
+    manager_statistics,
+    new_manager,
+    set_aggregation,
+)
 
 __all__ = [
     "ContextOptions",
@@ -111,6 +121,36 @@ faster still on the arbiters and GenBuf but up to 8× slower on AMBA; limiting t
 or the variables sifted per reordering was slower on GenBuf 16 and AMBA."""
 
 
+AGGREGATION: Aggregation | None = None
+"""The default of ``ContextOptions.aggregation``: ``None``, CUDD's own setting, which is
+``"symmetry"`` (no call into CUDD is made).
+
+The order that sifting reaches while the transition relation is built decides most of the
+fixpoint's cost, and aggregation changes that order. Realizability in seconds, 2 CPUs,
+dd 0.6.0, library call, medians of 3 to 5, both settings run in turn (2026-12-25, a slow
+day of the machine, so only the ratios carry over):
+
+=============  ============  ==========  =======
+spec           ``symmetry``  ``none``    ratio
+=============  ============  ==========  =======
+genbuf 8       0.64          0.22        0.35
+genbuf 12      0.60          0.39        0.64
+genbuf 16      1.07          1.50        1.41
+arbiter 16     0.25          0.27        1.09
+arbiter 32     2.13          2.21        1.04
+amba 2         0.45          0.39        0.87
+amba 3         1.92          2.49        1.30
+amba 4         1.78          3.64        2.04
+grid 10x10/32  0.61          0.61        1.00
+grid 16x16/32  1.30          1.21        0.93
+=============  ============  ==========  =======
+
+The playbook rows do not move. ``"none"`` is how slugs reorders, and it makes GenBuf 8
+2.9× faster, but AMBA 4's whole ``playcall check`` takes 2.2× as long with it (the
+strategy and its verification run in the order the fixpoint left), so the default stays
+CUDD's. Use ``ContextOptions(aggregation="none")`` for specs like GenBuf 8."""
+
+
 @dataclass(frozen=True, slots=True)
 class ContextOptions:
     """How the context lays out and manages its BDD variables."""
@@ -122,6 +162,7 @@ class ContextOptions:
     memory_bytes: int | None = None  # CUDD's memory limit (dd's default: 1 GiB)
     max_growth: float | None = MAX_GROWTH  # sifting's growth bound (None: CUDD's 1.2)
     cache_slots: int | None = None  # initial computed-table size (CUDD's default if None)
+    aggregation: Aggregation | None = AGGREGATION  # sifting's fusing (None: CUDD's own)
 
 
 @dataclass(frozen=True, slots=True)
@@ -194,6 +235,8 @@ class SymbolicContext:
             memory, cache = SMALL_MEMORY_BYTES, SMALL_CACHE_SLOTS
         self.bdd: Any = new_manager(memory, cache)
         self.bdd.configure(reordering=False)
+        if self.options.aggregation is not None:
+            set_aggregation(self.bdd, self.options.aggregation)
         if self.options.max_growth is not None:
             self.bdd.configure(max_growth=self.options.max_growth)
         names = [v.name for v in self.variables]
