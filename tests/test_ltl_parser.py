@@ -302,3 +302,27 @@ def test_documented_examples_parse() -> None:
     assert parse(lines[0]) == Always(
         Iff(Var("SearchArea"), And((Var("TrackTargetBC"), Var("Fuel"), Var("Sensor"))))
     )
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("a & b", False),
+        ("X a", True),
+        ("a -> X(b | c)", True),
+        ("x = y + 1", False),
+        ("x' = y + 1", True),
+        ("a & (x = y' - 1)", True),
+        ("G F (x < 3)", False),
+        ("!(a <-> b) | x + 1 != 2", False),
+    ],
+)
+def test_has_next(text: str, expected: bool) -> None:
+    from playcall.ltl.ast import atoms, has_next, walk
+
+    formula = parse(text)
+    assert has_next(formula) is expected
+    # the definition: an X node, or a variable mentioned under next
+    assert expected == (
+        any(isinstance(n, Next) for n in walk(formula)) or any(p for _, p in atoms(formula))
+    )

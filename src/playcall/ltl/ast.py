@@ -265,7 +265,20 @@ def temporal_depth(formula: Formula) -> int:
     return max((temporal_depth(c) for c in formula.children()), default=0)
 
 
+def _term_primed(term: Term) -> bool:
+    if isinstance(term, IntVar):
+        return term.primed
+    if isinstance(term, Arith):
+        return _term_primed(term.left) or _term_primed(term.right)
+    return False
+
+
 def has_next(formula: Formula) -> bool:
-    return any(isinstance(n, Next) for n in walk(formula)) or any(
-        primed for _, primed in atoms(formula)
-    )
+    """Whether the formula mentions a next value: an ``X`` or a primed integer variable.
+    One walk that stops at the first (the game builder asks this of every formula)."""
+    for node in walk(formula):
+        if isinstance(node, Next):
+            return True
+        if isinstance(node, Compare) and (_term_primed(node.left) or _term_primed(node.right)):
+            return True
+    return False
