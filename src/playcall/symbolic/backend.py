@@ -152,12 +152,12 @@ def manager_statistics(bdd: Any) -> dict[str, Any]:
 Aggregation: TypeAlias = Literal["none", "symmetry"]
 """Whether CUDD's group sifting may fuse variables into new groups while it sifts.
 
-* ``"none"`` (``CUDD_NO_CHECK``): only the groups the context made (a bit and its primed
-  copy) move as blocks; inside a pair, sifting puts whichever copy is cheaper on top. This
-  is how slugs reorders (plain sifting over the same pairs).
-* ``"symmetry"`` (``CUDD_GROUP_CHECK7``, CUDD's default): a variable found (extended-)
-  symmetric with its neighbour, or whose second difference of level sizes says they
-  interact, is fused with it for the rest of that sifting pass.
+* ``"none"`` (``CUDD_NO_CHECK``): sifting moves only the groups the context made (a bit
+  and its primed copy) and places each variable inside its group where the BDDs are
+  smallest. This is how slugs reorders (plain sifting over the same pairs).
+* ``"symmetry"`` (``CUDD_GROUP_CHECK7``, CUDD's default): while it sifts, CUDD also fuses
+  a variable with a neighbour that it finds (extended-)symmetric to it, or that the second
+  difference of the level sizes says it interacts with, and moves them together.
 
 ``dd.cudd`` 0.6 has no call for this manager parameter, so :func:`set_aggregation` calls
 ``Cudd_SetGroupcheck`` of the CUDD that ``dd.cudd`` carries, through :mod:`ctypes`.
