@@ -692,15 +692,16 @@ def _ltl_error(col: int, op: str) -> _LineError:
 
 _OPERATOR_KINDS: dict[str, str] = {"(": "_LPAR", "[": "_LBRACK", **dict(_OPERATORS)}
 _TOKEN = re.compile(
-    r"\s+|(?P<pair>\(\s*\)|\[\s*\])|(?P<op>[(\[])|(?P<word>"
+    r"\s+|(?P<pair>\(\s*\)|\[\s*\])|(?P<word>"
     + _WORD.pattern
-    + r")|(?P<number>[0-9]+)|(?P<op2>"
-    + "|".join(re.escape(op) for op, _ in _OPERATORS)
+    + r")|(?P<number>[0-9]+)|(?P<op>"
+    + "|".join(re.escape(op) for op in _OPERATOR_KINDS)
     + ")"
 )
-"""One token at a time, the alternatives tried in the order of the rules: whitespace, an
-empty pair (slugs' next operator), a bracket, a word, a number, then the operators in the
-order of :data:`_OPERATORS` (longest spelling first)."""
+"""One token at a time, the alternatives tried in this order: whitespace, an empty pair
+(slugs' next operator), a word, a number, then an opening bracket or the operators in the
+order of :data:`_OPERATORS` (longest spelling first). No word or number starts with a
+bracket or an operator, so the order among those four only matters inside ``op``."""
 
 
 def _tokenize(text: str, column: int, reader: _Reader) -> list[Token]:
@@ -722,7 +723,7 @@ def _tokenize(text: str, column: int, reader: _Reader) -> list[Token]:
         value = match.group(0)
         if group == "word":
             tokens.append(_word_token(value, i, col, reader))
-        elif group == "op" or group == "op2":
+        elif group == "op":
             kind = _OPERATOR_KINDS[value]
             if kind == "LTL":
                 raise _ltl_error(col, value)

@@ -46,6 +46,7 @@ controller's steps.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -222,15 +223,12 @@ def build_strategy_relation(
         builder = _TermBuilder(ctx, base, limit=PRODUCT_LIMIT * len(base))
         # the goal-reached moves of every goal, relation first: from a goal state, anywhere
         # in W (ρs ∧ adm ∧ W ∧ W', made once, when first needed, and cut down to each goal)
-        stay_winning: list[Node] = []
+        @functools.cache
+        def stay_winning() -> Node:
+            return base & winning_next
 
         def reached_moves(goal: Node) -> Callable[[], Node]:
-            def moves() -> Node:
-                if not stay_winning:
-                    stay_winning.append(base & winning_next)
-                return stay_winning[0] & goal
-
-            return moves
+            return lambda: stay_winning() & goal
 
         moves: list[Node] = []
         for j, goal_rings in enumerate(solution.rings):
